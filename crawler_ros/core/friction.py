@@ -1,0 +1,84 @@
+"""The directional Bingham-type friction law of the paper, eq. (2.1)."""
+
+from dataclasses import dataclass
+import math
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Friction:
+    """Force per unit current length f(v), eq. (2.1).
+
+    f = tau_minus - mu_minus v for v < 0, f in [-tau_plus, tau_minus] at v = 0,
+    f = -tau_plus - mu_plus v for v > 0. All four are >= 0 and not all zero
+    (footnote 1). No orientation (3.13) is assumed here.
+    """
+
+    tau_minus: float
+    tau_plus: float
+    mu_minus: float = 0.0
+    mu_plus: float = 0.0
+
+    def __post_init__(self):
+        values = (self.tau_minus, self.tau_plus, self.mu_minus, self.mu_plus)
+        names = ('tau_minus', 'tau_plus', 'mu_minus', 'mu_plus')
+        for name, value in zip(names, values):
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise ValueError(f'friction.{name} must be a number, got {value!r}')
+            if not math.isfinite(value) or value < 0.0:
+                raise ValueError(f'friction.{name} must be finite and >= 0, got {value!r}')
+        if not any(values):
+            raise ValueError('friction: tau_minus, tau_plus, mu_minus, mu_plus are all zero '
+                             '(no interaction with the substrate, footnote 1)')
+        for name, value in zip(names, values):
+            object.__setattr__(self, name, float(value))
+
+    def force(self, v):
+        """Single-valued part of f(v); at v = 0 returns nan (f is the whole [-tau_+, tau_-])."""
+        v = np.asarray(v, dtype=float)
+        out = np.where(v < 0.0, self.tau_minus - self.mu_minus * v,
+                       -self.tau_plus - self.mu_plus * v)
+        return np.where(v == 0.0, np.nan, out)
+
+    def mirrored(self) -> 'Friction':
+        """The law seen in the mirrored axis x -> -x: minus and plus swap."""
+        return Friction(self.tau_plus, self.tau_minus, self.mu_plus, self.mu_minus)
+
+    def scaled(self, factor: float) -> 'Friction':
+        """The law multiplied by a positive factor (the motion does not change)."""
+        if not factor > 0.0:
+            raise ValueError(f'scale factor must be > 0, got {factor!r}')
+        return Friction(self.tau_minus * factor, self.tau_plus * factor,
+                        self.mu_minus * factor, self.mu_plus * factor)
+
+    @property
+    def is_dry(self) -> bool:
+        return self.mu_minus == 0.0 and self.mu_plus == 0.0
+
+    @property
+    def is_newtonian(self) -> bool:
+        return self.tau_minus == 0.0 and self.tau_plus == 0.0
+
+    @property
+    def alpha(self) -> float:
+        """alpha = tau_- / (tau_- + tau_+), section 3.1 (dry friction); nan if undefined."""
+        total = self.tau_minus + self.tau_plus
+        return self.tau_minus / total if total > 0.0 else math.nan
+
+    @property
+    def beta(self) -> float:
+        """beta = sqrt(mu_- / mu_+), section 3.1 (Newtonian friction); inf if mu_+ = 0."""
+        if self.mu_plus == 0.0:
+            return math.inf if self.mu_minus > 0.0 else math.nan
+        return math.sqrt(self.mu_minus / self.mu_plus)
+
+    def is_oriented(self) -> bool:
+        """Orientation assumption (3.13): +x is the direction of least resistance."""
+        if self.mu_minus != self.mu_plus:
+            return self.mu_minus > self.mu_plus
+        return self.tau_minus >= self.tau_plus
+
+    def as_dict(self) -> dict:
+        return {'tau_minus': self.tau_minus, 'tau_plus': self.tau_plus,
+                'mu_minus': self.mu_minus, 'mu_plus': self.mu_plus}
