@@ -1,0 +1,98 @@
+"""Exact time integration of x1 over piecewise-linear length histories.
+
+Between two setpoints every length moves linearly, so the rates are constant and the
+breakpoints of F fixed (see balance.py). The interval is split at the times where the
+root enters or leaves a breakpoint (each is where F(b -, s) or F(b +, s), linear in s,
+crosses zero); on a stick u is the breakpoint and integrates exactly; on a piece u(s)
+is the decreasing root of a quadratic whose coefficients are linear in s, smooth, and
+is integrated by Gauss-Legendre to 1e-12 relative (exact where u is constant).
+"""
+
+import numpy as np
+
+from .balance import PiecewiseForce, piece_root
+from .friction import Friction
+
+_NODES = {n: np.polynomial.legendre.leggauss(n) for n in (8, 16)}
+_RELATIVE = 1e-14
+_MAX_DEPTH = 40
+
+
+def _gauss(fun, a: float, b: float, n: int) -> float:
+    x, w = _NODES[n]
+    half = 0.5 * (b - a)
+    return half * float(w @ fun(a + half * (x + 1.0)))
+
+
+def _integrate_smooth(fun, a: float, b: float, scale: float, depth: int = 0) -> float:
+    coarse, fine = _gauss(fun, a, b, 8), _gauss(fun, a, b, 16)
+    if abs(fine - coarse) <= _RELATIVE * max(abs(fine), scale * (b - a)) or depth > _MAX_DEPTH:
+        return fine
+    mid = 0.5 * (a + b)
+    return (_integrate_smooth(fun, a, mid, scale, depth + 1)
+            + _integrate_smooth(fun, mid, b, scale, depth + 1))
+
+
+def _crossings(values_at, start: float, stop: float):
+    """Times in (start, stop) where linear functions f0 + s f1 cross zero."""
+    times = []
+    for f0, f1 in values_at:
+        if f1 != 0.0:
+            t = -f0 / f1
+            if start < t < stop:
+                times.append(t)
+    return times
+
+
+def _segment_integral(force: PiecewiseForce, start: float, stop: float, scale: float):
+    """Integral of u over [start, stop], split where the state changes."""
+    if not stop > start:
+        return 0.0
+    mid = 0.5 * (start + stop)
+    where, index = force.locate(mid)
+    if where == 'stick':
+        b = force.breakpoints[index]
+        sides = (force.piece(index), force.piece(index + 1))
+        checks = [(_value(side[0], b), _value(side[1], b)) for side in sides]
+    else:
+        coefficients = force.piece(index)
+        checks = [(_value(coefficients[0], edge), _value(coefficients[1], edge))
+                  for edge in force.piece_interval(index) if np.isfinite(edge)]
+    crossings = _crossings(checks, start, stop)
+    low = max([t for t in crossings if t <= mid], default=start)
+    high = min([t for t in crossings if t > mid], default=stop)
+    if where == 'stick':
+        inner = float(b) * (high - low)
+    else:
+        def fun(s):
+            return piece_root(force, index, s, coefficients)
+        inner = _integrate_smooth(fun, low, high, scale)
+    return (_segment_integral(force, start, low, scale) + inner
+            + _segment_integral(force, high, stop, scale))
+
+
+def _value(coefficients, u):
+    return (coefficients[0] * u + coefficients[1]) * u + coefficients[2]
+
+
+def integrate_interval(start_lengths, end_lengths, duration: float,
+                       friction: Friction) -> float:
+    """Displacement of the left end x1 while the lengths move linearly over `duration`."""
+    start_lengths = np.asarray(start_lengths, dtype=float)
+    rates = (np.asarray(end_lengths, dtype=float) - start_lengths) / duration
+    force = PiecewiseForce(start_lengths, rates, friction)
+    scale = float(np.sum(np.abs(rates))) + 1e-300
+    cuts = np.concatenate([[0.0], force.events(duration), [duration]])
+    return sum(_segment_integral(force, a, b, scale) for a, b in zip(cuts[:-1], cuts[1:]))
+
+
+def integrate_samples(times, lengths, friction: Friction, x0: float = 0.0) -> np.ndarray:
+    """x1 at every sample time for lengths (K, N) sampled at times (K,), linear between."""
+    times = np.asarray(times, dtype=float)
+    lengths = np.asarray(lengths, dtype=float)
+    x = np.empty(len(times))
+    x[0] = x0
+    for k in range(1, len(times)):
+        x[k] = x[k - 1] + integrate_interval(lengths[k - 1], lengths[k],
+                                             times[k] - times[k - 1], friction)
+    return x
