@@ -1,0 +1,1 @@
+"""Crawling robots on directional friction substrates: a ROS-free core and rclpy nodes."""

@@ -1,0 +1,241 @@
+"""The parameters of DESIGN.md: one schema for the nodes and the command line (no ROS).
+
+A params file is a ROS 2 one (`/**:` then `ros__parameters:`, nested keys become
+dotted names). Values are checked like rclpy checks them (a double needs a decimal
+point) plus the cross-field rules of the paper (delta < L, epsilon > -1, h > 1, ...).
+"""
+
+from dataclasses import dataclass
+import math
+
+import yaml
+
+from .friction import Friction
+from . import strokes
+
+GAIT_TYPES = ('breathing', 'constant_length', 'composite_stride', 'square_wave',
+              'peristaltic_wave', 'polygon')
+STORAGES = ('mcap', 'sqlite3')
+
+
+class ParamError(ValueError):
+    """A parameter value or file that cannot be used; the message names it."""
+
+
+@dataclass(frozen=True)
+class Spec:
+    """One parameter: default (its type is the parameter's), description, range."""
+
+    name: str
+    default: object
+    description: str
+    low: float = None
+    high: float = None
+    choices: tuple = None
+    read_only: bool = False
+
+
+def _d(name, default, description, low=None, high=None, **kw):
+    return Spec(name, default, description, low, high, **kw)
+
+
+SPECS = {s.name: s for s in (
+    _d('body.length', 1.0, 'reference length L [m]', 0.0, None),
+    _d('body.segments', 1, 'number of actuated segments N', 1, 100000, read_only=True),
+    _d('friction.tau_minus', 3.0, 'yield force per length against motion towards -x, '
+       'tau_- [N/m]', 0.0, None),
+    _d('friction.tau_plus', 1.0, 'yield force per length against motion towards +x, '
+       'tau_+ [N/m]', 0.0, None),
+    _d('friction.mu_minus', 0.0, 'viscous coefficient for motion towards -x, mu_- [N s/m^2]',
+       0.0, None),
+    _d('friction.mu_plus', 0.0, 'viscous coefficient for motion towards +x, mu_+ [N s/m^2]',
+       0.0, None),
+    _d('gait.type', 'breathing', 'stroke: ' + ', '.join(GAIT_TYPES), choices=GAIT_TYPES),
+    _d('gait.period', 1.0, 'period T of breathing, constant_length, composite_stride, '
+       'polygon [s]', 0.0, None),
+    _d('gait.amplitude', 0.1, 'peak length change delta [m]; negative = contraction'),
+    _d('gait.segment_fraction', 0.5, 'constant_length: L_1 / L', 0.0, 1.0),
+    _d('gait.stride_delta', 0.1, 'composite stride delta [m] (section 3.3)', 0.0, None),
+    _d('gait.stride_lambda', 0.2, 'composite stride lambda [m] (section 3.3)', 0.0, None),
+    _d('gait.stride_h', 2.0, 'composite stride scale h > 1 (section 3.3)', 1.0, None),
+    _d('gait.wave_epsilon', 0.2, 'wave strain epsilon > -1, != 0 (section 4)', -1.0, None),
+    _d('gait.wave_width', 0.25, 'square wave width delta < L, or peristaltic wavelength [m]',
+       0.0, None),
+    _d('gait.wave_speed', 1.0, 'wave speed c [m/s]', 0.0, None),
+    _d('gait.vertices', [0.0], 'polygon: vertices in shape space, flattened K x N [m]'),
+    _d('gait.cycles', 0, 'cycles to run; 0 = forever', 0, 1000000000),
+    _d('gait.rate', 200.0, 'setpoints per second', 0.0, 1.0e6),
+    _d('sim.fast', False, 'fast mode: sim time on /clock, as fast as the simulator keeps up',
+       read_only=True),
+    _d('estimator.tolerance', 0.01, 'relative error above which a cycle is a WARN',
+       0.0, None),
+    _d('recorder.output', '', 'bag directory; empty = bags/<time>'),
+    _d('recorder.storage', 'mcap', 'bag storage: mcap or sqlite3', choices=STORAGES),
+)}
+
+DEFAULTS = {name: spec.default for name, spec in SPECS.items()}
+# strictly positive where the range says > low (a length or a period of zero is invalid)
+_OPEN_LOW = {'body.length', 'gait.period', 'gait.stride_delta', 'gait.stride_lambda',
+             'gait.stride_h', 'gait.wave_epsilon', 'gait.wave_width', 'gait.wave_speed',
+             'gait.rate', 'gait.segment_fraction'}
+_OPEN_HIGH = {'gait.segment_fraction'}
+
+
+def check_value(name: str, value):
+    """Check one value against its spec; returns it or raises ParamError."""
+    spec = SPECS.get(name)
+    if spec is None:
+        raise ParamError(f'unknown parameter {name!r}')
+    expected = type(spec.default)
+    if expected is list:
+        if not isinstance(value, (list, tuple)) or not all(
+                isinstance(v, float) for v in value):
+            raise ParamError(f'{name} must be a list of doubles (with a decimal point), '
+                             f'got {value!r}')
+        if not all(math.isfinite(v) for v in value):
+            raise ParamError(f'{name} must be finite, got {value!r}')
+        return list(value)
+    if type(value) is not expected:
+        hint = ' (write it with a decimal point)' if expected is float and type(
+            value) is int else ''
+        raise ParamError(f'{name} must be of type {expected.__name__}, got '
+                         f'{type(value).__name__} {value!r}{hint}')
+    if expected is float and not math.isfinite(value):
+        raise ParamError(f'{name} must be finite, got {value!r}')
+    if spec.choices is not None and value not in spec.choices:
+        raise ParamError(f'{name} must be one of {", ".join(spec.choices)}, got {value!r}')
+    if spec.low is not None:
+        if value < spec.low or (name in _OPEN_LOW and value == spec.low):
+            op = '>' if name in _OPEN_LOW else '>='
+            raise ParamError(f'{name} must be {op} {spec.low}, got {value!r}')
+    if spec.high is not None:
+        if value > spec.high or (name in _OPEN_HIGH and value == spec.high):
+            op = '<' if name in _OPEN_HIGH else '<='
+            raise ParamError(f'{name} must be {op} {spec.high}, got {value!r}')
+    return value
+
+
+def _flatten(tree: dict, prefix: str = '') -> dict:
+    flat = {}
+    for key, value in tree.items():
+        name = f'{prefix}{key}'
+        if isinstance(value, dict):
+            flat.update(_flatten(value, name + '.'))
+        else:
+            flat[name] = value
+    return flat
+
+
+def load_file(path: str) -> dict:
+    """Flat parameters of a ROS 2 params file; unknown keys are named in the error."""
+    try:
+        with open(path) as stream:
+            document = yaml.safe_load(stream)
+    except OSError as error:
+        raise ParamError(f'cannot read params file {path}: {error.strerror}') from None
+    except yaml.YAMLError as error:
+        where = getattr(error, 'problem_mark', None)
+        line = f' (line {where.line + 1})' if where is not None else ''
+        raise ParamError(f'params file {path} is not valid YAML{line}') from None
+    if not isinstance(document, dict) or not document:
+        raise ParamError(f'params file {path}: expected a mapping of node names')
+    flat = {}
+    for node, section in document.items():
+        if not isinstance(section, dict) or 'ros__parameters' not in section:
+            raise ParamError(f'params file {path}: section {node!r} has no ros__parameters')
+        if not isinstance(section['ros__parameters'], dict):
+            raise ParamError(f'params file {path}: {node}.ros__parameters is not a mapping')
+        flat.update(_flatten(section['ros__parameters']))
+    flat.pop('use_sim_time', None)
+    unknown = sorted(set(flat) - set(SPECS))
+    if unknown:
+        raise ParamError(f'params file {path}: unknown parameter(s) {", ".join(unknown)}')
+    for name, value in flat.items():
+        check_value(name, value)
+    return flat
+
+
+def parse_assignment(text: str):
+    """`name=value` from the command line; YAML scalar syntax, ints accepted for doubles."""
+    name, sep, raw = text.partition('=')
+    name = name.strip()
+    if not sep or not name:
+        raise ParamError(f'--set expects name=value, got {text!r}')
+    if name not in SPECS:
+        raise ParamError(f'unknown parameter {name!r}')
+    try:
+        value = yaml.safe_load(raw) if raw.strip() else ''
+    except yaml.YAMLError:
+        raise ParamError(f'cannot parse value of {name}: {raw!r}') from None
+    expected = type(SPECS[name].default)
+    if expected is float and type(value) is int:
+        value = float(value)
+    if expected is str and value is not None and not isinstance(value, str):
+        value = raw.strip()
+    if expected is list and isinstance(value, list):
+        value = [float(v) if type(v) is int else v for v in value]
+    return name, check_value(name, value)
+
+
+def resolve(overrides: dict) -> dict:
+    """Defaults updated with checked overrides, then checked as a whole (build it)."""
+    params = dict(DEFAULTS)
+    for name, value in overrides.items():
+        params[name] = check_value(name, value)
+    build_stroke(params)
+    build_friction(params)
+    return params
+
+
+def build_friction(params: dict) -> Friction:
+    try:
+        return Friction(params['friction.tau_minus'], params['friction.tau_plus'],
+                        params['friction.mu_minus'], params['friction.mu_plus'])
+    except ValueError as error:
+        raise ParamError(str(error)) from None
+
+
+def _need_segments(params, count, kind):
+    if params['body.segments'] != count:
+        raise ParamError(f'gait.type {kind} needs body.segments = {count}, '
+                         f'got {params["body.segments"]}')
+
+
+def build_stroke(params: dict):
+    """The stroke the parameters describe; ParamError names what is inconsistent."""
+    kind = params['gait.type']
+    length, segments = params['body.length'], params['body.segments']
+    try:
+        if kind == 'breathing':
+            return strokes.Breathing(length, params['gait.amplitude'], params['gait.period'],
+                                     segments)
+        if kind == 'constant_length':
+            _need_segments(params, 2, kind)
+            return strokes.ConstantLength(length, params['gait.amplitude'],
+                                          params['gait.period'],
+                                          params['gait.segment_fraction'])
+        if kind == 'composite_stride':
+            _need_segments(params, 2, kind)
+            return strokes.composite_stride(params['gait.stride_delta'],
+                                            params['gait.stride_lambda'],
+                                            params['gait.stride_h'], params['gait.period'])
+        if kind == 'square_wave':
+            return strokes.SquareWave(length, params['gait.wave_epsilon'],
+                                      params['gait.wave_width'], params['gait.wave_speed'],
+                                      segments)
+        if kind == 'peristaltic_wave':
+            return strokes.PeristalticWave(length, params['gait.wave_epsilon'],
+                                           params['gait.wave_width'],
+                                           params['gait.wave_speed'], segments)
+        if kind == 'polygon':
+            flat = params['gait.vertices']
+            if len(flat) % segments or len(flat) < 2 * segments:
+                raise ParamError(f'gait.vertices must hold K >= 2 shapes of body.segments = '
+                                 f'{segments} lengths, got {len(flat)} values')
+            vertices = [flat[i:i + segments] for i in range(0, len(flat), segments)]
+            return strokes.Polygon(vertices, params['gait.period'])
+    except ParamError:
+        raise
+    except ValueError as error:
+        raise ParamError(str(error)) from None
+    raise ParamError(f'unknown gait.type {kind!r}')

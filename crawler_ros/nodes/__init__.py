@@ -1,0 +1,1 @@
+"""The rclpy nodes: thin adapters over the core."""

@@ -1,0 +1,145 @@
+"""What every crawler node shares: parameters from the core's schema, QoS, main()."""
+
+import json
+import math
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
+                                SetParametersResult)
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from crawler_ros.core import params as P
+
+# Setpoints must never be lost: reliable, and deep enough to ride out a stalled reader.
+SETPOINT_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10000,
+                          reliability=ReliabilityPolicy.RELIABLE)
+# Descriptions (the gait, the parameters in force) are latched for late joiners.
+LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                         reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+# Odometry feeds the estimator's cycle accounting: reliable and deep as well.
+STATE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10000,
+                       reliability=ReliabilityPolicy.RELIABLE)
+# Progress is one message per cycle and must reach late readers such as `crawler run`.
+PROGRESS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
+                          reliability=ReliabilityPolicy.RELIABLE,
+                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+def descriptor(spec: P.Spec) -> ParameterDescriptor:
+    """A ParameterDescriptor with the spec's description and (closed) range."""
+    text = spec.description
+    if spec.choices:
+        text += f' (one of {", ".join(spec.choices)})'
+    desc = ParameterDescriptor(description=text, read_only=spec.read_only)
+    if isinstance(spec.default, bool):
+        return desc
+    if isinstance(spec.default, float) and spec.low is not None:
+        high = spec.high if spec.high is not None else math.inf
+        desc.floating_point_range = [FloatingPointRange(from_value=float(spec.low),
+                                                        to_value=high)]
+    elif isinstance(spec.default, int) and spec.low is not None:
+        desc.integer_range = [IntegerRange(from_value=int(spec.low),
+                                           to_value=int(spec.high), step=1)]
+    return desc
+
+
+class ParameterMixin:
+    """Declares the schema's parameters with `prefixes` and validates every change.
+
+    A change is checked value by value (types, ranges) and then as a whole (the
+    stroke and friction must build); a rejected change keeps the old values and
+    returns the reason. `on_parameters_applied` runs after an accepted change.
+    """
+
+    def declare_crawler_parameters(self, prefixes):
+        self._crawler_names = [n for n in P.SPECS if n.split('.')[0] in prefixes]
+        for name in self._crawler_names:
+            spec = P.SPECS[name]
+            self.declare_parameter(name, spec.default, descriptor(spec))
+        current = self.crawler_params()
+        try:
+            self.check_params(current)
+        except P.ParamError as error:
+            raise SystemExit(f'{self.get_name()}: invalid parameters: {error}')
+        self.add_on_set_parameters_callback(self._validate)
+        self.add_post_set_parameters_callback(self._applied)
+
+    def crawler_params(self) -> dict:
+        values = dict(P.DEFAULTS)
+        for name in self._crawler_names:
+            value = self.get_parameter(name).value
+            values[name] = list(value) if isinstance(value, (list, tuple)) or (
+                hasattr(value, 'tolist')) else value
+        return values
+
+    def check_params(self, params: dict):
+        """Cross-field checks for this node (default: stroke and friction build)."""
+        P.resolve({k: params[k] for k in self._crawler_names})
+
+    def _validate(self, parameters):
+        proposed = self.crawler_params()
+        try:
+            for parameter in parameters:
+                if parameter.name in proposed:
+                    value = parameter.value
+                    if hasattr(value, 'tolist'):
+                        value = value.tolist()
+                    proposed[parameter.name] = P.check_value(parameter.name, value)
+            self.check_params(proposed)
+        except P.ParamError as error:
+            return SetParametersResult(successful=False, reason=str(error))
+        return SetParametersResult(successful=True)
+
+    def _applied(self, parameters):
+        if any(p.name in self._crawler_names for p in parameters):
+            self.on_parameters_applied(self.crawler_params())
+
+    def on_parameters_applied(self, params: dict):
+        pass
+
+
+OK, WARN, ERROR = DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR
+
+
+def status(name: str, level: bytes, message: str, values: dict) -> DiagnosticStatus:
+    """A DiagnosticStatus with values as decimal strings (repr precision)."""
+    return DiagnosticStatus(
+        level=level, name=name, message=message,
+        values=[KeyValue(key=k, value=v if isinstance(v, str) else repr(v))
+                for k, v in values.items()])
+
+
+def diagnostic_array(stamp, statuses) -> DiagnosticArray:
+    msg = DiagnosticArray()
+    msg.header.stamp = stamp
+    msg.status = list(statuses)
+    return msg
+
+
+def to_json(value) -> str:
+    return json.dumps(value, sort_keys=True)
+
+
+def spin_node(node_class, args=None, **kwargs):
+    """main() of a node, the Jazzy way: SIGINT and SIGTERM end it without a traceback."""
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = node_class(**kwargs)
+        node.run()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except SystemExit as error:
+        if node is None and isinstance(error.code, str):
+            print(error.code, flush=True)
+            return 2
+        raise
+    finally:
+        if node is not None:
+            node.shutdown()
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0

@@ -1,0 +1,53 @@
+"""Per-cycle results as rows, a text table and the JSON of DESIGN.md (no ROS)."""
+
+import math
+
+
+def cycle_row(cycle: int, t_start: float, t_end: float, displacement: float,
+              predicted) -> dict:
+    """One cycle: measured displacement of x1 [m] beside the prediction."""
+    if predicted is None:
+        abs_error = rel_error = None
+    else:
+        abs_error = abs(displacement - predicted)
+        if predicted != 0.0:
+            rel_error = abs_error / abs(predicted)
+        else:
+            rel_error = 0.0 if abs_error == 0.0 else None
+    return {'cycle': cycle, 't_start': t_start, 't_end': t_end,
+            'displacement': displacement, 'predicted': predicted,
+            'abs_error': abs_error, 'rel_error': rel_error}
+
+
+def _number(value, width: int, digits: int = 12) -> str:
+    if value is None or (isinstance(value, float) and not math.isfinite(value)):
+        return f'{"-":>{width}}'
+    return f'{value:>{width}.{digits}g}'
+
+
+def format_table(rows, prediction: dict, header: str) -> str:
+    """Text table: a header line, the prediction, a row per cycle."""
+    lines = [header]
+    if prediction.get('displacement') is None:
+        lines.append(f'prediction: no closed form ({prediction.get("note") or "none"}); '
+                     f'regime {prediction["regime"]}')
+    else:
+        state = 'admissible' if prediction['admissible'] else 'NOT admissible'
+        lines.append(f'prediction: {prediction["displacement"]!r} m per cycle, regime '
+                     f'{prediction["regime"]}, equation {prediction["equation"]}, {state}')
+    lines.append(f'{"cycle":>5} {"t_start [s]":>11} {"t_end [s]":>11} '
+                 f'{"displacement [m]":>20} {"predicted [m]":>20} {"rel_error":>10}')
+    for row in rows:
+        lines.append(f'{row["cycle"]:>5} {row["t_start"]:>11.4f} {row["t_end"]:>11.4f} '
+                     f'{_number(row["displacement"], 20)} {_number(row["predicted"], 20)} '
+                     f'{_number(row["rel_error"], 10, 3)}')
+    return '\n'.join(lines)
+
+
+def json_document(params: dict, prediction: dict, rows) -> dict:
+    """The `--json` object of `crawler simulate` and `crawler run`."""
+    keys = ('cycle', 't_start', 't_end', 'displacement', 'predicted', 'rel_error')
+    return {'params': params,
+            'prediction': {k: prediction[k] for k in
+                           ('displacement', 'regime', 'equation', 'admissible')},
+            'cycles': [{k: row[k] for k in keys} for row in rows]}

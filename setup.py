@@ -1,0 +1,38 @@
+"""Build script of the crawler_ros ament_python package."""
+
+from glob import glob
+import os
+
+from setuptools import find_packages, setup
+
+package_name = 'crawler_ros'
+here = os.path.dirname(os.path.abspath(__file__))
+
+# The nodes are added one by one as their modules appear, so that the package builds (and
+# `ros2 run` finds what exists) before every node is written.
+nodes = ['gait_generator', 'simulator', 'estimator', 'recorder']
+console_scripts = ['crawler = crawler_ros.cli:main'] + [
+    f'{node} = crawler_ros.nodes.{node}:main'
+    for node in nodes
+    if os.path.exists(os.path.join(here, package_name, 'nodes', f'{node}.py'))
+]
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+        (os.path.join('share', package_name, 'config'), glob('config/*.yaml')),
+        (os.path.join('share', package_name, 'launch'), glob('launch/*.launch.py')),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='crawler_ros maintainers',
+    maintainer_email='crawler_ros@example.com',
+    description='1D crawling robots on directional friction substrates: core and ROS 2 nodes.',
+    license='Apache-2.0',
+    extras_require={'test': ['pytest']},
+    entry_points={'console_scripts': console_scripts},
+)

@@ -1,0 +1,66 @@
+"""The install is what `ros2 run` and `ros2 launch` expect, found through the ament index."""
+
+from importlib.metadata import distribution
+import os
+import subprocess
+
+from ament_index_python.packages import get_package_prefix
+from ament_index_python.packages import get_package_share_directory
+import crawler_ros
+import pytest
+import yaml
+
+PACKAGE = 'crawler_ros'
+SOURCE = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+NODES = ['gait_generator', 'simulator', 'estimator', 'recorder']
+
+
+def console_scripts() -> list:
+    """Return the executables that setup.py declared when the package was built."""
+    entry_points = distribution(PACKAGE).entry_points
+    return sorted(ep.name for ep in entry_points if ep.group == 'console_scripts')
+
+
+@pytest.fixture(scope='module')
+def prefix() -> str:
+    return get_package_prefix(PACKAGE)
+
+
+def test_tests_use_the_install(prefix):
+    module = os.path.realpath(crawler_ros.__file__)
+    assert module.startswith(os.path.realpath(prefix) + os.sep), \
+        f'crawler_ros imported from {module}, not from the install {prefix}'
+
+
+def test_console_scripts_match_the_sources():
+    # setup.py declares a node only once its module exists; `crawler` always.
+    expected = ['crawler'] + [
+        node for node in NODES
+        if os.path.exists(os.path.join(SOURCE, PACKAGE, 'nodes', f'{node}.py'))
+    ]
+    assert console_scripts() == sorted(expected)
+
+
+@pytest.mark.parametrize('name', console_scripts())
+def test_executable_where_ros2_run_looks(prefix, name):
+    path = os.path.join(prefix, 'lib', PACKAGE, name)
+    assert os.path.isfile(path), path
+    assert os.access(path, os.X_OK), path
+
+
+def test_crawler_help(prefix, tmp_path):
+    # cwd outside the repo: the script must run from the install alone.
+    result = subprocess.run(
+        [os.path.join(prefix, 'lib', PACKAGE, 'crawler'), '--help'],
+        cwd=tmp_path, capture_output=True, text=True, timeout=60)
+    assert result.returncode == 0, result.stderr
+    assert 'usage' in result.stdout.lower(), result.stdout
+
+
+def test_share_files_installed():
+    share = get_package_share_directory(PACKAGE)
+    assert os.path.isfile(os.path.join(share, 'package.xml'))
+    config = os.path.join(share, 'config', 'crawler.yaml')
+    with open(config) as stream:
+        document = yaml.safe_load(stream)
+    assert isinstance(document['/**']['ros__parameters'], dict)
