@@ -1,0 +1,107 @@
+"""estimator: measured progress per cycle against the paper's predictions.
+
+Cycles come from the gait's schedule on /crawler/gait; x1 from /crawler/odom. The
+friction in force is the simulator's (/crawler/config), else this node's parameters.
+One DiagnosticArray per finished cycle goes to /crawler/progress (keys of DESIGN.md).
+"""
+
+import json
+
+from diagnostic_msgs.msg import DiagnosticArray
+from nav_msgs.msg import Odometry
+import rclpy
+from rclpy.node import Node
+from rclpy.time import Time
+from std_msgs.msg import String
+
+from crawler_ros.core import params as P
+from crawler_ros.core.estimation import CycleTracker
+from crawler_ros.nodes import common
+
+
+class Estimator(common.ParameterMixin, Node):
+    """Segments odometry into cycles and compares each with the theory."""
+
+    def __init__(self, **kwargs):
+        super().__init__('estimator', namespace=kwargs.pop('namespace', 'crawler'), **kwargs)
+        self.declare_crawler_parameters(('friction', 'estimator'))
+        self.tracker = CycleTracker()
+        self.friction = P.build_friction(self.crawler_params())
+        self.friction_source = 'estimator parameters'
+        self.published = 0
+        self.warned = 0
+        self.progress_pub = self.create_publisher(DiagnosticArray, 'progress',
+                                                  common.PROGRESS_QOS)
+        self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.create_subscription(String, 'config', self._on_config, common.LATCHED_QOS)
+        self.create_subscription(String, 'gait', self._on_gait, common.LATCHED_QOS)
+        self.create_subscription(Odometry, 'odom', self._on_odom, common.STATE_QOS)
+        self.create_timer(1.0, self._publish_diagnostics)
+
+    def check_params(self, params: dict):
+        P.build_friction(params)
+
+    def on_parameters_applied(self, params: dict):
+        if self.friction_source == 'estimator parameters':
+            self.friction = P.build_friction(params)
+
+    def _on_config(self, msg: String):
+        try:
+            self.friction = P.build_friction(dict(P.DEFAULTS, **json.loads(msg.data)))
+            self.friction_source = 'simulator /crawler/config'
+        except (ValueError, TypeError) as error:
+            self.get_logger().warn(f'ignoring malformed /crawler/config: {error}')
+
+    def _on_gait(self, msg: String):
+        try:
+            results = self.tracker.set_gait(json.loads(msg.data), self.friction)
+        except (ValueError, KeyError, TypeError) as error:
+            self.get_logger().warn(f'ignoring malformed /crawler/gait: {error!r}')
+            return
+        self._publish(results)
+
+    def _on_odom(self, msg: Odometry):
+        stamp = Time.from_msg(msg.header.stamp).nanoseconds
+        self._publish(self.tracker.add(stamp, msg.pose.pose.position.x, self.friction))
+
+    def _publish(self, results):
+        tolerance = self.get_parameter('estimator.tolerance').value
+        for result in results:
+            within = result['rel_error'] <= tolerance
+            level = common.OK if within else common.WARN
+            message = (f'cycle {result["cycle"]}: measured {result["measured"]!r} m, '
+                       f'predicted {result["predicted"]!r} m ({result["equation"]})')
+            if not within:
+                self.warned += 1
+                self.get_logger().warn(f'{message}: relative error {result["rel_error"]!r} '
+                                       f'above tolerance {tolerance!r}')
+            else:
+                self.get_logger().info(message)
+            result = dict(result)
+            stamp = Time(nanoseconds=result.pop('stamp_ns')).to_msg()
+            self.progress_pub.publish(common.diagnostic_array(
+                stamp, [common.status('crawler/progress', level, message, result)]))
+            self.published += 1
+
+    def _publish_diagnostics(self):
+        level = common.OK if self.tracker.missed == 0 else common.WARN
+        values = {'cycles': self.published, 'warnings': self.warned,
+                  'missed_cycles': self.tracker.missed, 'friction_source': self.friction_source}
+        self.diag_pub.publish(common.diagnostic_array(
+            self.get_clock().now().to_msg(),
+            [common.status(f'{self.get_fully_qualified_name()}: progress', level,
+                           'ok' if level == common.OK else 'cycles missed', values)]))
+
+    def run(self):
+        rclpy.spin(self)
+
+    def shutdown(self):
+        pass
+
+
+def main(args=None):
+    return common.spin_node(Estimator, args=args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

@@ -1,0 +1,144 @@
+"""gait_generator: publishes the stroke's segment-length setpoints.
+
+Real time: each setpoint is published when the clock reaches its stamp. Fast mode:
+stamps start at 0 and setpoints go out as fast as the simulator acknowledges them
+(its odometry carries the setpoint's stamp), a bounded window in flight, so none is
+lost. A change to the stroke takes effect at the next cycle boundary and is
+re-published on /crawler/gait.
+"""
+
+from collections import deque
+
+from nav_msgs.msg import Odometry
+from rclpy.node import Node
+from rclpy.time import Time
+from sensor_msgs.msg import JointState
+from std_msgs.msg import String
+
+from crawler_ros.core import params as P
+from crawler_ros.core.schedule import NS, Schedule
+from crawler_ros.nodes import common
+
+# Setpoints in flight in fast mode: far below the QoS depth, enough to keep a pipeline.
+FAST_WINDOW = 64
+
+
+class GaitGenerator(common.ParameterMixin, Node):
+    """Turns the configured stroke into a stream of stamped JointState setpoints."""
+
+    def __init__(self, **kwargs):
+        super().__init__('gait_generator', namespace=kwargs.pop('namespace', 'crawler'),
+                         **kwargs)
+        self.declare_crawler_parameters(('body', 'gait', 'sim'))
+        self.fast = self.get_parameter('sim.fast').value
+        self.gait_pub = self.create_publisher(String, 'gait', common.LATCHED_QOS)
+        self.setpoint_pub = self.create_publisher(JointState, 'setpoints',
+                                                  common.SETPOINT_QOS)
+        self.pending = None
+        self.epoch = -1
+        self.cycles_done = 0
+        self.in_flight = deque()
+        self.started = False
+        self.finished = False
+        self._new_epoch(self.crawler_params(), start_ns=0, first_cycle=0)
+        if self.fast:
+            self.create_subscription(Odometry, 'odom', self._on_odom, common.STATE_QOS)
+            self.timer = self.create_timer(0.01, self._pump)
+        else:
+            self.timer = self.create_timer(1.0 / max(self.params['gait.rate'], 1.0),
+                                           self._pump)
+
+    def _new_epoch(self, params: dict, start_ns: int, first_cycle: int):
+        self.params = params
+        self.stroke = P.build_stroke(params)
+        self.schedule = Schedule.of(self.stroke, params['gait.rate'])
+        self.names = [f'segment_{i}' for i in range(self.stroke.n_segments)]
+        self.start_ns, self.first_cycle, self.index = start_ns, first_cycle, 0
+        self.epoch += 1
+        if self.started:
+            self._publish_gait()
+
+    def _publish_gait(self):
+        description = {
+            'type': self.stroke.kind, 'stroke': self.stroke.describe(),
+            'params': {k: v for k, v in self.params.items()
+                       if k.split('.')[0] in ('body', 'gait')},
+            'rate': self.params['gait.rate'], 'fast': self.fast, 'epoch': self.epoch,
+            'start_ns': self.start_ns, 'first_cycle': self.first_cycle,
+            'cycles': self.params['gait.cycles'], 'schedule': self.schedule.describe()}
+        self.gait_pub.publish(String(data=common.to_json(description)))
+
+    def on_parameters_applied(self, params: dict):
+        self.pending = params
+        if params['gait.cycles'] != self.params['gait.cycles']:
+            self.params = dict(self.params, **{'gait.cycles': params['gait.cycles']})
+        self.get_logger().info('stroke change accepted: it applies at the next cycle '
+                               'boundary')
+
+    def _on_odom(self, msg: Odometry):
+        stamp = Time.from_msg(msg.header.stamp).nanoseconds
+        while self.in_flight and self.in_flight[0] <= stamp:
+            self.in_flight.popleft()
+        self._pump()
+
+    def _pump(self):
+        if self.finished:
+            return
+        if not self.started:
+            if self.setpoint_pub.get_subscription_count() == 0:
+                return
+            self.started = True
+            if not self.fast:
+                self.start_ns = self.get_clock().now().nanoseconds
+            self._publish_gait()
+            self.get_logger().info(f'{self.stroke.kind}: {self.schedule.samples} setpoints '
+                                   f'per {self.stroke.period!r} s cycle')
+        if self.fast:
+            while len(self.in_flight) < FAST_WINDOW and not self.finished:
+                self.in_flight.append(self._publish_next())
+        else:
+            now = self.get_clock().now().nanoseconds
+            while not self.finished and self._next_stamp() <= now:
+                self._publish_next()
+
+    def _next_stamp(self) -> int:
+        return self.schedule.stamp_ns(self.index, self.start_ns)
+
+    def _publish_next(self) -> int:
+        """Publish setpoint `index`; at a cycle boundary count it and apply changes."""
+        samples = self.schedule.samples
+        if self.index > 0 and self.index % samples == 0:
+            self.cycles_done += 1
+            cycles = self.params['gait.cycles']
+            if self.pending is not None:
+                boundary = self._next_stamp()
+                pending, self.pending = self.pending, None
+                self._new_epoch(pending, boundary, self.cycles_done)
+            if cycles and self.cycles_done >= cycles:
+                self.finished = True
+                self.get_logger().info(f'{self.cycles_done} cycles done')
+        stamp = self._next_stamp()
+        lengths, rates = self.schedule.sample(self.index)
+        msg = JointState()
+        msg.header.stamp = Time(nanoseconds=stamp).to_msg()
+        msg.name = self.names
+        msg.position = lengths.tolist()
+        msg.velocity = rates.tolist()
+        self.setpoint_pub.publish(msg)
+        self.index += 1
+        return stamp
+
+    def run(self):
+        import rclpy
+        rclpy.spin(self)
+
+    def shutdown(self):
+        pass
+
+
+def main(args=None):
+    return common.spin_node(GaitGenerator, args=args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

@@ -1,0 +1,223 @@
+"""simulator: integrates the setpoints exactly and publishes the body's state.
+
+Each accepted setpoint closes an interval over which the lengths moved linearly from
+the previous setpoint; the core integrates x1 over it exactly. Malformed setpoints
+(wrong size, NaN or infinite, non-positive lengths, stamps not increasing) are
+dropped, counted and reported on /diagnostics; the state never becomes NaN. Gaps in
+the gait's schedule are counted as lost setpoints. In fast mode the simulator owns
+time: it publishes /clock at each setpoint's stamp.
+"""
+
+import json
+import math
+
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import Point
+from nav_msgs.msg import Odometry
+import numpy as np
+import rclpy
+from rclpy.node import Node
+from rclpy.time import Time
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_msgs.msg import ColorRGBA, String
+from std_srvs.srv import Trigger
+from visualization_msgs.msg import Marker, MarkerArray
+
+from crawler_ros.core import params as P
+from crawler_ros.core.balance import solve_velocity
+from crawler_ros.core.integrate import integrate_interval
+from crawler_ros.core.schedule import NS, Schedule
+from crawler_ros.nodes import common
+
+MARKER_PERIOD_NS = 50_000_000  # RViz needs 20 Hz, not every setpoint
+
+
+def check_setpoint(msg: JointState, segments: int):
+    """The lengths of a setpoint, or the reason it must be dropped."""
+    if len(msg.position) != segments:
+        return None, 'size', f'{len(msg.position)} lengths for {segments} segments'
+    if msg.name and list(msg.name) != [f'segment_{i}' for i in range(segments)]:
+        return None, 'names', f'joint names {list(msg.name)[:3]}... do not match'
+    lengths = np.array(msg.position, dtype=float)
+    if not np.all(np.isfinite(lengths)):
+        return None, 'nonfinite', 'NaN or infinite length'
+    if not np.all(lengths > 0.0):
+        return None, 'nonpositive', f'non-positive length {float(lengths.min())!r}'
+    return lengths, None, None
+
+
+class Simulator(common.ParameterMixin, Node):
+    """The crawler's body on the substrate, integrated exactly setpoint to setpoint."""
+
+    def __init__(self, **kwargs):
+        super().__init__('simulator', namespace=kwargs.pop('namespace', 'crawler'),
+                         **kwargs)
+        self.declare_crawler_parameters(('body', 'friction', 'sim'))
+        self.segments = self.get_parameter('body.segments').value
+        self.fast = self.get_parameter('sim.fast').value
+        self.friction = P.build_friction(self.crawler_params())
+        self.odom_pub = self.create_publisher(Odometry, 'odom', common.STATE_QOS)
+        self.joint_pub = self.create_publisher(JointState, 'joint_states', common.STATE_QOS)
+        self.marker_pub = self.create_publisher(MarkerArray, 'markers', 10)
+        self.config_pub = self.create_publisher(String, 'config', common.LATCHED_QOS)
+        self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.clock_pub = self.create_publisher(Clock, '/clock', 10) if self.fast else None
+        self.create_subscription(JointState, 'setpoints', self._on_setpoint,
+                                 common.SETPOINT_QOS)
+        self.create_subscription(String, 'gait', self._on_gait, common.LATCHED_QOS)
+        self.create_service(Trigger, '~/reset', self._on_reset)
+        self.create_timer(1.0, self._publish_diagnostics)
+        self.counts = {k: 0 for k in ('received', 'integrated', 'size', 'names', 'nonfinite',
+                                      'nonpositive', 'out_of_order', 'lost', 'resets')}
+        self.last_reason = ''
+        self.schedule = None
+        self._reset_state()
+        self._publish_config()
+
+    def _reset_state(self):
+        self.x1 = 0.0
+        self.velocity = 0.0
+        self.lengths = None
+        self.stamp_ns = None
+        self.expected_index = None
+        self.last_marker_ns = -MARKER_PERIOD_NS
+
+    def check_params(self, params: dict):
+        P.build_friction(params)
+
+    def on_parameters_applied(self, params: dict):
+        self.friction = P.build_friction(params)
+        self.get_logger().info(f'friction now {self.friction.as_dict()}; applies from the '
+                               'next setpoint')
+        self._publish_config()
+
+    def _publish_config(self):
+        values = {k: v for k, v in self.crawler_params().items()
+                  if k.split('.')[0] in ('body', 'friction', 'sim')}
+        self.config_pub.publish(String(data=common.to_json(values)))
+
+    def _on_gait(self, msg: String):
+        try:
+            gait = json.loads(msg.data)
+            schedule = gait['schedule']
+            self.schedule = (Schedule(schedule['period_ns'], tuple(schedule['offsets_ns']),
+                                      None, None), gait['start_ns'])
+        except (ValueError, KeyError, TypeError) as error:
+            self.get_logger().warn(f'ignoring malformed /crawler/gait: {error!r}')
+            return
+        self.expected_index = None
+
+    def _drop(self, kind: str, reason: str):
+        self.counts[kind] += 1
+        self.last_reason = reason
+        self.get_logger().warn(f'dropped setpoint: {reason}', throttle_duration_sec=1.0)
+
+    def _on_setpoint(self, msg: JointState):
+        self.counts['received'] += 1
+        lengths, kind, reason = check_setpoint(msg, self.segments)
+        if lengths is None:
+            self._drop(kind, reason)
+            return
+        stamp = Time.from_msg(msg.header.stamp).nanoseconds
+        if self.stamp_ns is not None and stamp <= self.stamp_ns:
+            self._drop('out_of_order', f'stamp {stamp} ns not after {self.stamp_ns} ns')
+            return
+        self._count_lost(stamp)
+        rates = np.zeros(self.segments)
+        if self.lengths is not None:
+            duration = (stamp - self.stamp_ns) / NS
+            rates = (lengths - self.lengths) / duration
+            step = integrate_interval(self.lengths, lengths, duration, self.friction)
+            if not math.isfinite(step):
+                self._drop('nonfinite', f'integration gave {step!r}')
+                return
+            self.x1 += step
+            self.velocity = solve_velocity(lengths, rates, self.friction)
+        self.lengths, self.stamp_ns = lengths, stamp
+        self.counts['integrated'] += 1
+        self._publish_state(msg.header.stamp, rates)
+
+    def _count_lost(self, stamp: int):
+        if self.schedule is None:
+            return
+        schedule, start = self.schedule
+        index = schedule.index_of(stamp, start)
+        if index is None:
+            return
+        if self.expected_index is not None and index > self.expected_index:
+            self.counts['lost'] += index - self.expected_index
+            self.last_reason = f'{index - self.expected_index} setpoint(s) lost before ' \
+                               f'stamp {stamp} ns'
+        self.expected_index = index + 1
+
+    def _publish_state(self, stamp, rates):
+        odom = Odometry()
+        odom.header.stamp = stamp
+        odom.header.frame_id = 'odom'
+        odom.child_frame_id = 'base_link'
+        odom.pose.pose.position.x = self.x1
+        odom.pose.pose.orientation.w = 1.0
+        odom.twist.twist.linear.x = self.velocity
+        self.odom_pub.publish(odom)
+        joints = JointState()
+        joints.header.stamp = stamp
+        joints.name = [f'segment_{i}' for i in range(self.segments)]
+        joints.position = self.lengths.tolist()
+        joints.velocity = rates.tolist()
+        self.joint_pub.publish(joints)
+        if self.clock_pub is not None:
+            self.clock_pub.publish(Clock(clock=stamp))
+        if self.stamp_ns - self.last_marker_ns >= MARKER_PERIOD_NS:
+            self.last_marker_ns = self.stamp_ns
+            self.marker_pub.publish(self._markers(stamp, rates))
+
+    def _markers(self, stamp, rates) -> MarkerArray:
+        """The body as a line list, each segment coloured by its strain."""
+        marker = Marker()
+        marker.header.stamp = stamp
+        marker.header.frame_id = 'odom'
+        marker.ns, marker.id, marker.type = 'crawler', 0, Marker.LINE_LIST
+        marker.scale.x = 0.02
+        marker.pose.orientation.w = 1.0
+        reference = self.get_parameter('body.length').value / self.segments
+        joints = self.x1 + np.concatenate([[0.0], np.cumsum(self.lengths)])
+        for i in range(self.segments):
+            strain = float(np.clip(self.lengths[i] / reference - 1.0, -1.0, 1.0))
+            colour = ColorRGBA(r=max(strain, 0.0) * 4.0, g=0.5, b=max(-strain, 0.0) * 4.0,
+                               a=1.0)
+            marker.points += [Point(x=float(joints[i])), Point(x=float(joints[i + 1]))]
+            marker.colors += [colour, colour]
+        return MarkerArray(markers=[marker])
+
+    def _on_reset(self, request, response):
+        self._reset_state()
+        self.counts['resets'] += 1
+        response.success, response.message = True, 'body reset: x1 = 0, waiting for a setpoint'
+        self.get_logger().info(response.message)
+        return response
+
+    def _publish_diagnostics(self):
+        dropped = sum(self.counts[k] for k in ('size', 'names', 'nonfinite', 'nonpositive',
+                                               'out_of_order'))
+        level = common.OK if dropped == 0 and self.counts['lost'] == 0 else common.WARN
+        message = 'ok' if level == common.OK else self.last_reason
+        values = dict(self.counts, dropped=dropped, x1=self.x1)
+        self.diag_pub.publish(common.diagnostic_array(
+            self.get_clock().now().to_msg(),
+            [common.status(f'{self.get_fully_qualified_name()}: setpoints', level, message,
+                           values)]))
+
+    def run(self):
+        rclpy.spin(self)
+
+    def shutdown(self):
+        pass
+
+
+def main(args=None):
+    return common.spin_node(Simulator, args=args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
