@@ -5,7 +5,7 @@ import dataclasses
 import json
 import sys
 
-from crawler_ros.core import params as P
+from crawler_ros.core import params as schema
 
 
 def _params_arguments(parser):
@@ -20,15 +20,15 @@ def _params_arguments(parser):
 
 def resolve_params(args) -> dict:
     """Defaults, then the params file, then --set, checked as a whole."""
-    overrides = P.load_file(args.params) if args.params else {}
+    overrides = schema.load_file(args.params) if args.params else {}
     for text in args.set:
-        name, value = P.parse_assignment(text)
+        name, value = schema.parse_assignment(text)
         overrides[name] = value
     if args.cycles is not None:
         if args.cycles < 1:
-            raise P.ParamError(f'--cycles must be >= 1, got {args.cycles}')
+            raise schema.ParamError(f'--cycles must be >= 1, got {args.cycles}')
         overrides['gait.cycles'] = args.cycles
-    params = P.resolve(overrides)
+    params = schema.resolve(overrides)
     if params['gait.cycles'] == 0:
         params['gait.cycles'] = 3
     return params
@@ -61,7 +61,7 @@ def cmd_simulate(args) -> int:
     from crawler_ros import tables
     from crawler_ros.core.schedule import run_cycles, Schedule
     params = resolve_params(args)
-    stroke, friction = P.build_stroke(params), P.build_friction(params)
+    stroke, friction = schema.build_stroke(params), schema.build_friction(params)
     prediction = prediction_dict(stroke, friction)
     schedule = Schedule.of(stroke, params['gait.rate'])
     x = run_cycles(schedule, friction, params['gait.cycles'])
@@ -81,7 +81,7 @@ def build_parser() -> argparse.ArgumentParser:
     verbs = parser.add_subparsers(dest='verb', metavar='VERB')
     verbs.required = True
     simulate = verbs.add_parser('simulate', help='the exact core alone, no ROS: per-cycle '
-                                'displacement beside the paper\'s prediction')
+                                'displacement beside the prediction of the paper')
     _params_arguments(simulate)
     simulate.set_defaults(func=cmd_simulate)
     for extension in _extensions():
@@ -107,7 +107,7 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     try:
         return args.func(args)
-    except P.ParamError as error:
+    except schema.ParamError as error:
         print(f'crawler {args.verb}: error: {error}', file=sys.stderr)
         return 2
     except KeyboardInterrupt:

@@ -13,10 +13,9 @@ import sys
 import tempfile
 import time
 
-import yaml
-
 from crawler_ros import cli, tables
-from crawler_ros.core import params as P
+from crawler_ros.core import params as schema
+import yaml
 
 NODES = ('recorder', 'estimator', 'simulator', 'gait_generator')
 
@@ -26,7 +25,7 @@ def add_parser(verbs):
                            'print the table, leave the bag')
     cli._params_arguments(run)
     run.add_argument('--bag', metavar='DIR', help='bag directory (default bags/<time>)')
-    run.add_argument('--storage', choices=P.STORAGES, help='bag storage (default mcap)')
+    run.add_argument('--storage', choices=schema.STORAGES, help='bag storage (default mcap)')
     run.add_argument('--no-bag', action='store_true', help='do not record')
     run.add_argument('--fast', action='store_true',
                      help='sim time: as fast as the simulator keeps up, /clock from it')
@@ -41,11 +40,11 @@ def executable(name: str) -> str:
     try:
         prefix = get_package_prefix('crawler_ros')
     except PackageNotFoundError:
-        raise P.ParamError('crawler_ros is not in the ament index (AMENT_PREFIX_PATH): '
+        raise schema.ParamError('crawler_ros is not in the ament index (AMENT_PREFIX_PATH): '
                            'source env.sh or install/setup.bash') from None
     path = os.path.join(prefix, 'lib', 'crawler_ros', name)
     if not os.access(path, os.X_OK):
-        raise P.ParamError(f'executable {path} is missing: rebuild with colcon build')
+        raise schema.ParamError(f'executable {path} is missing: rebuild with colcon build')
     return path
 
 
@@ -148,7 +147,7 @@ def cmd_run(args) -> int:
         bag = args.bag or params['recorder.output'] or os.path.join(
             'bags', time.strftime('%Y%m%d-%H%M%S'))
         params['recorder.output'] = os.path.abspath(bag)
-    stroke, friction = P.build_stroke(params), P.build_friction(params)
+    stroke, friction = schema.build_stroke(params), schema.build_friction(params)
     prediction = cli.prediction_dict(stroke, friction)
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
     env.setdefault('ROS_DOMAIN_ID', '0')

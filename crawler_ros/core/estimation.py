@@ -10,7 +10,7 @@ from collections import deque
 from dataclasses import dataclass
 import math
 
-from . import params as P
+from . import params as schema
 from .friction import Friction
 from .schedule import cycle_displacements, NS, Schedule
 from .theory import predict
@@ -30,7 +30,7 @@ class Gait:
 
     @classmethod
     def from_description(cls, description: dict) -> 'Gait':
-        params = dict(P.DEFAULTS, **description['params'])
+        params = dict(schema.DEFAULTS, **description['params'])
         return cls(params, int(description['start_ns']),
                    int(description['schedule']['period_ns']),
                    int(description['first_cycle']), int(description['epoch']))
@@ -38,7 +38,7 @@ class Gait:
 
 def reference(gait: Gait, friction: Friction) -> dict:
     """The prediction for one cycle: the paper's closed form, else exact simulation."""
-    stroke = P.build_stroke(gait.params)
+    stroke = schema.build_stroke(gait.params)
     paper = predict(stroke, friction)
     if paper.displacement is not None and paper.admissible:
         return {'predicted': paper.displacement, 'regime': paper.regime,

@@ -10,7 +10,7 @@ is integrated by Gauss-Legendre to 1e-12 relative (exact where u is constant).
 
 import numpy as np
 
-from .balance import PiecewiseForce, piece_root
+from .balance import piece_root, PiecewiseForce
 from .friction import Friction
 
 _NODES = {n: np.polynomial.legendre.leggauss(n) for n in (8, 16)}

@@ -10,8 +10,8 @@ import math
 
 import yaml
 
-from .friction import Friction
 from . import strokes
+from .friction import Friction
 
 GAIT_TYPES = ('breathing', 'constant_length', 'composite_stride', 'square_wave',
               'peristaltic_wave', 'polygon')

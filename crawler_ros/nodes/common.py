@@ -3,14 +3,13 @@
 import json
 import math
 
+from crawler_ros.core import params as schema
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 SetParametersResult)
 import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-
-from crawler_ros.core import params as P
 
 # Setpoints must never be lost: reliable, and deep enough to ride out a stalled reader.
 SETPOINT_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10000,
@@ -28,7 +27,7 @@ PROGRESS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                           durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
-def descriptor(spec: P.Spec) -> ParameterDescriptor:
+def descriptor(spec: schema.Spec) -> ParameterDescriptor:
     """A ParameterDescriptor with the spec's description and (closed) range."""
     text = spec.description
     if spec.choices:
@@ -55,20 +54,20 @@ class ParameterMixin:
     """
 
     def declare_crawler_parameters(self, prefixes):
-        self._crawler_names = [n for n in P.SPECS if n.split('.')[0] in prefixes]
+        self._crawler_names = [n for n in schema.SPECS if n.split('.')[0] in prefixes]
         for name in self._crawler_names:
-            spec = P.SPECS[name]
+            spec = schema.SPECS[name]
             self.declare_parameter(name, spec.default, descriptor(spec))
         current = self.crawler_params()
         try:
             self.check_params(current)
-        except P.ParamError as error:
+        except schema.ParamError as error:
             raise SystemExit(f'{self.get_name()}: invalid parameters: {error}')
         self.add_on_set_parameters_callback(self._validate)
         self.add_post_set_parameters_callback(self._applied)
 
     def crawler_params(self) -> dict:
-        values = dict(P.DEFAULTS)
+        values = dict(schema.DEFAULTS)
         for name in self._crawler_names:
             value = self.get_parameter(name).value
             values[name] = list(value) if isinstance(value, (list, tuple)) or (
@@ -77,7 +76,7 @@ class ParameterMixin:
 
     def check_params(self, params: dict):
         """Cross-field checks for this node (default: stroke and friction build)."""
-        P.resolve({k: params[k] for k in self._crawler_names})
+        schema.resolve({k: params[k] for k in self._crawler_names})
 
     def _validate(self, parameters):
         proposed = self.crawler_params()
@@ -87,9 +86,9 @@ class ParameterMixin:
                     value = parameter.value
                     if hasattr(value, 'tolist'):
                         value = value.tolist()
-                    proposed[parameter.name] = P.check_value(parameter.name, value)
+                    proposed[parameter.name] = schema.check_value(parameter.name, value)
             self.check_params(proposed)
-        except P.ParamError as error:
+        except schema.ParamError as error:
             return SetParametersResult(successful=False, reason=str(error))
         return SetParametersResult(successful=True)
 

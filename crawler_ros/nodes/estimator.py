@@ -7,16 +7,15 @@ One DiagnosticArray per finished cycle goes to /crawler/progress (keys of DESIGN
 
 import json
 
+from crawler_ros.core import params as schema
+from crawler_ros.core.estimation import CycleTracker
+from crawler_ros.nodes import common
 from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Odometry
 import rclpy
 from rclpy.node import Node
 from rclpy.time import Time
 from std_msgs.msg import String
-
-from crawler_ros.core import params as P
-from crawler_ros.core.estimation import CycleTracker
-from crawler_ros.nodes import common
 
 
 class Estimator(common.ParameterMixin, Node):
@@ -26,7 +25,7 @@ class Estimator(common.ParameterMixin, Node):
         super().__init__('estimator', namespace=kwargs.pop('namespace', 'crawler'), **kwargs)
         self.declare_crawler_parameters(('friction', 'estimator'))
         self.tracker = CycleTracker()
-        self.friction = P.build_friction(self.crawler_params())
+        self.friction = schema.build_friction(self.crawler_params())
         self.friction_source = 'estimator parameters'
         self.published = 0
         self.warned = 0
@@ -39,15 +38,15 @@ class Estimator(common.ParameterMixin, Node):
         self.create_timer(1.0, self._publish_diagnostics)
 
     def check_params(self, params: dict):
-        P.build_friction(params)
+        schema.build_friction(params)
 
     def on_parameters_applied(self, params: dict):
         if self.friction_source == 'estimator parameters':
-            self.friction = P.build_friction(params)
+            self.friction = schema.build_friction(params)
 
     def _on_config(self, msg: String):
         try:
-            self.friction = P.build_friction(dict(P.DEFAULTS, **json.loads(msg.data)))
+            self.friction = schema.build_friction(dict(schema.DEFAULTS, **json.loads(msg.data)))
             self.friction_source = 'simulator /crawler/config'
         except (ValueError, TypeError) as error:
             self.get_logger().warn(f'ignoring malformed /crawler/config: {error}')

@@ -9,15 +9,14 @@ re-published on /crawler/gait.
 
 from collections import deque
 
+from crawler_ros.core import params as schema
+from crawler_ros.core.schedule import NS, Schedule
+from crawler_ros.nodes import common
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from rclpy.time import Time
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
-
-from crawler_ros.core import params as P
-from crawler_ros.core.schedule import NS, Schedule
-from crawler_ros.nodes import common
 
 # Setpoints in flight in fast mode: far below the QoS depth, enough to keep a pipeline.
 FAST_WINDOW = 64
@@ -50,7 +49,7 @@ class GaitGenerator(common.ParameterMixin, Node):
 
     def _new_epoch(self, params: dict, start_ns: int, first_cycle: int):
         self.params = params
-        self.stroke = P.build_stroke(params)
+        self.stroke = schema.build_stroke(params)
         self.schedule = Schedule.of(self.stroke, params['gait.rate'])
         self.names = [f'segment_{i}' for i in range(self.stroke.n_segments)]
         self.start_ns, self.first_cycle, self.index = start_ns, first_cycle, 0

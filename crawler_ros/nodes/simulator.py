@@ -11,6 +11,11 @@ time: it publishes /clock at each setpoint's stamp.
 import json
 import math
 
+from crawler_ros.core import params as schema
+from crawler_ros.core.balance import solve_velocity
+from crawler_ros.core.integrate import integrate_interval
+from crawler_ros.core.schedule import NS, Schedule
+from crawler_ros.nodes import common
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Point
 from nav_msgs.msg import Odometry
@@ -23,12 +28,6 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import ColorRGBA, String
 from std_srvs.srv import Trigger
 from visualization_msgs.msg import Marker, MarkerArray
-
-from crawler_ros.core import params as P
-from crawler_ros.core.balance import solve_velocity
-from crawler_ros.core.integrate import integrate_interval
-from crawler_ros.core.schedule import NS, Schedule
-from crawler_ros.nodes import common
 
 MARKER_PERIOD_NS = 50_000_000  # RViz needs 20 Hz, not every setpoint
 
@@ -56,7 +55,7 @@ class Simulator(common.ParameterMixin, Node):
         self.declare_crawler_parameters(('body', 'friction', 'sim'))
         self.segments = self.get_parameter('body.segments').value
         self.fast = self.get_parameter('sim.fast').value
-        self.friction = P.build_friction(self.crawler_params())
+        self.friction = schema.build_friction(self.crawler_params())
         self.odom_pub = self.create_publisher(Odometry, 'odom', common.STATE_QOS)
         self.joint_pub = self.create_publisher(JointState, 'joint_states', common.STATE_QOS)
         self.marker_pub = self.create_publisher(MarkerArray, 'markers', 10)
@@ -84,10 +83,10 @@ class Simulator(common.ParameterMixin, Node):
         self.last_marker_ns = -MARKER_PERIOD_NS
 
     def check_params(self, params: dict):
-        P.build_friction(params)
+        schema.build_friction(params)
 
     def on_parameters_applied(self, params: dict):
-        self.friction = P.build_friction(params)
+        self.friction = schema.build_friction(params)
         self.get_logger().info(f'friction now {self.friction.as_dict()}; applies from the '
                                'next setpoint')
         self._publish_config()
