@@ -156,23 +156,26 @@ def test_gait_generator_rejects_inconsistent_gaits(ros):
 
 def test_fast_mode_pipeline_and_change_at_cycle_boundary(ros):
     context, add, spin_until = ros
-    fast = overrides(sim__fast=True, gait__cycles=3, gait__rate=50.0)
+    fast = overrides(sim__fast=True, gait__cycles=40, gait__rate=50.0)
     add(Simulator(context=context, parameter_overrides=fast))
     add(Estimator(context=context))
     node, inbox = probe(context, add)
     gen = add(GaitGenerator(context=context, parameter_overrides=fast))
     assert spin_until(lambda: len(inbox['progress']) >= 1)
     assert gen.set_parameters([Parameter('gait.amplitude', value=0.2)])[0].successful
-    assert spin_until(lambda: len(inbox['progress']) >= 3)
+    assert spin_until(lambda: len(inbox['progress']) >= 40, timeout=30.0)
     rows = [{kv.key: kv.value for kv in m.status[0].values} for m in inbox['progress']]
-    assert [int(r['cycle']) for r in rows] == [1, 2, 3]
+    assert [int(r['cycle']) for r in rows] == list(range(1, 41))
+    announced = [json.loads(m.data) for m in inbox['gait']]
+    assert [g['epoch'] for g in announced] == [0, 1]
+    switch = announced[1]['first_cycle']  # cycles done when the new stroke starts
+    assert 1 <= switch < 40
     measured = [float(r['measured']) for r in rows]
-    assert measured[0] == pytest.approx(0.05, rel=1e-9)  # (3.15), alpha = 0.75
-    assert measured[-1] == pytest.approx(0.10, rel=1e-9)  # the new amplitude took effect
+    # (3.15) with alpha = 0.75: 0.5 |delta|, before and after the change at the boundary
+    assert measured[:switch] == pytest.approx([0.05] * switch, rel=1e-9)
+    assert measured[switch:] == pytest.approx([0.10] * (40 - switch), rel=1e-9)
     assert all(r['equation'] == '(3.15)' for r in rows)
-    epochs = [json.loads(m.data)['epoch'] for m in inbox['gait']]
-    assert epochs[0] == 0 and epochs[-1] == 1
-    assert len(inbox['setpoints']) == 3 * 50 + 1  # every setpoint, the closing one too
+    assert len(inbox['setpoints']) == 40 * 50 + 1  # every setpoint, the closing one too
 
 
 def test_estimator_identifies_alpha_from_a_dry_breather(ros):

@@ -71,27 +71,48 @@ def errors(measured: float, predicted: float):
 
 
 class CycleTracker:
-    """Finds cycle boundaries in odometry and yields one result per finished cycle."""
+    """Finds cycle boundaries in odometry and yields one result per finished cycle.
+
+    The gait comes in epochs: a change takes effect at a cycle boundary, which closes
+    the last cycle of the old epoch and opens the first of the new one. Each epoch
+    owns the stamps from its start to the next epoch's start; every global cycle is
+    reported once.
+    """
 
     def __init__(self):
-        self.gait = None
+        self.epochs = {}
         self.boundaries = {}
         self.buffer = deque(maxlen=BUFFER)
         self.references = {}
+        self.reported = set()
         self.missed = 0
 
+    @property
+    def gait(self):
+        return self.epochs[max(self.epochs)] if self.epochs else None
+
     def set_gait(self, description: dict, friction: Friction):
-        """A new epoch; odometry seen before it is scanned again for its boundaries."""
+        """Add an epoch (or replace one with the same start); rescan odometry after it."""
         gait = Gait.from_description(description)
-        if self.gait is not None and (gait.epoch, gait.start_ns) == (self.gait.epoch,
-                                                                     self.gait.start_ns):
+        known = self.epochs.get(gait.start_ns)
+        if known is not None and known.epoch >= gait.epoch:
             return []
-        self.gait = gait
-        self.boundaries = {}
+        self.epochs[gait.start_ns] = gait
         results = []
         for stamp, x1 in list(self.buffer):
-            results += self.add(stamp, x1, friction, buffer=False)
+            if stamp >= gait.start_ns:
+                results += self.add(stamp, x1, friction, buffer=False)
         return results
+
+    def _owners(self, stamp_ns: int):
+        """The epoch a stamp belongs to, and the previous one if the stamp is its end."""
+        starts = sorted(s for s in self.epochs if s <= stamp_ns)
+        if not starts:
+            return []
+        owners = [self.epochs[starts[-1]]]
+        if stamp_ns == starts[-1] and len(starts) > 1:
+            owners.insert(0, self.epochs[starts[-2]])
+        return owners
 
     def add(self, stamp_ns: int, x1: float, friction: Friction, buffer: bool = True):
         """Feed one odometry sample; returns the results of cycles it finishes.
@@ -101,28 +122,34 @@ class CycleTracker:
         """
         if buffer:
             self.buffer.append((stamp_ns, x1))
-        gait = self.gait
-        if gait is None:
-            return []
-        cycle, rest = divmod(stamp_ns - gait.start_ns, gait.period_ns)
-        if rest or cycle < 0 or cycle in self.boundaries:
-            return []
-        self.boundaries[cycle] = (stamp_ns, x1)
-        if cycle == 0:
-            return []
-        if cycle - 1 not in self.boundaries:
-            self.missed += 1
-            return []
-        (t0, x0), (t1, _) = self.boundaries.pop(cycle - 1), (stamp_ns, x1)
+        results = []
+        for gait in self._owners(stamp_ns):
+            cycle, rest = divmod(stamp_ns - gait.start_ns, gait.period_ns)
+            if rest:
+                continue
+            self.boundaries[(gait.start_ns, cycle)] = (stamp_ns, x1)
+            opening = self.boundaries.get((gait.start_ns, cycle - 1))
+            number = gait.first_cycle + cycle
+            if cycle == 0 or number in self.reported:
+                continue
+            if opening is None:
+                self.missed += 1
+                continue
+            self.reported.add(number)
+            results.append(self._result(gait, number, opening, (stamp_ns, x1), friction))
+        return results
+
+    def _result(self, gait: Gait, number: int, opening, closing, friction: Friction) -> dict:
         key = (gait.epoch, gait.start_ns, friction)
         if key not in self.references:
             self.references[key] = reference(gait, friction)
         ref = self.references[key]
+        (t0, x0), (t1, x1) = opening, closing
         measured = x1 - x0
         absolute, relative = errors(measured, ref['predicted'])
-        result = {'cycle': gait.first_cycle + cycle, 't_start': t0 / NS, 't_end': t1 / NS,
+        result = {'cycle': number, 't_start': t0 / NS, 't_end': t1 / NS,
                   'measured': measured, 'predicted': ref['predicted'],
                   'abs_error': absolute, 'rel_error': relative, 'regime': ref['regime'],
                   'equation': ref['equation'], 'stamp_ns': t1}
         result.update(identify(gait, friction, measured))
-        return [result]
+        return result

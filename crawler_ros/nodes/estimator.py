@@ -69,7 +69,7 @@ class Estimator(common.ParameterMixin, Node):
             within = result['rel_error'] <= tolerance
             level = common.OK if within else common.WARN
             message = (f'cycle {result["cycle"]}: measured {result["measured"]!r} m, '
-                       f'predicted {result["predicted"]!r} m ({result["equation"]})')
+                       f'predicted {result["predicted"]!r} m, {result["equation"]}')
             if not within:
                 self.warned += 1
                 self.get_logger().warn(f'{message}: relative error {result["rel_error"]!r} '

@@ -34,8 +34,7 @@ class GaitGenerator(common.ParameterMixin, Node):
         self.setpoint_pub = self.create_publisher(JointState, 'setpoints',
                                                   common.SETPOINT_QOS)
         self.pending = None
-        self.epoch = -1
-        self.cycles_done = 0
+        self.epoch = 0
         self.in_flight = deque()
         self.started = False
         self.finished = False
@@ -48,31 +47,40 @@ class GaitGenerator(common.ParameterMixin, Node):
                                            self._pump)
 
     def _new_epoch(self, params: dict, start_ns: int, first_cycle: int):
-        self.params = params
+        self.params = dict(params)
         self.stroke = schema.build_stroke(params)
         self.schedule = Schedule.of(self.stroke, params['gait.rate'])
         self.names = [f'segment_{i}' for i in range(self.stroke.n_segments)]
         self.start_ns, self.first_cycle, self.index = start_ns, first_cycle, 0
-        self.epoch += 1
-        if self.started:
-            self._publish_gait()
 
-    def _publish_gait(self):
+    def _publish_gait(self, params: dict, start_ns: int, first_cycle: int, epoch: int):
+        stroke = schema.build_stroke(params)
+        schedule = Schedule.of(stroke, params['gait.rate'])
         description = {
-            'type': self.stroke.kind, 'stroke': self.stroke.describe(),
-            'params': {k: v for k, v in self.params.items()
-                       if k.split('.')[0] in ('body', 'gait')},
-            'rate': self.params['gait.rate'], 'fast': self.fast, 'epoch': self.epoch,
-            'start_ns': self.start_ns, 'first_cycle': self.first_cycle,
-            'cycles': self.params['gait.cycles'], 'schedule': self.schedule.describe()}
+            'type': stroke.kind, 'stroke': stroke.describe(),
+            'params': {k: v for k, v in params.items() if k.split('.')[0] in ('body', 'gait')},
+            'rate': params['gait.rate'], 'fast': self.fast, 'epoch': epoch,
+            'start_ns': start_ns, 'first_cycle': first_cycle, 'cycles': params['gait.cycles'],
+            'schedule': schedule.describe()}
         self.gait_pub.publish(String(data=common.to_json(description)))
 
     def on_parameters_applied(self, params: dict):
-        self.pending = params
-        if params['gait.cycles'] != self.params['gait.cycles']:
-            self.params = dict(self.params, **{'gait.cycles': params['gait.cycles']})
-        self.get_logger().info('stroke change accepted: it applies at the next cycle '
-                               'boundary')
+        """Announce the new gait now, for the next cycle boundary, and switch there."""
+        self.params['gait.cycles'] = params['gait.cycles']
+        samples = self.schedule.samples
+        boundary = -(-self.index // samples) * samples
+        if not self.started or boundary == 0:
+            self._new_epoch(params, self.start_ns, self.first_cycle)
+            if self.started:
+                self.epoch += 1
+                self._publish_gait(params, self.start_ns, self.first_cycle, self.epoch)
+            return
+        self.pending = (params, self.schedule.stamp_ns(boundary, self.start_ns),
+                        self.first_cycle + boundary // samples)
+        self.epoch += 1
+        self._publish_gait(*self.pending, epoch=self.epoch)
+        self.get_logger().info(f'stroke change accepted: it applies at the cycle boundary '
+                               f'{self.pending[1]} ns')
 
     def _on_odom(self, msg: Odometry):
         stamp = Time.from_msg(msg.header.stamp).nanoseconds
@@ -89,7 +97,7 @@ class GaitGenerator(common.ParameterMixin, Node):
             self.started = True
             if not self.fast:
                 self.start_ns = self.get_clock().now().nanoseconds
-            self._publish_gait()
+            self._publish_gait(self.params, self.start_ns, self.first_cycle, self.epoch)
             self.get_logger().info(f'{self.stroke.kind}: {self.schedule.samples} setpoints '
                                    f'per {self.stroke.period!r} s cycle')
         if self.fast:
@@ -107,15 +115,14 @@ class GaitGenerator(common.ParameterMixin, Node):
         """Publish setpoint `index`; at a cycle boundary count it and apply changes."""
         samples = self.schedule.samples
         if self.index > 0 and self.index % samples == 0:
-            self.cycles_done += 1
-            cycles = self.params['gait.cycles']
+            done = self.first_cycle + self.index // samples
             if self.pending is not None:
-                boundary = self._next_stamp()
                 pending, self.pending = self.pending, None
-                self._new_epoch(pending, boundary, self.cycles_done)
-            if cycles and self.cycles_done >= cycles:
+                self._new_epoch(*pending)
+            cycles = self.params['gait.cycles']
+            if cycles and done >= cycles:
                 self.finished = True
-                self.get_logger().info(f'{self.cycles_done} cycles done')
+                self.get_logger().info(f'{done} cycles done')
         stamp = self._next_stamp()
         lengths, rates = self.schedule.sample(self.index)
         msg = JointState()
