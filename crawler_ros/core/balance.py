@@ -24,74 +24,86 @@ from .friction import Friction
 
 
 class PiecewiseForce:
-    """F(u, s) = sum_i (l_i + s ldot_i) phi_i(u) for fixed rates ldot, tabulated."""
+    """F(u, s) = sum_i (l_i + s ldot_i) phi_i(u) for fixed rates ldot, tabulated.
 
-    def __init__(self, lengths, rates, friction: Friction):
+    The N + 1 breakpoints -V_k are sorted (ties kept: a zero-length piece between equal
+    breakpoints is harmless, the root there is the point itself); piece k lies between
+    breakpoints k - 1 and k, so there are N + 2 pieces, the outer two unbounded.
+    """
+
+    def __init__(self, lengths, rates, friction: Friction, weights=None):
         self.friction = friction
         self.lengths = np.asarray(lengths, dtype=float)
         self.rates = np.asarray(rates, dtype=float)
-        offsets = np.concatenate([[0.0], np.cumsum(self.rates)])
-        lo = np.minimum(offsets[:-1], offsets[1:])
-        hi = np.maximum(offsets[:-1], offsets[1:])
-        self.breakpoints, inverse = np.unique(-offsets, return_inverse=True)
-        # segment i is on its negative branch for pieces <= first_i, straddles 0 on
-        # pieces first_i+1 .. last_i and is on its positive branch after last_i
-        self.first = inverse[np.where(offsets[:-1] >= offsets[1:], 0, 1) + np.arange(len(lo))]
-        self.last = inverse[np.where(offsets[:-1] >= offsets[1:], 1, 0) + np.arange(len(lo))]
-        self.coef = _branch_coefficients(lo, hi, friction)
+        count = len(self.rates)
+        offsets = np.zeros(count + 1)
+        np.cumsum(self.rates, out=offsets[1:])
+        order = np.argsort(-offsets, kind='stable')
+        self.breakpoints = -offsets[order]
+        rank = np.empty(count + 1, dtype=np.intp)
+        rank[order] = np.arange(count + 1)
+        # segment i: negative branch on pieces <= first_i, straddling 0 up to last_i,
+        # positive branch after
+        self.first = np.minimum(rank[:-1], rank[1:])
+        self.last = np.maximum(rank[:-1], rank[1:])
+        self.coef = _branch_coefficients(np.minimum(offsets[:-1], offsets[1:]),
+                                         np.maximum(offsets[:-1], offsets[1:]), friction)
+        self.weights = (self.lengths, self.rates) if weights is None else weights
+        # +1: no resistance to motion towards +x; -1: none towards -x; 0: both resist
+        self.free_side = (1 if friction.tau_plus == friction.mu_plus == 0.0 else
+                          -1 if friction.tau_minus == friction.mu_minus == 0.0 else 0)
         self._tabulate()
 
     def _tabulate(self):
-        """Coefficients (a, b, c) of F0 and F1 on every piece, and F(b_k -), F(b_k +)."""
+        """Coefficients of F on every piece per weight set, and F(b_k -), F(b_k +)."""
         pieces = len(self.breakpoints) + 1
         neg, mid, pos = self.coef
-        self.table = []
-        for weights in (self.lengths, self.rates):
-            start = (weights[:, None] * neg).sum(axis=0)
-            delta = np.zeros((pieces + 1, 3))
-            np.add.at(delta, self.first + 1, weights[:, None] * (mid - neg))
-            np.add.at(delta, self.last + 1, weights[:, None] * (pos - mid))
-            self.table.append(start + np.cumsum(delta[:pieces], axis=0))
+        index = np.concatenate([self.first + 1, self.last + 1])
+        steps = np.concatenate([mid - neg, pos - mid])
         b = self.breakpoints
-        self.left = [_poly(t[:-1], b) for t in self.table]   # F(b_k -) = piece k at b_k
-        self.right = [_poly(t[1:], b) for t in self.table]   # F(b_k +) = piece k+1 at b_k
-        # the outer values decide the frictionless-side cases: take them exactly
-        for which, piece, k in ((self.left, 0, 0), (self.right, pieces - 1, -1)):
-            for w, coefficients in enumerate(self.piece(piece)):
-                which[w][k] = _poly(coefficients, b[k])
+        self.table, self.left, self.right = [], [], []
+        for weights in self.weights:
+            both = np.concatenate([weights, weights])
+            table = np.empty((pieces, 3))
+            for c in range(3):
+                table[:, c] = np.bincount(index, both * steps[:, c], pieces + 1)[:pieces]
+            np.cumsum(table, axis=0, out=table)
+            table += weights @ neg
+            table[-1] = weights @ pos  # the outer pieces exactly: they decide free sides
+            self.table.append(table)
+            self.left.append(_poly(table[:-1], b))    # F(b_k -) = piece k at b_k
+            self.right.append(_poly(table[1:], b))    # F(b_k +) = piece k+1 at b_k
 
     def piece(self, k: int):
-        """Coefficients (a, b, c) of F0 and F1 on piece k, summed directly."""
+        """Coefficients (a, b, c) of F on piece k per weight set, summed directly."""
         neg, mid, pos = self.coef
-        branch = np.where(k <= self.first, 0, np.where(k <= self.last, 1, 2))
-        chosen = np.choose(branch[:, None], (neg, mid, pos))
-        return (self.lengths @ chosen, self.rates @ chosen)
+        chosen = np.where((k <= self.first)[:, None], neg,
+                          np.where((k > self.last)[:, None], pos, mid))
+        return tuple(weights @ chosen for weights in self.weights)
 
-    def locate(self, s: float):
+    def locate(self, s: float = 0.0):
         """Where the root is at time s: ('stick', j) at breakpoint j or ('piece', k)."""
-        left = self.left[0] + s * self.left[1]
-        right = self.right[0] + s * self.right[1]
+        if len(self.weights) == 1:
+            left, right = self.left[0], self.right[0]
+        else:
+            left = self.left[0] + s * self.left[1]
+            right = self.right[0] + s * self.right[1]
+        if self.free_side:
+            # F >= 0 (or <= 0) everywhere and 0 once every velocity is on the free side:
+            # the least motion that balances is that extreme breakpoint, exactly
+            return 'stick', (len(self.breakpoints) - 1 if self.free_side > 0 else 0)
         below = right <= 0.0
-        if not below.any():
-            return 'piece', len(self.breakpoints)
         j = int(np.argmax(below))
+        if not below[j]:
+            return 'piece', len(self.breakpoints)
         return ('stick', j) if left[j] >= 0.0 else ('piece', j)
-
-    def bounds(self, j: int, s: float):
-        """F(b_j -, s) and F(b_j +, s), from the two adjacent pieces summed directly."""
-        b = self.breakpoints[j]
-        before, after = self.piece(j), self.piece(j + 1)
-        return (_poly(before[0], b) + s * _poly(before[1], b),
-                _poly(after[0], b) + s * _poly(after[1], b))
 
     def events(self, duration: float) -> np.ndarray:
         """Times in (0, duration) where the root may enter or leave a breakpoint."""
-        times = []
-        for f0, f1 in ((self.left[0], self.left[1]), (self.right[0], self.right[1])):
-            with np.errstate(divide='ignore', invalid='ignore'):
-                t = -f0 / f1
-            times.append(t[np.isfinite(t) & (t > 0.0) & (t < duration)])
-        return np.unique(np.concatenate(times))
+        with np.errstate(divide='ignore', invalid='ignore'):
+            times = np.concatenate([-self.left[0] / self.left[1],
+                                    -self.right[0] / self.right[1]])
+        return np.unique(times[(times > 0.0) & (times < duration)])
 
     def piece_interval(self, k: int):
         b = self.breakpoints
@@ -130,7 +142,11 @@ def decreasing_root(a, b, c):
 
 
 def piece_root(force: PiecewiseForce, k: int, s, coefficients=None):
-    """Root u(s) on piece k (s scalar or array), clipped into the piece."""
+    """Root u(s) on piece k (s scalar or array), kept inside the piece.
+
+    If F already has its sign at an end of the piece (the root is that end: a free
+    side of the law makes F vanish from there on) the end is returned.
+    """
     f0, f1 = coefficients if coefficients is not None else force.piece(k)
     s = np.asarray(s, dtype=float)
     a, b, c = (f0[i] + s * f1[i] for i in range(3))
@@ -139,6 +155,10 @@ def piece_root(force: PiecewiseForce, k: int, s, coefficients=None):
         u = np.where(b < 0.0, -c / np.where(b < 0.0, b, 1.0), low if k else high)
     else:
         u = decreasing_root(a, b, c)
+    if np.isfinite(high):
+        u = np.where((a * high + b) * high + c >= 0.0, high, u)
+    if np.isfinite(low):
+        u = np.where((a * low + b) * low + c <= 0.0, low, u)
     return np.clip(u, low, high)
 
 
@@ -148,11 +168,13 @@ def solve_velocity(lengths, rates, friction: Friction) -> float:
     Where a side of the law is frictionless the zero set of F is a half-line; the
     velocity then is its finite end (the least motion that balances).
     """
-    force = PiecewiseForce(lengths, rates, friction)
-    where, index = force.locate(0.0)
+    lengths = np.asarray(lengths, dtype=float)
+    force = PiecewiseForce(lengths, rates, friction, weights=(lengths,))
+    where, index = force.locate()
     if where == 'stick':
         return float(force.breakpoints[index])
-    return float(piece_root(force, index, 0.0))
+    coefficients = force.piece(index)[0]
+    return float(piece_root(force, index, 0.0, (coefficients, np.zeros(3))))
 
 
 def force_bounds(lengths, rates, friction: Friction, u: float):

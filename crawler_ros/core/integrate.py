@@ -15,7 +15,7 @@ from .friction import Friction
 
 _NODES = {n: np.polynomial.legendre.leggauss(n) for n in (8, 16)}
 _RELATIVE = 1e-14
-_MAX_DEPTH = 40
+_MAX_PARTS = 200
 
 
 def _gauss(fun, a: float, b: float, n: int) -> float:
@@ -24,13 +24,23 @@ def _gauss(fun, a: float, b: float, n: int) -> float:
     return half * float(w @ fun(a + half * (x + 1.0)))
 
 
-def _integrate_smooth(fun, a: float, b: float, scale: float, depth: int = 0) -> float:
-    coarse, fine = _gauss(fun, a, b, 8), _gauss(fun, a, b, 16)
-    if abs(fine - coarse) <= _RELATIVE * max(abs(fine), scale * (b - a)) or depth > _MAX_DEPTH:
-        return fine
-    mid = 0.5 * (a + b)
-    return (_integrate_smooth(fun, a, mid, scale, depth + 1)
-            + _integrate_smooth(fun, mid, b, scale, depth + 1))
+def _integrate_smooth(fun, a: float, b: float, scale: float) -> float:
+    """Adaptive Gauss-Legendre (8 against 16 nodes), refining the worst part first.
+
+    u(s) is analytic on a piece, so a few subdivisions reach 1e-14; the budget only
+    guards against a pathological piece (then the best estimate is returned).
+    """
+    parts = [(a, b, _gauss(fun, a, b, 16), _gauss(fun, a, b, 8))]
+    for _ in range(_MAX_PARTS):
+        total = sum(p[2] for p in parts)
+        errors = [abs(p[2] - p[3]) for p in parts]
+        if sum(errors) <= _RELATIVE * max(abs(total), scale * (b - a)):
+            return total
+        lo, hi, _, _ = parts.pop(int(np.argmax(errors)))
+        mid = 0.5 * (lo + hi)
+        parts += [(lo, mid, _gauss(fun, lo, mid, 16), _gauss(fun, lo, mid, 8)),
+                  (mid, hi, _gauss(fun, mid, hi, 16), _gauss(fun, mid, hi, 8))]
+    return sum(p[2] for p in parts)
 
 
 def _crossings(values_at, start: float, stop: float):
