@@ -106,19 +106,24 @@ def _start(name, args, log_dir, env):
 
 
 def _stop(processes, timeout: float = 10.0):
-    """SIGINT in reverse start order; SIGKILL what does not stop in time."""
+    """SIGINT the nodes, the recorder last (it must see their final messages).
+
+    What does not stop in time is killed, and reported as such.
+    """
     codes = {}
-    for name, process in reversed(processes):
-        if process.poll() is None:
-            process.send_signal(signal.SIGINT)
-    deadline = time.monotonic() + timeout
-    for name, process in reversed(processes):
-        try:
-            codes[name] = process.wait(max(0.1, deadline - time.monotonic()))
-        except subprocess.TimeoutExpired:
-            process.kill()
-            codes[name] = process.wait()
-            codes[name] = f'killed after {timeout} s'
+    nodes = [p for p in processes if p[0] != 'recorder']
+    for batch in (nodes, [p for p in processes if p[0] == 'recorder']):
+        for name, process in batch:
+            if process.poll() is None:
+                process.send_signal(signal.SIGINT)
+        deadline = time.monotonic() + timeout
+        for name, process in batch:
+            try:
+                codes[name] = process.wait(max(0.1, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                process.kill()
+                process.wait()
+                codes[name] = f'killed after {timeout} s'
     return codes
 
 

@@ -11,15 +11,23 @@ import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-# Setpoints must never be lost: reliable, and deep enough to ride out a stalled reader.
+# Setpoints must never be lost: reliable, deep enough to ride out a stalled reader, and
+# transient local so a reader matched a moment late (the recorder) still gets them all.
 SETPOINT_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10000,
-                          reliability=ReliabilityPolicy.RELIABLE)
+                          reliability=ReliabilityPolicy.RELIABLE,
+                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
+# What a reader takes from a stream it must not replay after a restart (the simulator).
+LIVE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10000,
+                      reliability=ReliabilityPolicy.RELIABLE)
 # Descriptions (the gait, the parameters in force) are latched for late joiners.
 LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                          reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
-# Odometry feeds the estimator's cycle accounting: reliable and deep as well.
-STATE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10000,
+# Odometry feeds the estimator's cycle accounting: like the setpoints, so a late or
+# restarted estimator resynchronises from the history.
+STATE_QOS = SETPOINT_QOS
+# /clock as rclpy's time source subscribes to it (reliable, volatile, shallow).
+CLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                        reliability=ReliabilityPolicy.RELIABLE)
 # Progress is one message per cycle and must reach late readers such as `crawler run`.
 PROGRESS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
@@ -122,13 +130,23 @@ def to_json(value) -> str:
     return json.dumps(value, sort_keys=True)
 
 
+def spin(node):
+    """Spin until shutdown (SIGINT: KeyboardInterrupt, SIGTERM: ExternalShutdownException).
+
+    rclpy's experimental EventsExecutor receives several times more messages per second,
+    but in this build (rclpy 7.1.6) our nodes' timers never ran under it and SIGTERM went
+    unanswered, so the SingleThreadedExecutor it is.
+    """
+    rclpy.spin(node)
+
+
 def spin_node(node_class, args=None, **kwargs):
     """main() of a node, the Jazzy way: SIGINT and SIGTERM end it without a traceback."""
     rclpy.init(args=args)
     node = None
     try:
         node = node_class(**kwargs)
-        node.run()
+        spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except SystemExit as error:

@@ -91,9 +91,6 @@ class Estimator(common.ParameterMixin, Node):
             [common.status(f'{self.get_fully_qualified_name()}: progress', level,
                            'ok' if level == common.OK else 'cycles missed', values)]))
 
-    def run(self):
-        rclpy.spin(self)
-
     def shutdown(self):
         pass
 

@@ -40,7 +40,7 @@ class GaitGenerator(common.ParameterMixin, Node):
         self.finished = False
         self._new_epoch(self.crawler_params(), start_ns=0, first_cycle=0)
         if self.fast:
-            self.create_subscription(Odometry, 'odom', self._on_odom, common.STATE_QOS)
+            self.create_subscription(Odometry, 'odom', self._on_odom, common.LIVE_QOS)
             self.timer = self.create_timer(0.01, self._pump)
         else:
             self.timer = self.create_timer(1.0 / max(self.params['gait.rate'], 1.0),
@@ -133,10 +133,6 @@ class GaitGenerator(common.ParameterMixin, Node):
         self.setpoint_pub.publish(msg)
         self.index += 1
         return stamp
-
-    def run(self):
-        import rclpy
-        rclpy.spin(self)
 
     def shutdown(self):
         pass

@@ -61,9 +61,9 @@ class Simulator(common.ParameterMixin, Node):
         self.marker_pub = self.create_publisher(MarkerArray, 'markers', 10)
         self.config_pub = self.create_publisher(String, 'config', common.LATCHED_QOS)
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
-        self.clock_pub = self.create_publisher(Clock, '/clock', 10) if self.fast else None
+        self.clock_pub = self.create_publisher(Clock, '/clock', common.CLOCK_QOS) if self.fast else None
         self.create_subscription(JointState, 'setpoints', self._on_setpoint,
-                                 common.SETPOINT_QOS)
+                                 common.LIVE_QOS)
         self.create_subscription(String, 'gait', self._on_gait, common.LATCHED_QOS)
         self.create_service(Trigger, '~/reset', self._on_reset)
         self.create_timer(1.0, self._publish_diagnostics)
@@ -206,9 +206,6 @@ class Simulator(common.ParameterMixin, Node):
             self.get_clock().now().to_msg(),
             [common.status(f'{self.get_fully_qualified_name()}: setpoints', level, message,
                            values)]))
-
-    def run(self):
-        rclpy.spin(self)
 
     def shutdown(self):
         pass

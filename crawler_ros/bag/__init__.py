@@ -1,0 +1,29 @@
+"""
+Crash-safe rosbag2 bags over `rosbags`: writer, repair, reader and the `crawler bag` verbs.
+
+Nothing here imports rclpy at module level (except `play` and `ros`, which only the recorder
+and the `play` verb load), so bags can be written, repaired and read offline. The names
+below are loaded on first use, so that `crawler` itself starts without importing rosbags.
+"""
+
+import importlib
+
+_EXPORTS = {
+    'BagError': 'crawler_ros.bag.errors',
+    'BagWriter': 'crawler_ros.bag.writer',
+    'read_messages': 'crawler_ros.bag.reader',
+    'read_raw': 'crawler_ros.bag.reader',
+    'summary': 'crawler_ros.bag.reader',
+    'repair': 'crawler_ros.bag.recovery',
+}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str):
+    """Import an exported name from its module on first use."""
+    if name not in _EXPORTS:
+        raise AttributeError(f'module {__name__!r} has no attribute {name!r}')
+    value = getattr(importlib.import_module(_EXPORTS[name]), name)
+    globals()[name] = value
+    return value

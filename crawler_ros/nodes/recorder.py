@@ -1,0 +1,254 @@
+"""
+The recorder node: records every topic of the graph into a crash-safe rosbag2 bag (rosbags).
+
+The graph is polled every 0.5 s and each new topic with a publisher is subscribed raw (the
+CDR bytes go to the bag untouched), with a QoS chosen from what its publishers offer, as
+ros2cli's `choose_qos` does; the offered QoS is stored in the bag's metadata. Messages are
+stamped with their receive time: the ROS clock of the node when `use_sim_time` is set (a
+message that arrives before the first /clock is stamped 0, sim time not having begun), else
+the system time at which DDS received the message (the executor's latency does not leak
+into the stamps). The bag is split about once a second (see `crawler_ros.bag.writer`), so a
+kill loses about the last second; SIGINT and SIGTERM close it properly.
+"""
+
+import functools
+from pathlib import Path
+import signal
+import sys
+import time
+
+from crawler_ros.bag import BagError, BagWriter
+from crawler_ros.bag import ros as bag_ros
+from crawler_ros.core import params as schema
+from crawler_ros.nodes import common
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rcl_interfaces.msg import ParameterDescriptor
+import rclpy
+from rclpy.clock import Clock, ClockType
+from rclpy.event_handler import SubscriptionEventCallbacks
+from rclpy.exceptions import InvalidParameterTypeException
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+DISCOVERY_PERIOD = 0.5
+HEALTH_PERIOD = 1.0
+# The writer closes a split once it is a second old; check often so that holds when idle.
+TICK_PERIOD = 0.1
+
+
+# The crawler's own topics are subscribed from the start, with the QoS their publishers
+# offer: a topic whose publisher comes up later (the setpoints) loses nothing.
+KNOWN_TOPICS = {
+    'setpoints': ('sensor_msgs/msg/JointState', common.SETPOINT_QOS),
+    'gait': ('std_msgs/msg/String', common.LATCHED_QOS),
+    'config': ('std_msgs/msg/String', common.LATCHED_QOS),
+    'joint_states': ('sensor_msgs/msg/JointState', common.STATE_QOS),
+    'odom': ('nav_msgs/msg/Odometry', common.STATE_QOS),
+    'progress': ('diagnostic_msgs/msg/DiagnosticArray', common.PROGRESS_QOS),
+}
+
+
+class RecorderError(Exception):
+    """A recorder that cannot start: bad parameters or an unusable bag directory."""
+
+
+def default_output(now: float = None) -> Path:
+    """Return `bags/<YYYYmmdd-HHMMSS>`, with a suffix if that exists already."""
+    base = Path('bags') / time.strftime('%Y%m%d-%H%M%S', time.localtime(now))
+    candidate, n = base, 0
+    while candidate.exists():
+        n += 1
+        candidate = base.with_name(f'{base.name}-{n}')
+    return candidate
+
+
+class Recorder(Node):
+    """Subscribes to every topic of the graph, raw, and writes it to a bag."""
+
+    def __init__(self, **kwargs):
+        super().__init__('recorder', namespace=kwargs.pop('namespace', 'crawler'), **kwargs)
+        output = self._declare_read_only('recorder.output')
+        storage = self._declare_read_only('recorder.storage')
+        if storage not in schema.STORAGES:
+            raise RecorderError(f'recorder.storage must be one of '
+                                f'{", ".join(schema.STORAGES)}, got {storage!r}')
+        path = Path(output) if output else default_output()
+        try:
+            self.writer = BagWriter(path, storage).open()
+        except BagError as error:
+            raise RecorderError(str(error)) from None
+        self.bag = path.resolve()
+        self.recording = {}
+        self.skipped = {}
+        self.lost = 0
+        self.write_errors = 0
+        self.health_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        # Steady-clock timers: with use_sim_time and no /clock, ROS-time timers never fire.
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(DISCOVERY_PERIOD, self.discover, clock=steady)
+        self.create_timer(TICK_PERIOD, self._tick, clock=steady)
+        self.create_timer(HEALTH_PERIOD, self.publish_health, clock=steady)
+        self.get_logger().info(f'recording every topic to {self.bag} ({storage})')
+        namespace = self.get_namespace().rstrip('/')
+        for name, (msgtype, qos) in KNOWN_TOPICS.items():
+            self._record(f'{namespace}/{name}', msgtype, None, qos)
+        self._record('/clock', 'rosgraph_msgs/msg/Clock', None, common.CLOCK_QOS)
+        self.discover()
+
+    def _declare_read_only(self, name: str) -> str:
+        spec = schema.SPECS[name]
+        # read only: the bag is chosen once, at start
+        desc = ParameterDescriptor(description=spec.description, read_only=True)
+        try:
+            return self.declare_parameter(name, spec.default, desc).value
+        except InvalidParameterTypeException as error:
+            raise RecorderError(f'{name} must be a string: {error}') from None
+
+    # -- discovery ----------------------------------------------------------------------
+
+    def discover(self) -> None:
+        """Subscribe to the topics that appeared since the last poll."""
+        for topic, types in self.get_topic_names_and_types():
+            if topic in self.recording or topic in self.skipped:
+                continue
+            if len(types) != 1:
+                self._skip(topic, f'{len(types)} types on one topic ({", ".join(types)})')
+                continue
+            publishers = self.get_publishers_info_by_topic(topic)
+            if not publishers:
+                continue  # no offered QoS to go by yet: wait for a publisher
+            self._record(topic, types[0], publishers)
+
+    def _record(self, topic: str, msgtype: str, publishers, qos=None) -> None:
+        """Subscribe raw; `qos` given: a known topic, offered (and taken) with that QoS."""
+        try:
+            msg_class = bag_ros.message_class(msgtype)
+            offered = [qos] if qos is not None else [p.qos_profile for p in publishers]
+            qos = qos if qos is not None else choose_qos(publishers)
+            self.writer.add_topic(topic, msgtype, [bag_ros.qos_to_rosbags(q) for q in offered])
+        except BagError as error:
+            self._skip(topic, str(error))
+            return
+        # deep on our side whatever the offer: a busy recorder must not drop samples
+        qos = QoSProfile(history=qos.history, depth=max(qos.depth, 10000),
+                         reliability=qos.reliability, durability=qos.durability)
+        self.recording[topic] = self.create_subscription(
+            msg_class, topic, functools.partial(self._on_message, topic), qos, raw=True,
+            event_callbacks=SubscriptionEventCallbacks(
+                message_lost=functools.partial(self._on_lost, topic)))
+        self.get_logger().info(
+            f'recording {topic} [{msgtype}] {qos.reliability.name.lower()}, '
+            f'{qos.durability.name.lower()}, depth {qos.depth}')
+
+    def _skip(self, topic: str, reason: str) -> None:
+        self.skipped[topic] = reason
+        self.get_logger().warning(f'not recording {topic}: {reason}')
+
+    # -- recording ----------------------------------------------------------------------
+
+    def _on_message(self, topic: str, data: bytes, info) -> None:
+        clock = self.get_clock()
+        if clock.ros_time_is_active:
+            stamp = clock.now().nanoseconds
+        else:
+            stamp = info.get('received_timestamp') or time.time_ns()
+        try:
+            self.writer.write(topic, stamp, data)
+        except (BagError, OSError) as error:
+            self.write_errors += 1
+            self.get_logger().error(f'cannot write {topic}: {error}',
+                                    throttle_duration_sec=5.0)
+
+    def _on_lost(self, topic: str, event) -> None:
+        self.lost += event.total_count_change
+        self.get_logger().warning(f'{event.total_count_change} message(s) lost on {topic}',
+                                  throttle_duration_sec=5.0)
+
+    def _tick(self) -> None:
+        try:
+            self.writer.tick()
+        except (BagError, OSError) as error:
+            self.write_errors += 1
+            self.get_logger().error(f'cannot close a split: {error}', throttle_duration_sec=5.0)
+
+    def publish_health(self) -> None:
+        """Publish messages written, topics and drops on /diagnostics."""
+        drops = self.lost + self.write_errors
+        level = DiagnosticStatus.WARN if drops or self.skipped else DiagnosticStatus.OK
+        message = f'recording to {self.bag}' + (f', {drops} dropped' if drops else '')
+        values = {
+            'bag': str(self.bag), 'storage': self.writer.storage,
+            'messages': self.writer.messages, 'bytes': self.writer.bytes,
+            'topics': len(self.recording), 'skipped_topics': len(self.skipped),
+            'drops': drops, 'lost': self.lost, 'write_errors': self.write_errors,
+            'splits': len(self.writer.splits), 'unsplit_messages': self.writer.open_messages,
+        }
+        msg = DiagnosticArray()
+        msg.header.stamp = self.get_clock().now().to_msg()
+        msg.status = [DiagnosticStatus(
+            level=level, name=f'{self.get_fully_qualified_name()}: bag', message=message,
+            hardware_id=str(self.bag),
+            values=[KeyValue(key=k, value=str(v)) for k, v in values.items()])]
+        self.health_pub.publish(msg)
+
+    def close(self) -> Path:
+        """Close the bag (metadata.yaml over every split); idempotent."""
+        path = self.writer.close()
+        text = (f'bag closed: {self.bag} ({self.writer.messages} messages, '
+                f'{len(self.writer.topics)} topics)')
+        if self.context.ok():
+            self.get_logger().info(text)
+        else:
+            # After SIGINT/SIGTERM the context is shut down and /rosout is gone.
+            print(f'[INFO] [{self.get_logger().name}]: {text}', file=sys.stderr, flush=True)
+        return path
+
+
+def choose_qos(publishers) -> QoSProfile:
+    """
+    Choose the QoS to subscribe with from what the publishers offer (ros2cli's choose_qos).
+
+    Reliable if every publisher is reliable, transient local if every one is; deep, so a
+    stalled writer does not lose messages.
+    """
+    reliable = all(p.qos_profile.reliability == ReliabilityPolicy.RELIABLE for p in publishers)
+    latched = all(p.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL
+                  for p in publishers)
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST, depth=1000 if reliable else 100,
+        reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
+
+
+def main(args=None) -> int:
+    """Run the recorder until SIGINT or SIGTERM, then close the bag properly."""
+    rclpy.init(args=args)
+    node = None
+    code = 0
+    try:
+        node = Recorder()
+        common.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except RecorderError as error:
+        print(f'recorder: error: {error}', file=sys.stderr)
+        code = 2
+    finally:
+        if node is not None:
+            # A second Ctrl-C must not tear the bag while it is being closed.
+            previous = {s: signal.signal(s, signal.SIG_IGN)
+                        for s in (signal.SIGINT, signal.SIGTERM)}
+            try:
+                node.close()
+            finally:
+                for sig, handler in previous.items():
+                    if handler is not None:  # None: installed from C, not restorable
+                        signal.signal(sig, handler)
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return code
+
+
+if __name__ == '__main__':
+    sys.exit(main())

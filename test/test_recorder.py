@@ -1,0 +1,126 @@
+"""The recorder node in-process: a fresh context, a publisher node, assertions on the bag."""
+
+import os
+import time
+
+from crawler_ros.nodes.recorder import Recorder, RecorderError
+from diagnostic_msgs.msg import DiagnosticArray
+import pytest
+import rclpy
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rosbags.interfaces import QosDurability, QosReliability
+from rosbags.rosbag2 import Reader
+from rosbags.typesys import get_typestore, Stores
+from sensor_msgs.msg import JointState
+from std_msgs.msg import String
+
+STORE = get_typestore(Stores.ROS2_JAZZY)
+LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+RELIABLE = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+
+
+def domain_id(offset: int) -> int:
+    """Return a ROS domain of this test run's own, in 150..200."""
+    return 150 + (os.getpid() * 7 + offset) % 51
+
+
+@pytest.fixture
+def context(monkeypatch):
+    monkeypatch.setenv('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    ctx = Context()
+    rclpy.init(context=ctx, domain_id=domain_id(1))
+    yield ctx
+    rclpy.try_shutdown(context=ctx)
+
+
+def spin_until(executor, condition, timeout: float) -> bool:
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        executor.spin_once(timeout_sec=0.02)
+        if condition():
+            return True
+    return False
+
+
+@pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
+def test_records_every_topic_with_its_qos(context, tmp_path, storage):
+    bag = tmp_path / 'bag'
+    talker = rclpy.create_node('talker', context=context)
+    gait_pub = talker.create_publisher(String, '/crawler/gait', LATCHED)
+    # published before the recorder exists: transient local must bring it in anyway
+    gait_pub.publish(String(data='{"type": "breathing"}'))
+    setpoint_pub = talker.create_publisher(JointState, '/crawler/setpoints', RELIABLE)
+    recorder = Recorder(context=context, parameter_overrides=[
+        Parameter('recorder.output', value=str(bag)),
+        Parameter('recorder.storage', value=storage)])
+    health = []
+    listener = rclpy.create_node('listener', context=context)
+    listener.create_subscription(DiagnosticArray, '/diagnostics', health.append, 10)
+    executor = SingleThreadedExecutor(context=context)
+    for node in (talker, recorder, listener):
+        executor.add_node(node)
+    try:
+        assert spin_until(executor, lambda: '/crawler/setpoints' in recorder.recording, 10.0)
+        assert spin_until(executor, lambda: setpoint_pub.get_subscription_count() > 0, 5.0)
+        for seq in range(50):
+            msg = JointState(name=['segment_0'], position=[float(seq)])
+            msg.header.stamp.sec = seq
+            setpoint_pub.publish(msg)
+            executor.spin_once(timeout_sec=0.001)
+        # a topic that appears later is picked up by the next poll
+        late_pub = talker.create_publisher(String, '/crawler/late', RELIABLE)
+        assert spin_until(executor, lambda: late_pub.get_subscription_count() > 0, 10.0)
+        late_pub.publish(String(data='late'))
+        counts = recorder.writer.counts
+        assert spin_until(executor, lambda: counts.get('/crawler/setpoints') == 50
+                          and counts.get('/crawler/late') and counts.get('/crawler/gait'), 10.0)
+        assert spin_until(executor, lambda: any(
+            kv.key == 'messages' for a in health for s in a.status for kv in s.values), 5.0)
+    finally:
+        executor.shutdown()
+        path = recorder.close()
+        for node in (talker, recorder, listener):
+            node.destroy_node()
+    assert path == bag
+    assert (bag / 'metadata.yaml').is_file()
+    with Reader(bag) as reader:
+        topics = {c.topic: c for c in reader.connections}
+        for name in ('/crawler/gait', '/crawler/setpoints', '/crawler/late', '/rosout',
+                     '/parameter_events', '/diagnostics'):
+            assert name in topics, name
+        assert topics['/crawler/setpoints'].msgcount == 50
+        assert topics['/crawler/gait'].msgcount == 1
+        assert topics['/crawler/late'].msgcount == 1
+        gait_qos = topics['/crawler/gait'].ext.offered_qos_profiles
+        assert gait_qos and gait_qos[0].durability == QosDurability.TRANSIENT_LOCAL
+        assert gait_qos[0].reliability == QosReliability.RELIABLE
+        assert topics['/crawler/setpoints'].ext.offered_qos_profiles[0].durability == \
+            QosDurability.VOLATILE
+        seqs = [STORE.deserialize_cdr(raw, c.msgtype).header.stamp.sec
+                for c, _, raw in reader.messages([topics['/crawler/setpoints']])]
+        stamps = [t for _, t, _ in reader.messages([topics['/crawler/setpoints']])]
+    assert seqs == list(range(50))
+    # receive time, system clock (no use_sim_time): within this test's run
+    assert abs(stamps[0] / 1e9 - time.time()) < 60.0
+    status = health[-1].status[0]
+    assert status.name.endswith('recorder: bag')
+    assert {kv.key for kv in status.values} >= {'messages', 'topics', 'drops'}
+
+
+def test_invalid_storage_is_rejected_with_a_reason(context, tmp_path):
+    with pytest.raises(RecorderError, match='recorder.storage must be one of mcap, sqlite3'):
+        Recorder(context=context, parameter_overrides=[
+            Parameter('recorder.output', value=str(tmp_path / 'bag')),
+            Parameter('recorder.storage', value='rosbag1')])
+    assert not (tmp_path / 'bag').exists()
+
+
+def test_existing_output_is_rejected(context, tmp_path):
+    (tmp_path / 'bag').mkdir()
+    with pytest.raises(RecorderError, match='exists already'):
+        Recorder(context=context, parameter_overrides=[
+            Parameter('recorder.output', value=str(tmp_path / 'bag'))])

@@ -1,0 +1,154 @@
+"""
+The recorder as a process: killed, it loses about a second; stopped, it loses nothing.
+
+A publisher in this process sends a numbered JointState stream at 200 Hz (the number in
+header.stamp.sec) to a recorder started as `python -m crawler_ros.nodes.recorder` on a
+private ROS domain; the bag it leaves is then checked with rosbags.
+"""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+from crawler_ros.bag import read_messages, repair
+from crawler_ros.bag.writer import JOURNAL
+import pytest
+import rclpy
+from rclpy.context import Context
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rosbags.rosbag2 import Reader
+from sensor_msgs.msg import JointState
+from std_msgs.msg import String
+
+RATE = 200.0
+# A kill loses the open split: at most a second old, plus scheduling slack on a busy machine.
+LOSS_BOUND = 1.5
+
+
+def domain_id(offset: int) -> int:
+    """Return a ROS domain of this test run's own, in 150..200."""
+    return 150 + (os.getpid() * 7 + offset) % 51
+
+
+class Talker:
+    """A numbered JointState stream and a latched gait, in a context of its own."""
+
+    def __init__(self, domain: int):
+        self.context = Context()
+        rclpy.init(context=self.context, domain_id=domain)
+        self.node = rclpy.create_node('talker', context=self.context)
+        self.pub = self.node.create_publisher(
+            JointState, '/crawler/setpoints',
+            QoSProfile(depth=10000, reliability=ReliabilityPolicy.RELIABLE))
+        self.gait = self.node.create_publisher(
+            String, '/crawler/gait', QoSProfile(
+                depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                durability=DurabilityPolicy.TRANSIENT_LOCAL))
+        self.gait.publish(String(data='{"type": "breathing"}'))
+        self.sent = []
+
+    def wait_for_recorder(self, timeout: float = 20.0):
+        end = time.monotonic() + timeout
+        while self.pub.get_subscription_count() == 0:
+            assert time.monotonic() < end, 'the recorder never subscribed'
+            time.sleep(0.02)
+
+    def publish_for(self, seconds: float):
+        start = time.monotonic()
+        while time.monotonic() - start < seconds:
+            seq = len(self.sent)
+            msg = JointState(name=['segment_0'], position=[float(seq)])
+            msg.header.stamp.sec = seq
+            self.pub.publish(msg)
+            self.sent.append(time.monotonic())
+            time.sleep(max(0.0, start + (seq + 1) / RATE - time.monotonic()))
+
+    def close(self):
+        self.node.destroy_node()
+        rclpy.try_shutdown(context=self.context)
+
+
+def start_recorder(tmp_path, bag, storage: str, domain: int):
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    log = open(tmp_path / 'recorder.log', 'w')
+    # cwd outside the repo: the recorder must come from the install (PYTHONPATH)
+    process = subprocess.Popen(
+        [sys.executable, '-m', 'crawler_ros.nodes.recorder', '--ros-args',
+         '-p', f'recorder.output:={bag}', '-p', f'recorder.storage:={storage}'],
+        cwd=tmp_path, env=env, stdout=log, stderr=subprocess.STDOUT)
+    return process, log
+
+
+def stop(process, log):
+    if process.poll() is None:
+        process.kill()
+        process.wait(timeout=10)
+    log.close()
+
+
+def recorded_numbers(bag) -> list:
+    return [m.header.stamp.sec for _, _, _, m in read_messages(bag, ['/crawler/setpoints'])]
+
+
+@pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
+def test_sigkill_loses_at_most_the_last_second(tmp_path, storage):
+    bag = tmp_path / 'bag'
+    domain = domain_id(10 + (storage == 'sqlite3'))
+    process, log = start_recorder(tmp_path, bag, storage, domain)
+    talker = None
+    try:
+        talker = Talker(domain)
+        talker.wait_for_recorder()
+        talker.publish_for(3.0)
+        killed_at = time.monotonic()
+        process.send_signal(signal.SIGKILL)
+        process.wait(timeout=10)
+    finally:
+        if talker is not None:
+            talker.close()
+        stop(process, log)
+    assert not (bag / 'metadata.yaml').exists()
+    report = repair(bag)
+    with Reader(bag) as reader:  # rosbags reads the repaired bag as any other
+        assert reader.message_count == report.messages
+        assert '/crawler/gait' in {c.topic for c in reader.connections}
+    numbers = recorded_numbers(bag)
+    sent = talker.sent
+    # a prefix of the stream: nothing missing in the middle
+    assert numbers == list(range(len(numbers)))
+    lost = len(sent) - len(numbers)
+    window = killed_at - sent[len(numbers)] if lost else 0.0
+    print(f'\n{storage}: published {len(sent)}, recorded {len(numbers)}, lost {lost} '
+          f'(the last {window:.3f} s before the kill)')
+    must_have = sum(1 for t in sent if t <= killed_at - LOSS_BOUND)
+    assert len(numbers) >= must_have, (len(numbers), must_have)
+
+
+@pytest.mark.parametrize('storage,sig', [
+    (storage, sig) for sig in (signal.SIGINT, signal.SIGTERM) for storage in ('mcap', 'sqlite3')
+], ids=lambda value: getattr(value, 'name', value))
+def test_sigint_and_sigterm_close_the_bag(tmp_path, storage, sig):
+    bag = tmp_path / 'bag'
+    domain = domain_id(20 + 2 * (storage == 'sqlite3') + (sig == signal.SIGTERM))
+    process, log = start_recorder(tmp_path, bag, storage, domain)
+    talker = None
+    try:
+        talker = Talker(domain)
+        talker.wait_for_recorder()
+        talker.publish_for(1.5)
+        time.sleep(0.5)  # delivered, not necessarily in a closed split
+        process.send_signal(sig)
+        code = process.wait(timeout=15)
+    finally:
+        if talker is not None:
+            talker.close()
+        stop(process, log)
+    output = (tmp_path / 'recorder.log').read_text()
+    assert code == 0, output
+    assert 'bag closed' in output
+    assert (bag / 'metadata.yaml').is_file()
+    assert not (bag / JOURNAL).exists()
+    assert recorded_numbers(bag) == list(range(len(talker.sent)))
+    assert repair(bag).was_whole
