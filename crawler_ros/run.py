@@ -1,4 +1,5 @@
-"""`crawler run`: the nodes as separate processes, found where `ros2 run` looks.
+"""
+`crawler run`: the nodes as separate processes, found where `ros2 run` looks.
 
 Starts recorder, estimator and simulator, waits until they are matched on the graph,
 then the gait generator; waits for the cycles on /crawler/progress, stops every
@@ -41,7 +42,7 @@ def executable(name: str) -> str:
         prefix = get_package_prefix('crawler_ros')
     except PackageNotFoundError:
         raise schema.ParamError('crawler_ros is not in the ament index (AMENT_PREFIX_PATH): '
-                           'source env.sh or install/setup.bash') from None
+                                'source env.sh or install/setup.bash') from None
     path = os.path.join(prefix, 'lib', 'crawler_ros', name)
     if not os.access(path, os.X_OK):
         raise schema.ParamError(f'executable {path} is missing: rebuild with colcon build')
@@ -49,7 +50,7 @@ def executable(name: str) -> str:
 
 
 def params_file(params: dict, path: str):
-    """A ROS 2 params file (/** for every node) holding the resolved parameters."""
+    """Write a ROS 2 params file (/** for every node) holding the resolved parameters."""
     tree = {}
     for name, value in params.items():
         group, key = name.split('.', 1)
@@ -106,7 +107,8 @@ def _start(name, args, log_dir, env):
 
 
 def _stop(processes, timeout: float = 10.0):
-    """SIGINT the nodes, the recorder last (it must see their final messages).
+    """
+    SIGINT the nodes, the recorder last (it must see their final messages).
 
     What does not stop in time is killed, and reported as such.
     """

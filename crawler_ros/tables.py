@@ -45,7 +45,7 @@ def format_table(rows, prediction: dict, header: str) -> str:
 
 
 def json_document(params: dict, prediction: dict, rows) -> dict:
-    """The `--json` object of `crawler simulate` and `crawler run`."""
+    """Build the `--json` object of `crawler simulate` and `crawler run`."""
     keys = ('cycle', 't_start', 't_end', 'displacement', 'predicted', 'rel_error')
     return {'params': params,
             'prediction': {k: prediction[k] for k in

@@ -60,8 +60,8 @@ def test_resampling_a_linear_history_finer_changes_nothing(seed):
         law = random_law(rng)
         segments = int(rng.integers(1, 30))
         start = rng.uniform(0.1, 1.0, segments)
-        end = start * np.exp(rng.normal(size=segments) * 0.3 * (rng.uniform(size=segments)
-                                                                  < 0.7))
+        moving = rng.uniform(size=segments) < 0.7
+        end = start * np.exp(rng.normal(size=segments) * 0.3 * moving)
         duration = rng.uniform(0.01, 1.0)
         whole = integrate_interval(start, end, duration, law)
         parts = int(rng.integers(2, 7))

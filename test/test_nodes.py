@@ -184,8 +184,9 @@ def test_estimator_identifies_alpha_from_a_dry_breather(ros):
         friction__tau_minus=4.0, friction__tau_plus=1.0)))
     node, inbox = probe(context, add)
     gait_pub = node.create_publisher(String, '/crawler/gait', LATCHED)
-    odom_pub = node.create_publisher(Odometry, '/crawler/odom', RELIABLE)
-    assert spin_until(lambda: odom_pub.get_subscription_count() > 0)
+    odom_pub = node.create_publisher(Odometry, '/crawler/odom', RELIABLE)  # volatile
+    # the probe's reader and the estimator's volatile one (it adds it on seeing our offer)
+    assert spin_until(lambda: odom_pub.get_subscription_count() >= 2)
     params = dict(schema.DEFAULTS, **{'gait.amplitude': 0.2})
     schedule = Schedule.of(schema.build_stroke(params), params['gait.rate'])
     # a measured cycle of 0.1 m with delta 0.2 m means alpha = 0.75 (3.15), not 0.8

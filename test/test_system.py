@@ -1,4 +1,5 @@
-"""The whole system as separate processes, started from the ament index executables.
+"""
+The whole system as separate processes, started from the ament index executables.
 
 Each stroke family runs through `crawler run` in fast mode and in real time; the
 per-cycle displacements must equal `crawler simulate`'s (DESIGN.md: to 1e-12

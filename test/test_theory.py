@@ -1,4 +1,5 @@
-"""Every closed form of the paper against the exact simulator, over parameter ranges.
+"""
+Every closed form of the paper against the exact simulator, over parameter ranges.
 
 Exact results (breathers on dry or Newtonian laws, composite strides, Table 1 over any
 piecewise-linear history, stick-slip square waves on N segments where the N-segment
@@ -333,7 +334,8 @@ def test_composite_stride_bingham(friction, delta, lam, h, period):
 
 
 def stick_slip_balances(stroke, friction) -> bool:
-    """Whether the ansatz (4.6) satisfies 0 in F on the N-segment body at every setpoint.
+    """
+    Whether the ansatz (4.6) satisfies 0 in F on the N-segment body at every setpoint.
 
     F is linear in time between kinks (fixed rates), so the ends of each interval suffice.
     """

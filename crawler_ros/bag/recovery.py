@@ -69,7 +69,7 @@ def read_journal(bag: Path) -> dict:
                 state['stem'] = record.get('stem', bag.name)
             elif kind == 'topic':
                 topic = meta.TopicRecord.from_json(record)
-                state['topics'].setdefault(topic.name, topic)
+                state['topics'][topic.name] = topic  # the last word: offered QoS once known
             elif kind == 'split':
                 state['splits'].append(meta.SplitRecord.from_json(record))
         except (ValueError, KeyError, TypeError, AttributeError):

@@ -12,6 +12,7 @@ a properly closed bag is a plain rosbag2 directory; `crawler_ros.bag.recovery` d
 for a killed one, from the journal and the files on disk.
 """
 
+import dataclasses
 import json
 import os
 from pathlib import Path
@@ -170,6 +171,13 @@ class BagWriter:
             self._connect(self._split, record)
             self._busy = False
         return record
+
+    def set_offered_qos(self, name: str, offered_qos: Sequence[Qos]) -> None:
+        """Replace a topic's offered QoS (once its publishers are known) in the metadata."""
+        self._check_open()
+        record = dataclasses.replace(self.topics[name], qos=tuple(offered_qos))
+        self._journal({'kind': 'topic', **record.to_json()})
+        self.topics[name] = record
 
     def write(self, topic: str, timestamp_ns: int, data: bytes) -> None:
         """Write one serialized message, stamped `timestamp_ns` (receive time)."""

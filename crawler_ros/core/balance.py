@@ -1,4 +1,5 @@
-"""The exact force balance (2.6) of an N-segment affine crawler.
+"""
+The exact force balance (2.6) of an N-segment affine crawler.
 
 Segment i occupies arc-lengths [a_i, a_i + l_i] with a_i = l_1 + ... + l_{i-1}; with
 left-end velocity u its material velocity is linear along it, from u + V_i to
@@ -24,7 +25,8 @@ from .friction import Friction
 
 
 class PiecewiseForce:
-    """F(u, s) = sum_i (l_i + s ldot_i) phi_i(u) for fixed rates ldot, tabulated.
+    """
+    F(u, s) = sum_i (l_i + s ldot_i) phi_i(u) for fixed rates ldot, tabulated.
 
     The N + 1 breakpoints -V_k are sorted (ties kept: a zero-length piece between equal
     breakpoints is harmless, the root there is the point itself); piece k lies between
@@ -99,7 +101,7 @@ class PiecewiseForce:
         return ('stick', j) if left[j] >= 0.0 else ('piece', j)
 
     def events(self, duration: float) -> np.ndarray:
-        """Times in (0, duration) where the root may enter or leave a breakpoint."""
+        """Return the times in (0, duration) where the root may enter or leave a breakpoint."""
         with np.errstate(divide='ignore', invalid='ignore'):
             times = np.concatenate([-self.left[0] / self.left[1],
                                     -self.right[0] / self.right[1]])
@@ -135,14 +137,15 @@ def _poly(coefficients, u):
 
 
 def decreasing_root(a, b, c):
-    """The root of a u^2 + b u + c where the quadratic decreases, in a stable form."""
+    """Return the root of a u^2 + b u + c where it decreases, in a stable form."""
     disc = np.sqrt(np.maximum(b * b - 4.0 * a * c, 0.0))
     with np.errstate(divide='ignore', invalid='ignore'):
         return np.where(b <= 0.0, 2.0 * c / (disc - b), (-b - disc) / (2.0 * a))
 
 
 def piece_root(force: PiecewiseForce, k: int, s, coefficients=None):
-    """Root u(s) on piece k (s scalar or array), kept inside the piece.
+    """
+    Root u(s) on piece k (s scalar or array), kept inside the piece.
 
     If F already has its sign at an end of the piece (the root is that end: a free
     side of the law makes F vanish from there on) the end is returned.
@@ -163,7 +166,8 @@ def piece_root(force: PiecewiseForce, k: int, s, coefficients=None):
 
 
 def solve_velocity(lengths, rates, friction: Friction) -> float:
-    """The left-end velocity u = x1dot with 0 in F(u), in closed form (2.6).
+    """
+    Return the left-end velocity u = x1dot with 0 in F(u), in closed form (2.6).
 
     Where a side of the law is frictionless the zero set of F is a half-line; the
     velocity then is its finite end (the least motion that balances).

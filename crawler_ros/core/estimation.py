@@ -1,4 +1,5 @@
-"""Cycle accounting and substrate identification from measured x1 (no ROS).
+"""
+Cycle accounting and substrate identification from measured x1 (no ROS).
 
 The estimator node and `crawler bag replay` share this: odometry samples (stamp, x1)
 in, one result per finished cycle out, compared with the paper's closed form for the
@@ -37,7 +38,7 @@ class Gait:
 
 
 def reference(gait: Gait, friction: Friction) -> dict:
-    """The prediction for one cycle: the paper's closed form, else exact simulation."""
+    """Predict one cycle: the paper's closed form, else exact simulation."""
     stroke = schema.build_stroke(gait.params)
     paper = predict(stroke, friction)
     if paper.displacement is not None and paper.admissible:
@@ -50,7 +51,7 @@ def reference(gait: Gait, friction: Friction) -> dict:
 
 
 def identify(gait: Gait, friction: Friction, measured: float) -> dict:
-    """alpha from a dry breather (3.15), beta from a Newtonian one (3.17)."""
+    """Identify alpha from a dry breather (3.15), beta from a Newtonian one (3.17)."""
     kind = gait.params['gait.type']
     if kind not in ('breathing', 'constant_length'):
         return {}
@@ -71,7 +72,8 @@ def errors(measured: float, predicted: float):
 
 
 class CycleTracker:
-    """Finds cycle boundaries in odometry and yields one result per finished cycle.
+    """
+    Finds cycle boundaries in odometry and yields one result per finished cycle.
 
     The gait comes in epochs: a change takes effect at a cycle boundary, which closes
     the last cycle of the old epoch and opens the first of the new one. Each epoch
@@ -105,7 +107,7 @@ class CycleTracker:
         return results
 
     def _owners(self, stamp_ns: int):
-        """The epoch a stamp belongs to, and the previous one if the stamp is its end."""
+        """Return the epoch a stamp belongs to, and the previous one if the stamp ends it."""
         starts = sorted(s for s in self.epochs if s <= stamp_ns)
         if not starts:
             return []
@@ -115,7 +117,8 @@ class CycleTracker:
         return owners
 
     def add(self, stamp_ns: int, x1: float, friction: Friction, buffer: bool = True):
-        """Feed one odometry sample; returns the results of cycles it finishes.
+        """
+        Feed one odometry sample; returns the results of cycles it finishes.
 
         A result holds the keys of /crawler/progress plus `stamp_ns`, the exact stamp
         of the closing sample.

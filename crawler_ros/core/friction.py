@@ -8,7 +8,8 @@ import numpy as np
 
 @dataclass(frozen=True)
 class Friction:
-    """Force per unit current length f(v), eq. (2.1).
+    """
+    Force per unit current length f(v), eq. (2.1).
 
     f = tau_minus - mu_minus v for v < 0, f in [-tau_plus, tau_minus] at v = 0,
     f = -tau_plus - mu_plus v for v > 0. All four are >= 0 and not all zero
@@ -42,11 +43,11 @@ class Friction:
         return np.where(v == 0.0, np.nan, out)
 
     def mirrored(self) -> 'Friction':
-        """The law seen in the mirrored axis x -> -x: minus and plus swap."""
+        """Return the law seen in the mirrored axis x -> -x: minus and plus swap."""
         return Friction(self.tau_plus, self.tau_minus, self.mu_plus, self.mu_minus)
 
     def scaled(self, factor: float) -> 'Friction':
-        """The law multiplied by a positive factor (the motion does not change)."""
+        """Return the law times a positive factor (the motion does not change)."""
         if not factor > 0.0:
             raise ValueError(f'scale factor must be > 0, got {factor!r}')
         return Friction(self.tau_minus * factor, self.tau_plus * factor,
@@ -62,13 +63,13 @@ class Friction:
 
     @property
     def alpha(self) -> float:
-        """alpha = tau_- / (tau_- + tau_+), section 3.1 (dry friction); nan if undefined."""
+        """Return alpha = tau_- / (tau_- + tau_+), section 3.1 (dry friction); nan if undefined."""
         total = self.tau_minus + self.tau_plus
         return self.tau_minus / total if total > 0.0 else math.nan
 
     @property
     def beta(self) -> float:
-        """beta = sqrt(mu_- / mu_+), section 3.1 (Newtonian friction); inf if mu_+ = 0."""
+        """Return beta = sqrt(mu_- / mu_+), section 3.1 (Newtonian friction); inf if mu_+ = 0."""
         if self.mu_plus == 0.0:
             return math.inf if self.mu_minus > 0.0 else math.nan
         return math.sqrt(self.mu_minus / self.mu_plus)

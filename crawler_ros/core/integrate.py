@@ -1,4 +1,5 @@
-"""Exact time integration of x1 over piecewise-linear length histories.
+"""
+Exact time integration of x1 over piecewise-linear length histories.
 
 Between two setpoints every length moves linearly, so the rates are constant and the
 breakpoints of F fixed (see balance.py). The interval is split at the times where the
@@ -25,7 +26,8 @@ def _gauss(fun, a: float, b: float, n: int) -> float:
 
 
 def _integrate_smooth(fun, a: float, b: float, scale: float) -> float:
-    """Adaptive Gauss-Legendre (8 against 16 nodes), refining the worst part first.
+    """
+    Adaptive Gauss-Legendre (8 against 16 nodes), refining the worst part first.
 
     u(s) is analytic on a piece, so a few subdivisions reach 1e-14; the budget only
     guards against a pathological piece (then the best estimate is returned).
@@ -44,7 +46,7 @@ def _integrate_smooth(fun, a: float, b: float, scale: float) -> float:
 
 
 def _crossings(values_at, start: float, stop: float):
-    """Times in (start, stop) where linear functions f0 + s f1 cross zero."""
+    """Return the times in (start, stop) where linear functions f0 + s f1 cross zero."""
     times = []
     for f0, f1 in values_at:
         if f1 != 0.0:

@@ -1,4 +1,5 @@
-"""The parameters of DESIGN.md: one schema for the nodes and the command line (no ROS).
+"""
+The parameters of DESIGN.md: one schema for the nodes and the command line (no ROS).
 
 A params file is a ROS 2 one (`/**:` then `ros__parameters:`, nested keys become
 dotted names). Values are checked like rclpy checks them (a double needs a decimal
@@ -202,7 +203,7 @@ def _need_segments(params, count, kind):
 
 
 def build_stroke(params: dict):
-    """The stroke the parameters describe; ParamError names what is inconsistent."""
+    """Build the stroke the parameters describe; ParamError names what is inconsistent."""
     kind = params['gait.type']
     length, segments = params['body.length'], params['body.segments']
     try:

@@ -1,4 +1,5 @@
-"""The setpoint schedule of a stroke: what is sent, when, bit for bit.
+"""
+The setpoint schedule of a stroke: what is sent, when, bit for bit.
 
 Setpoint k = c n + j (cycle c, sample j of n) is stamped start + c period + offset_j in
 integer nanoseconds and carries the lengths of sample j, the same table every cycle.
@@ -46,7 +47,7 @@ class Schedule:
         return self.lengths[index % self.samples], self.rates[index % self.samples]
 
     def index_of(self, stamp_ns: int, start_ns: int = 0):
-        """The index whose stamp is exactly stamp_ns, or None."""
+        """Return the index whose stamp is exactly stamp_ns, or None."""
         cycle, rest = divmod(stamp_ns - start_ns, self.period_ns)
         if cycle < 0:
             return None

@@ -7,7 +7,7 @@ from .integrate import integrate_samples
 
 
 def samples_per_cycle(stroke, rate: float) -> int:
-    """Number of setpoint intervals in one period (grid plus kinks)."""
+    """Count the setpoint intervals in one period (grid plus kinks)."""
     return len(stroke.sample_times(rate, 1)) - 1
 
 

@@ -1,4 +1,5 @@
-"""Strokes: periodic histories of the segment lengths l_i(t), as plain objects.
+"""
+Strokes: periodic histories of the segment lengths l_i(t), as plain objects.
 
 Every stroke gives the lengths and their rates at any time t (periodic), its period,
 its parameters, and its kinks: the times in one period where the history is not smooth
@@ -62,7 +63,8 @@ class Stroke:
                 **self.parameters(), 'kinks': [float(k) for k in self.kinks()]}
 
     def sample_times(self, rate: float, cycles: int = 1) -> np.ndarray:
-        """Setpoint times over `cycles` periods: a grid of ~rate per second plus the kinks.
+        """
+        Setpoint times over `cycles` periods: a grid of ~rate per second plus the kinks.
 
         Each period holds round(period * rate) equal steps (at least one), so cycle
         boundaries are samples; the kinks are added so polygons and peaks are exact.
@@ -166,7 +168,8 @@ class ConstantLength(Stroke):
 
 @dataclass(frozen=True)
 class Polygon(Stroke):
-    """A closed polygon in shape space, its legs run at one constant speed.
+    """
+    A closed polygon in shape space, its legs run at one constant speed.
 
     `vertices` is a sequence of K >= 2 shapes (l_1..l_N); the path closes back to the
     first. Leg durations are proportional to their Euclidean length in shape space.
@@ -234,7 +237,8 @@ def composite_stride(delta: float, lam: float, h: float, period: float) -> Polyg
 
 @dataclass(frozen=True)
 class SquareWave(Stroke):
-    """Section 4: a square wave of strain epsilon and width delta travelling at speed c.
+    """
+    Section 4: a square wave of strain epsilon and width delta travelling at speed c.
 
     The wave covers X in [c t - delta, c t] (clipped to [0, L]); the period is
     (L + delta)/c (4.1). On N segments a segment's strain is epsilon times its covered
@@ -294,7 +298,8 @@ class SquareWave(Stroke):
 
 @dataclass(frozen=True)
 class PeristalticWave(Stroke):
-    """A sinusoidal wave: l_i = (L/N)(1 + epsilon sin^2(pi (c t - X_i)/lambda)).
+    """
+    A sinusoidal wave: l_i = (L/N)(1 + epsilon sin^2(pi (c t - X_i)/lambda)).
 
     X_i is the midpoint of segment i, lambda the wavelength; the period is lambda/c.
     No closed form in the paper: it is compared with exact simulation only.

@@ -1,4 +1,5 @@
-"""Closed forms of Gidoni, Noselli, DeSimone (2014), one function per equation, and predict().
+"""
+Closed forms of Gidoni, Noselli, DeSimone (2014), one function per equation, and predict().
 
 Symbols are the paper's: tau_minus, tau_plus, mu_minus, mu_plus (2.1), alpha, beta (sec. 3.1),
 delta, lam, h (sec. 3.3), epsilon, c, L (sec. 4). Displacements are of the left end x1 over
@@ -50,7 +51,8 @@ def eq_3_9(ldot, tau_1, tau_2, mu_1, mu_2):
 
 
 def eq_3_10(ldot, tau_1, tau_2, mu_1, mu_2, sign: int = -1):
-    """(3.10): the two roots x1dot^+- of (3.7), as printed (mu_1 != mu_2); sign=-1 is x1dot^-.
+    """
+    (3.10): the two roots x1dot^+- of (3.7), as printed (mu_1 != mu_2); sign=-1 is x1dot^-.
 
     The admissible root is x1dot^- for every law and both signs of ldot (3.11)-(3.12).
     The printed form cancels when mu_1 ~ mu_2 or tau/|ldot| >> mu; table1_velocity is
@@ -61,7 +63,8 @@ def eq_3_10(ldot, tau_1, tau_2, mu_1, mu_2, sign: int = -1):
 
 
 def eq_3_12(ldot, tau_1, tau_2, mu_1, mu_2) -> Tuple[float, float]:
-    """Bounds (lower, upper) on the discriminant Delta of (3.9), corrected.
+    """
+    Bounds (lower, upper) on the discriminant Delta of (3.9), corrected.
 
     The paper prints (min{mu_1, mu_2} + (tau_1 - tau_2)/l)^2 < Delta < (max + (tau_1 -
     tau_2)/l)^2 with l the length; it must be /ldot: (tau_1 - tau_2)/l has the wrong
@@ -77,7 +80,8 @@ def _law(friction: Friction):
 
 
 def _table1_branches(speed, friction: Friction):
-    """x1dot on elongation and on contraction at |ldot| = speed >= 0, without cancellation.
+    """
+    x1dot on elongation and on contraction at |ldot| = speed >= 0, without cancellation.
 
     The root x1dot^- of (3.10) rationalised: with T = tau_- + tau_+ and
     R = |ldot| sqrt(Delta) = sqrt(mu_- mu_+ ldot^2 + T^2 + 2|ldot|(mu_- tau_+ + mu_+ tau_-)),
@@ -101,7 +105,8 @@ def _table1_branches(speed, friction: Friction):
 
 
 def table1_velocity(ldot, friction: Friction):
-    """Table 1: velocity x1dot of a breather's left end at length rate ldot (scalar or array).
+    """
+    Table 1: velocity x1dot of a breather's left end at length rate ldot (scalar or array).
 
     Both columns and the general Bingham case: the root x1dot^- of (3.7) selected by
     (3.11), in the stable form of _table1_branches. ldot = 0 gives 0. Depends on ldot
@@ -156,7 +161,8 @@ def eq_3_16(ldot, beta: float):
 
 
 def eq_3_17(delta: float, beta: float) -> float:
-    """(3.17), Newtonian: (beta - 1)/(beta + 1) |delta| per breathing cycle.
+    """
+    (3.17), Newtonian: (beta - 1)/(beta + 1) |delta| per breathing cycle.
 
     The text after it says the limit is tau_-/tau_+ -> infinity; it is mu_-/mu_+ -> infinity
     (beta = sqrt(mu_-/mu_+); the tau vanish in the Newtonian case).
@@ -183,7 +189,8 @@ _NODES = {n: np.polynomial.legendre.leggauss(n) for n in (20, 40)}
 
 
 def breathing_displacement(delta: float, period: float, friction: Friction) -> float:
-    """Table 1 integrated over l(t) = L + delta sin^2(pi t/T): one cycle, any Bingham law.
+    """
+    Table 1 integrated over l(t) = L + delta sin^2(pi t/T): one cycle, any Bingham law.
 
     x1dot depends only on ldot = (pi delta/T) sin(2 pi t/T), so with A = pi |delta|/T the
     cycle is (T/pi) int_0^{pi/2} [x1dot_ext + x1dot_con](A sin theta) d theta, the same for
@@ -203,7 +210,8 @@ def breathing_displacement(delta: float, period: float, friction: Friction) -> f
 
 
 def eq_3_25(delta: float, lam: float, h: float, alpha: float):
-    """(3.25), dry friction: the four legs (AB, BC, CD, DA) of the composite stride.
+    """
+    (3.25), dry friction: the four legs (AB, BC, CD, DA) of the composite stride.
 
     AB and CD keep l_1 + l_2 fixed: (3.14) on the first segment (ldot_1 = -delta, h delta);
     BC and DA satisfy (3.2): (3.14) on the whole body (ldot = +-(h - 1)(2 lam + delta)).
@@ -222,7 +230,8 @@ def eq_3_26(delta: float, lam: float, h: float, alpha: float) -> float:
 
 
 def eq_3_27(delta: float, lam: float, h: float, alpha: float) -> Tuple[bool, float]:
-    """(3.27): (negative, threshold): (3.26) < 0 iff 2 alpha - 1 < threshold < 1/3.
+    """
+    (3.27): (negative, threshold): (3.26) < 0 iff 2 alpha - 1 < threshold < 1/3.
 
     threshold = 1/(4 lam/delta + (3h - 1)/(h - 1)); the condition is necessary and
     sufficient (the paper says 'only if').
@@ -255,7 +264,8 @@ def eq_3_30(delta: float, lam: float, h: float, beta: float) -> Tuple[bool, floa
 
 def composite_stride_legs(delta: float, lam: float, h: float, durations,
                           friction: Friction):
-    """Give the four legs of (3.25) for any Bingham law: Table 1 at each leg's rate.
+    """
+    Give the four legs of (3.25) for any Bingham law: Table 1 at each leg's rate.
 
     AB, CD use the first segment's rate ldot_1 = -delta/t_AB, h delta/t_CD; BC, DA the
     total length rate +-(h - 1)(2 lam + delta)/t. Exact: x1dot depends on the rate only.
@@ -314,7 +324,8 @@ def eq_4_11(L: float, epsilon: float, alpha: float) -> float:  # noqa: N803
 
 
 def contraction_swap(tau_minus: float, tau_plus: float, mu_minus: float, mu_plus: float):
-    """Swap the law for the extension-wave formulas (4.12)-(4.22) to serve a contraction wave.
+    """
+    Swap the law for the extension-wave formulas (4.12)-(4.22) to serve a contraction wave.
 
     The paper says 'replace tau_- with -tau_+ and mu_- with mu_+'; that is half the swap.
     With epsilon < 0 the deformed part slides forward and the rest backward, so the force
@@ -337,7 +348,8 @@ def eq_4_13(t, L: float, epsilon: float, c: float, tau_minus: float, tau_plus: f
 def sliding_delta_max(L: float, epsilon: float, c: float,  # noqa: N803
                       tau_minus: float, tau_plus: float, mu_minus: float,
                       mu_plus: float) -> float:
-    """Give the bound on delta of (4.14) (epsilon > 0) or (4.23) (epsilon < 0); 0 if none.
+    """
+    Give the bound on delta of (4.14) (epsilon > 0) or (4.23) (epsilon < 0); 0 if none.
 
     0 when the yield stress that must vanish does not (tau_+ for extension, tau_- for
     contraction waves) or when the friction that must resist is zero (mu_+, resp. mu_-).
@@ -352,7 +364,8 @@ def sliding_delta_max(L: float, epsilon: float, c: float,  # noqa: N803
 
 def eq_4_14(delta: float, L: float, epsilon: float, c: float, tau_minus: float,  # noqa: N803
             tau_plus: float, mu_plus: float) -> bool:
-    """(4.14): an extension wave (epsilon > 0) slides iff tau_+ = 0 and delta < bound.
+    """
+    (4.14): an extension wave (epsilon > 0) slides iff tau_+ = 0 and delta < bound.
 
     Necessary and sufficient for x1dot in (-epsilon c, 0) in stage a and in (0, epsilon c)
     in stages b and c (each stage gives the same bound); mu_+ != 0 follows (Table 2).
@@ -383,7 +396,8 @@ def _z_minus_log1p_over_z2(z):
 
 
 def _sliding_terms(delta, L, epsilon, c, tau_minus, mu_minus, mu_plus):  # noqa: N803
-    """(G, z, Delta x1^c) of the stable sliding forms.
+    """
+    (G, z, Delta x1^c) of the stable sliding forms.
 
     G = (tau_- + mu_- epsilon c)(1 + epsilon), k = (1 + epsilon) mu_- - mu_+,
     z = k delta/(mu_+ L) > -1; then Delta x1^c = G delta^2 g(z)/(c mu_+ L) with
@@ -397,7 +411,8 @@ def _sliding_terms(delta, L, epsilon, c, tau_minus, mu_minus, mu_plus):  # noqa:
 
 def eq_4_15(delta: float, L: float, epsilon: float, c: float, tau_minus: float,  # noqa: N803
             mu_minus: float, mu_plus: float) -> float:
-    """(4.15): Delta x1^a, stage a of a sliding extension wave, in a stable form.
+    """
+    (4.15): Delta x1^a, stage a of a sliding extension wave, in a stable form.
 
     The paper prints A delta/(c k) + L (1 + eps) (tau_- + mu_- eps c) mu_+ ln[L mu_+/(delta
     (1 + eps) mu_- + (L - delta) mu_+)]/(c k^2), k = (1 + eps) mu_- - mu_+, whose two terms
@@ -470,7 +485,8 @@ def eq_4_21_star(delta, L, epsilon, c, tau_minus, mu_plus) -> float:  # noqa: N8
 
 def eq_4_22(delta: float, L: float, epsilon: float, c: float, tau_minus: float,  # noqa: N803
             mu_minus: float, mu_plus: float) -> float:
-    """(4.22): sliding displacement per period, (4.15) + (4.18) + (4.21), stable.
+    """
+    (4.22): sliding displacement per period, (4.15) + (4.18) + (4.21), stable.
 
     -eps delta + 2 G delta^2 g(z)/(c mu_+ L) + (4.18): equal to the printed (4.22) away
     from k = (1 + eps) mu_- - mu_+ = 0 and continuous (to rounding) into (4.22*) at k = 0.
@@ -500,7 +516,8 @@ def eq_4_22_star(delta, L, epsilon, c, tau_minus, mu_minus, mu_plus) -> float:  
 
 
 def eq_4_24(delta: float, L: float, epsilon: float, beta: float) -> float:  # noqa: N803
-    """(4.24), Newtonian: sliding displacement; contraction waves (epsilon < 0) use 1/beta.
+    """
+    (4.24), Newtonian: sliding displacement; contraction waves (epsilon < 0) use 1/beta.
 
     Stable form of the printed formula (its first and last terms cancel as
     (1 + eps) beta^2 -> 1): -eps delta + 2 eps (1 + eps) b delta^2 g(z)/L + middle term,
@@ -533,7 +550,8 @@ def sliding_displacement(delta: float, L: float, epsilon: float, c: float,  # no
 
 def sliding_beyond_bound(L: float, epsilon: float, c: float,  # noqa: N803
                          friction: Friction) -> float:
-    """Not in the paper: a wave wider than the sliding bound of (4.14)/(4.23) (same law).
+    """
+    Not in the paper: a wave wider than the sliding bound of (4.14)/(4.23) (same law).
 
     With tau_+ = 0 (extension; tau_- = 0 for contraction) and delta past the bound b, the
     deformed part anchors (x1dot = 0) once it is wider than b in stage a, the undeformed
@@ -549,7 +567,8 @@ def sliding_beyond_bound(L: float, epsilon: float, c: float,  # noqa: N803
 
 def dry_wave_beyond_stick_slip(L: float, epsilon: float, c: float, tau_minus: float,  # noqa: N803
                                tau_plus: float) -> float:
-    """Not in the paper: dry friction, a square wave wider than delta_max of (4.9)/(4.10).
+    """
+    Not in the paper: dry friction, a square wave wider than delta_max of (4.9)/(4.10).
 
     Stick-slip while the deformed part is narrower than delta_max, anchored deformed part
     (the rest slides at epsilon c) while it is wider: epsilon (L - 2 delta_max) per period
@@ -565,7 +584,8 @@ def dry_wave_beyond_stick_slip(L: float, epsilon: float, c: float, tau_minus: fl
 
 def table2_regime(epsilon: float, delta: float, L: float, c: float,  # noqa: N803
                   friction: Friction) -> str:
-    """Table 2: 'stick-slip', 'sliding' or 'none' for a square wave (continuum).
+    """
+    Table 2: 'stick-slip', 'sliding' or 'none' for a square wave (continuum).
 
     Stick-slip: delta <= delta_max of (4.9)/(4.10), tau_+ (resp. tau_-) != 0. Sliding:
     (4.14)/(4.23). They exclude each other; 'none' is the paper's blank (a mixed motion).
@@ -591,7 +611,8 @@ def table2_regime(epsilon: float, delta: float, L: float, c: float,  # noqa: N80
 
 @dataclass(frozen=True)
 class Prediction:
-    """The paper's per-cycle displacement of x1 for a stroke and a law, where it has one.
+    """
+    The paper's per-cycle displacement of x1 for a stroke and a law, where it has one.
 
     displacement: [m] per period, None when the paper has no closed form.
     regime: 'stick-slip' | 'sliding' | 'none'.
@@ -689,7 +710,8 @@ def _square_wave(stroke: SquareWave, friction: Friction) -> Prediction:
 
 
 def predict(stroke, friction: Friction) -> Prediction:
-    """Predict the paper's displacement of x1 in one period of `stroke` on `friction`.
+    """
+    Predict the paper's displacement of x1 in one period of `stroke` on `friction`.
 
     Breathing (any N, the body is one breather): (3.15) dry, (3.17) Newtonian, else Table 1
     integrated. Constant length: the same on the first segment (sec. 3.2). Composite

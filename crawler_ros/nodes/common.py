@@ -36,7 +36,7 @@ PROGRESS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
 
 
 def descriptor(spec: schema.Spec) -> ParameterDescriptor:
-    """A ParameterDescriptor with the spec's description and (closed) range."""
+    """Describe a parameter: the spec's description and (closed) range."""
     text = spec.description
     if spec.choices:
         text += f' (one of {", ".join(spec.choices)})'
@@ -54,7 +54,8 @@ def descriptor(spec: schema.Spec) -> ParameterDescriptor:
 
 
 class ParameterMixin:
-    """Declares the schema's parameters with `prefixes` and validates every change.
+    """
+    Declares the schema's parameters with `prefixes` and validates every change.
 
     A change is checked value by value (types, ranges) and then as a whole (the
     stroke and friction must build); a rejected change keeps the old values and
@@ -112,7 +113,7 @@ OK, WARN, ERROR = DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.E
 
 
 def status(name: str, level: bytes, message: str, values: dict) -> DiagnosticStatus:
-    """A DiagnosticStatus with values as decimal strings (repr precision)."""
+    """Make a DiagnosticStatus with values as decimal strings (repr precision)."""
     return DiagnosticStatus(
         level=level, name=name, message=message,
         values=[KeyValue(key=k, value=v if isinstance(v, str) else repr(v))
@@ -131,7 +132,8 @@ def to_json(value) -> str:
 
 
 def spin(node):
-    """Spin until shutdown (SIGINT: KeyboardInterrupt, SIGTERM: ExternalShutdownException).
+    """
+    Spin until shutdown (SIGINT: KeyboardInterrupt, SIGTERM: ExternalShutdownException).
 
     rclpy's experimental EventsExecutor receives several times more messages per second,
     but in this build (rclpy 7.1.6) our nodes' timers never ran under it and SIGTERM went
@@ -141,7 +143,7 @@ def spin(node):
 
 
 def spin_node(node_class, args=None, **kwargs):
-    """main() of a node, the Jazzy way: SIGINT and SIGTERM end it without a traceback."""
+    """Run a node, the Jazzy way: SIGINT and SIGTERM end it without a traceback."""
     rclpy.init(args=args)
     node = None
     try:

@@ -1,4 +1,5 @@
-"""gait_generator: publishes the stroke's segment-length setpoints.
+"""
+gait_generator: publishes the stroke's segment-length setpoints.
 
 Real time: each setpoint is published when the clock reaches its stamp. Fast mode:
 stamps start at 0 and setpoints go out as fast as the simulator acknowledges them
@@ -10,7 +11,7 @@ re-published on /crawler/gait.
 from collections import deque
 
 from crawler_ros.core import params as schema
-from crawler_ros.core.schedule import NS, Schedule
+from crawler_ros.core.schedule import Schedule
 from crawler_ros.nodes import common
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
@@ -40,7 +41,9 @@ class GaitGenerator(common.ParameterMixin, Node):
         self.finished = False
         self._new_epoch(self.crawler_params(), start_ns=0, first_cycle=0)
         if self.fast:
-            self.create_subscription(Odometry, 'odom', self._on_odom, common.LIVE_QOS)
+            # transient local: an acknowledgement sent before we matched still arrives
+            self.odom_sub = self.create_subscription(Odometry, 'odom', self._on_odom,
+                                                     common.STATE_QOS)
             self.timer = self.create_timer(0.01, self._pump)
         else:
             self.timer = self.create_timer(1.0 / max(self.params['gait.rate'], 1.0),
@@ -94,6 +97,8 @@ class GaitGenerator(common.ParameterMixin, Node):
         if not self.started:
             if self.setpoint_pub.get_subscription_count() == 0:
                 return
+            if self.fast and self.odom_sub.get_publisher_count() == 0:
+                return  # the acknowledgements must be able to reach us
             self.started = True
             if not self.fast:
                 self.start_ns = self.get_clock().now().nanoseconds

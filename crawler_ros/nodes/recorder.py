@@ -91,8 +91,10 @@ class Recorder(Node):
         self.create_timer(HEALTH_PERIOD, self.publish_health, clock=steady)
         self.get_logger().info(f'recording every topic to {self.bag} ({storage})')
         namespace = self.get_namespace().rstrip('/')
+        self.latched_known = {}
         for name, (msgtype, qos) in KNOWN_TOPICS.items():
             self._record(f'{namespace}/{name}', msgtype, None, qos)
+            self.latched_known[f'{namespace}/{name}'] = msgtype
         self._record('/clock', 'rosgraph_msgs/msg/Clock', None, common.CLOCK_QOS)
         self.discover()
 
@@ -110,6 +112,8 @@ class Recorder(Node):
     def discover(self) -> None:
         """Subscribe to the topics that appeared since the last poll."""
         for topic, types in self.get_topic_names_and_types():
+            if topic in self.latched_known:
+                self._relax(topic)
             if topic in self.recording or topic in self.skipped:
                 continue
             if len(types) != 1:
@@ -140,6 +144,30 @@ class Recorder(Node):
         self.get_logger().info(
             f'recording {topic} [{msgtype}] {qos.reliability.name.lower()}, '
             f'{qos.durability.name.lower()}, depth {qos.depth}')
+
+    def _relax(self, topic: str) -> None:
+        """Once a known topic's publishers show up, store what they really offer.
+
+        If one offers only volatile durability our transient-local reader would not match
+        it: the topic is then taken volatile.
+        """
+        publishers = self.get_publishers_info_by_topic(topic)
+        if not publishers:
+            return
+        msgtype = self.latched_known.pop(topic)
+        self.writer.set_offered_qos(topic, [bag_ros.qos_to_rosbags(p.qos_profile)
+                                            for p in publishers])
+        if not any(p.qos_profile.durability == DurabilityPolicy.VOLATILE for p in publishers):
+            return
+        self.destroy_subscription(self.recording.pop(topic))
+        qos = choose_qos(publishers)
+        self.recording[topic] = self.create_subscription(
+            bag_ros.message_class(msgtype), topic, functools.partial(self._on_message, topic),
+            QoSProfile(history=qos.history, depth=max(qos.depth, 10000),
+                       reliability=qos.reliability, durability=DurabilityPolicy.VOLATILE),
+            raw=True)
+        self.get_logger().info(f'{topic}: a publisher offers volatile durability, '
+                               'recording it volatile')
 
     def _skip(self, topic: str, reason: str) -> None:
         self.skipped[topic] = reason

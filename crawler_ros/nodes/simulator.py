@@ -1,4 +1,5 @@
-"""simulator: integrates the setpoints exactly and publishes the body's state.
+"""
+simulator: integrates the setpoints exactly and publishes the body's state.
 
 Each accepted setpoint closes an interval over which the lengths moved linearly from
 the previous setpoint; the core integrates x1 over it exactly. Malformed setpoints
@@ -20,7 +21,6 @@ from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Point
 from nav_msgs.msg import Odometry
 import numpy as np
-import rclpy
 from rclpy.node import Node
 from rclpy.time import Time
 from rosgraph_msgs.msg import Clock
@@ -33,7 +33,7 @@ MARKER_PERIOD_NS = 50_000_000  # RViz needs 20 Hz, not every setpoint
 
 
 def check_setpoint(msg: JointState, segments: int):
-    """The lengths of a setpoint, or the reason it must be dropped."""
+    """Return the lengths of a setpoint, or the reason it must be dropped."""
     if len(msg.position) != segments:
         return None, 'size', f'{len(msg.position)} lengths for {segments} segments'
     if msg.name and list(msg.name) != [f'segment_{i}' for i in range(segments)]:
@@ -61,14 +61,15 @@ class Simulator(common.ParameterMixin, Node):
         self.marker_pub = self.create_publisher(MarkerArray, 'markers', 10)
         self.config_pub = self.create_publisher(String, 'config', common.LATCHED_QOS)
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
-        self.clock_pub = self.create_publisher(Clock, '/clock', common.CLOCK_QOS) if self.fast else None
+        self.clock_pub = (self.create_publisher(Clock, '/clock', common.CLOCK_QOS)
+                          if self.fast else None)
         self.create_subscription(JointState, 'setpoints', self._on_setpoint,
                                  common.LIVE_QOS)
         self.create_subscription(String, 'gait', self._on_gait, common.LATCHED_QOS)
         self.create_service(Trigger, '~/reset', self._on_reset)
         self.create_timer(1.0, self._publish_diagnostics)
-        self.counts = {k: 0 for k in ('received', 'integrated', 'size', 'names', 'nonfinite',
-                                      'nonpositive', 'out_of_order', 'lost', 'resets')}
+        self.counts = dict.fromkeys(('received', 'integrated', 'size', 'names', 'nonfinite',
+                                     'nonpositive', 'out_of_order', 'lost', 'resets'), 0)
         self.last_reason = ''
         self.schedule = None
         self._reset_state()
@@ -172,7 +173,7 @@ class Simulator(common.ParameterMixin, Node):
             self.marker_pub.publish(self._markers(stamp, rates))
 
     def _markers(self, stamp, rates) -> MarkerArray:
-        """The body as a line list, each segment coloured by its strain."""
+        """Draw the body as a line list, each segment coloured by its strain."""
         marker = Marker()
         marker.header.stamp = stamp
         marker.header.frame_id = 'odom'
