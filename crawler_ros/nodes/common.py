@@ -151,6 +151,11 @@ def spin_node(node_class, args=None, **kwargs):
         spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except RuntimeError:
+        # rclpy 7.1.6 can fail a take() that races the SIGINT shutdown of the context:
+        # a clean stop all the same; any other runtime error is raised
+        if rclpy.ok():
+            raise
     except SystemExit as error:
         if node is None and isinstance(error.code, str):
             print(error.code, flush=True)

@@ -146,7 +146,8 @@ class Recorder(Node):
             f'{qos.durability.name.lower()}, depth {qos.depth}')
 
     def _relax(self, topic: str) -> None:
-        """Once a known topic's publishers show up, store what they really offer.
+        """
+        Once a known topic's publishers show up, store what they really offer.
 
         If one offers only volatile durability our transient-local reader would not match
         it: the topic is then taken volatile.
@@ -259,6 +260,9 @@ def main(args=None) -> int:
         common.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except RuntimeError:
+        if rclpy.ok():  # a take() racing the SIGINT shutdown (see nodes.common)
+            raise
     except RecorderError as error:
         print(f'recorder: error: {error}', file=sys.stderr)
         code = 2

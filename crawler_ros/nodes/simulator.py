@@ -63,8 +63,9 @@ class Simulator(common.ParameterMixin, Node):
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.clock_pub = (self.create_publisher(Clock, '/clock', common.CLOCK_QOS)
                           if self.fast else None)
+        # transient local: setpoints sent before this reader matched are not lost
         self.create_subscription(JointState, 'setpoints', self._on_setpoint,
-                                 common.LIVE_QOS)
+                                 common.SETPOINT_QOS)
         self.create_subscription(String, 'gait', self._on_gait, common.LATCHED_QOS)
         self.create_service(Trigger, '~/reset', self._on_reset)
         self.create_timer(1.0, self._publish_diagnostics)
