@@ -28,8 +28,10 @@ $(STAMP): requirements.txt
 test: setup
 	. ./env.sh && python -m pytest test -q
 
+# The main job: the four nodes as processes on the default config, five cycles in real time,
+# the per-cycle table against the paper, and the bag they leave under bags/.
 demo: setup
-	. ./env.sh && crawler simulate --params config/crawler.yaml
+	. ./env.sh && crawler run --params config/crawler.yaml --cycles 5
 
 # Everything `make setup` made, the venv included.
 clean:

@@ -35,10 +35,16 @@ def format_table(rows, prediction: dict, header: str) -> str:
         state = 'admissible' if prediction['admissible'] else 'NOT admissible'
         lines.append(f'prediction: {prediction["displacement"]!r} m per cycle, regime '
                      f'{prediction["regime"]}, equation {prediction["equation"]}, {state}')
+    # wall-clock stamps (real time) read better from the first cycle's start
+    origin = rows[0]['t_start'] if rows and rows[0]['t_start'] > 1e6 else 0.0
+    if origin:
+        lines.append(f'times from the start of cycle {rows[0]["cycle"]}, ROS time '
+                     f'{origin:.4f} s')
     lines.append(f'{"cycle":>5} {"t_start [s]":>11} {"t_end [s]":>11} '
                  f'{"displacement [m]":>20} {"predicted [m]":>20} {"rel_error":>10}')
     for row in rows:
-        lines.append(f'{row["cycle"]:>5} {row["t_start"]:>11.4f} {row["t_end"]:>11.4f} '
+        lines.append(f'{row["cycle"]:>5} {row["t_start"] - origin:>11.4f} '
+                     f'{row["t_end"] - origin:>11.4f} '
                      f'{_number(row["displacement"], 20)} {_number(row["predicted"], 20)} '
                      f'{_number(row["rel_error"], 10, 3)}')
     return '\n'.join(lines)

@@ -30,9 +30,11 @@ class Schedule:
     @classmethod
     def of(cls, stroke, rate: float) -> 'Schedule':
         times = stroke.sample_times(rate, 1)[:-1]
-        offsets = tuple(int(v) for v in np.round(times * NS).astype(np.int64))
-        return cls(int(round(stroke.period * NS)), offsets, stroke.lengths(times),
-                   stroke.rates(times))
+        # a kink a rounding error away from a grid point is the same setpoint
+        offsets, first = np.unique(np.round(times * NS).astype(np.int64), return_index=True)
+        times = times[first]
+        return cls(int(round(stroke.period * NS)), tuple(int(v) for v in offsets),
+                   stroke.lengths(times), stroke.rates(times))
 
     @property
     def samples(self) -> int:

@@ -1,0 +1,62 @@
+"""The embedded default, the paper presets and the launch file, as installed."""
+
+import ast
+import os
+
+from ament_index_python.packages import get_package_prefix, get_package_share_directory
+from crawler_ros.core import params as schema
+from crawler_ros.core.schedule import Schedule, cycle_displacements
+from crawler_ros.core.theory import predict
+import pytest
+
+SHARE = get_package_share_directory('crawler_ros')
+PRESETS = sorted(f for f in os.listdir(os.path.join(SHARE, 'config')) if f != 'crawler.yaml')
+
+
+def test_the_default_config_is_the_schema():
+    loaded = schema.load_file(os.path.join(SHARE, 'config', 'crawler.yaml'))
+    design = ['body.length', 'body.segments', 'friction.tau_minus', 'friction.tau_plus',
+              'friction.mu_minus', 'friction.mu_plus', 'gait.type', 'gait.period',
+              'gait.amplitude', 'gait.stride_delta', 'gait.stride_lambda', 'gait.stride_h',
+              'gait.wave_epsilon', 'gait.wave_width', 'gait.wave_speed', 'gait.cycles',
+              'gait.rate', 'estimator.tolerance', 'recorder.output', 'recorder.storage']
+    assert set(design) <= set(loaded)
+    assert all(loaded[k] == schema.DEFAULTS[k] for k in loaded), loaded
+
+
+def test_there_is_a_preset_per_paper_scenario():
+    kinds = {schema.resolve(schema.load_file(os.path.join(SHARE, 'config', f)))['gait.type']
+             for f in PRESETS}
+    assert {'breathing', 'constant_length', 'composite_stride', 'square_wave'} <= kinds
+
+
+@pytest.mark.parametrize('preset', PRESETS)
+def test_each_preset_moves_as_the_paper_says(preset):
+    params = schema.resolve(schema.load_file(os.path.join(SHARE, 'config', preset)))
+    stroke, friction = schema.build_stroke(params), schema.build_friction(params)
+    measured = cycle_displacements(Schedule.of(stroke, params['gait.rate']), friction, 1)[0]
+    paper = predict(stroke, friction)
+    if paper.displacement is None:
+        assert paper.regime == 'none'
+        return
+    assert paper.admissible
+    assert measured == pytest.approx(paper.displacement, rel=params['estimator.tolerance'])
+
+
+def test_launch_file_names_installed_executables_and_config():
+    path = os.path.join(SHARE, 'launch', 'crawler.launch.py')
+    tree = ast.parse(open(path).read(), path)  # valid Python (launch_ros is not here)
+    names = {n.id for n in ast.walk(tree) if isinstance(n, ast.Name)}
+    assert 'generate_launch_description' in {
+        n.name for n in tree.body if isinstance(n, ast.FunctionDef)}
+    strings = {n.value for n in ast.walk(tree) if isinstance(n, ast.Constant)}
+    executables = next(n.value for n in ast.walk(tree) if isinstance(n, ast.Assign) and any(
+        getattr(t, 'id', '') == 'EXECUTABLES' for t in n.targets))
+    listed = [e.value for e in executables.elts]
+    assert sorted(listed) == ['estimator', 'gait_generator', 'recorder', 'simulator']
+    lib = os.path.join(get_package_prefix('crawler_ros'), 'lib', 'crawler_ros')
+    for name in listed:
+        assert os.access(os.path.join(lib, name), os.X_OK), name
+    assert {'config', 'crawler.yaml', 'crawler_ros'} <= strings
+    assert os.path.isfile(os.path.join(SHARE, 'config', 'crawler.yaml'))
+    assert {'Node', 'DeclareLaunchArgument', 'LaunchConfiguration'} <= names
