@@ -8,6 +8,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 SetParametersResult)
 import rclpy
+from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.executors import ExternalShutdownException
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
@@ -33,6 +34,14 @@ CLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
 PROGRESS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                           reliability=ReliabilityPolicy.RELIABLE,
                           durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+def _reason(error) -> str:
+    """The useful part of rclpy's message (it repeats the name and the value)."""
+    text = str(error)
+    if 'Reason: ' in text:
+        text = text.split('Reason: ', 1)[1]
+    return text.rsplit(': ', 1)[0] if text.count(': ') else text
 
 
 def descriptor(spec: schema.Spec) -> ParameterDescriptor:
@@ -66,7 +75,11 @@ class ParameterMixin:
         self._crawler_names = [n for n in schema.SPECS if n.split('.')[0] in prefixes]
         for name in self._crawler_names:
             spec = schema.SPECS[name]
-            self.declare_parameter(name, spec.default, descriptor(spec))
+            try:
+                self.declare_parameter(name, spec.default, descriptor(spec))
+            except (InvalidParameterTypeException, InvalidParameterValueException) as error:
+                raise SystemExit(f'{self.get_name()}: invalid parameter {name}: '
+                                 f'{_reason(error)}') from None
         current = self.crawler_params()
         try:
             self.check_params(current)
