@@ -58,8 +58,7 @@ def test_fast_mode_matches_simulate(family, simulated, tmp_path):
     assert [c['displacement'] for c in run['cycles']] == expected
 
 
-@pytest.mark.parametrize('family', ['breathing_bingham', 'composite_stride',
-                                    'square_wave_sliding'])
+@pytest.mark.parametrize('family', sorted(FAMILIES))
 def test_real_time_matches_simulate(family, simulated, tmp_path):
     run = crawler('run', '--cycles', '2', '--json', '--bag', str(tmp_path / 'bag'),
                   *sets(family))

@@ -171,6 +171,11 @@ def parse_assignment(text: str):
     expected = type(SPECS[name].default)
     if expected is float and type(value) is int:
         value = float(value)
+    if expected is float and isinstance(value, str):
+        try:
+            value = float(value)  # nan, inf: refused below as not finite, by name
+        except ValueError:
+            pass
     if expected is str and value is not None and not isinstance(value, str):
         value = raw.strip()
     if expected is list and isinstance(value, list):
