@@ -88,6 +88,7 @@ class CycleTracker:
         self.references = {}
         self.reported = set()
         self.missed = 0
+        self.resyncs = 0
 
     @property
     def gait(self):
@@ -124,6 +125,11 @@ class CycleTracker:
         of the closing sample.
         """
         if buffer:
+            if self.buffer and stamp_ns < self.buffer[-1][0]:
+                # time went back: a restarted simulator replaying the setpoints' history;
+                # its x1 has a new origin, so no open cycle may be closed across it
+                self.boundaries.clear()
+                self.resyncs += 1
             self.buffer.append((stamp_ns, x1))
         results = []
         for gait in self._owners(stamp_ns):
