@@ -80,8 +80,9 @@ def test_simulator_integrates_and_drops_malformed_setpoints(ros):
     context, add, spin_until = ros
     sim = add(Simulator(context=context))
     node, inbox = probe(context, add)
-    pub = node.create_publisher(JointState, '/crawler/setpoints', RELIABLE)
-    assert spin_until(lambda: pub.get_subscription_count() > 0)
+    pub = node.create_publisher(JointState, '/crawler/setpoints', RELIABLE)  # volatile
+    # the probe's reader and the simulator's volatile one (added on seeing our offer)
+    assert spin_until(lambda: pub.get_subscription_count() >= 2)
     schedule = Schedule.of(schema.build_stroke(schema.DEFAULTS), 20.0)
     expected = run_cycles(schedule, schema.build_friction(schema.DEFAULTS), 1)
     bad = [setpoint(1, [1.0, 1.0]), setpoint(2, [math.nan]), setpoint(3, [-0.5]),
@@ -127,7 +128,7 @@ def test_simulator_reset_puts_the_body_back(ros):
     node, inbox = probe(context, add)
     pub = node.create_publisher(JointState, '/crawler/setpoints', RELIABLE)
     client = node.create_client(Trigger, '/crawler/simulator/reset')
-    assert spin_until(lambda: pub.get_subscription_count() > 0 and client.service_is_ready())
+    assert spin_until(lambda: pub.get_subscription_count() >= 2 and client.service_is_ready())
     pub.publish(setpoint(0, [1.0]))
     pub.publish(setpoint(NS // 2, [1.1]))
     assert spin_until(lambda: len(inbox['odom']) == 2)

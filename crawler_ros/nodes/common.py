@@ -122,6 +122,30 @@ class ParameterMixin:
         pass
 
 
+class HistoryReader:
+    """
+    A transient-local reader of a stream, and a volatile one once a source needs it.
+
+    Transient local gets what a publisher of ours sent before the match; a source that
+    offers only volatile durability (`ros2 topic pub`, a robot's driver) would not match
+    it, so a volatile reader is added as soon as one appears. A message may then arrive
+    twice: the callers ignore exact repeats.
+    """
+
+    def __init__(self, node, msg_type, topic: str, callback, qos=None):
+        self.node, self.msg_type, self.callback = node, msg_type, callback
+        self.readers = [node.create_subscription(msg_type, topic, callback,
+                                                 qos or SETPOINT_QOS)]
+        self.timer = node.create_timer(0.2, self._check)
+
+    def _check(self):
+        offers = self.node.get_publishers_info_by_topic(self.readers[0].topic_name)
+        if any(o.qos_profile.durability == DurabilityPolicy.VOLATILE for o in offers):
+            self.readers.append(self.node.create_subscription(
+                self.msg_type, self.readers[0].topic_name, self.callback, LIVE_QOS))
+            self.node.destroy_timer(self.timer)
+
+
 OK, WARN, ERROR = DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR
 
 

@@ -34,12 +34,9 @@ class Estimator(common.ParameterMixin, Node):
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.create_subscription(String, 'config', self._on_config, common.LATCHED_QOS)
         self.create_subscription(String, 'gait', self._on_gait, common.LATCHED_QOS)
-        # transient local so the opening sample of cycle 1 cannot be missed; a second,
-        # volatile reader for odometry sources that offer only that (duplicates are harmless)
-        self.odom_subs = [self.create_subscription(Odometry, 'odom', self._on_odom,
-                                                   common.STATE_QOS)]
+        # history: the opening sample of cycle 1 cannot be missed (duplicates are harmless)
+        self.odom_reader = common.HistoryReader(self, Odometry, 'odom', self._on_odom)
         self.create_timer(1.0, self._publish_diagnostics)
-        self.create_timer(0.2, self._match_volatile_odometry)
 
     def check_params(self, params: dict):
         schema.build_friction(params)
@@ -66,15 +63,6 @@ class Estimator(common.ParameterMixin, Node):
     def _on_odom(self, msg: Odometry):
         stamp = Time.from_msg(msg.header.stamp).nanoseconds
         self._publish(self.tracker.add(stamp, msg.pose.pose.position.x, self.friction))
-
-    def _match_volatile_odometry(self):
-        if len(self.odom_subs) > 1:
-            return
-        offers = [p.qos_profile.durability for p in
-                  self.get_publishers_info_by_topic(self.odom_subs[0].topic_name)]
-        if common.DurabilityPolicy.VOLATILE in offers:
-            self.odom_subs.append(self.create_subscription(Odometry, 'odom', self._on_odom,
-                                                           common.LIVE_QOS))
 
     def _publish(self, results):
         tolerance = self.get_parameter('estimator.tolerance').value

@@ -9,10 +9,12 @@ re-published on /crawler/gait.
 """
 
 from collections import deque
+import time
 
 from crawler_ros.core import params as schema
 from crawler_ros.core.schedule import Schedule
 from crawler_ros.nodes import common
+from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from rclpy.time import Time
@@ -37,6 +39,10 @@ class GaitGenerator(common.ParameterMixin, Node):
         self.pending = None
         self.epoch = 0
         self.in_flight = deque()
+        self.published = 0
+        self.last_ack = time.monotonic()
+        self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.create_timer(1.0, self._publish_diagnostics)
         self.started = False
         self.finished = False
         self._new_epoch(self.crawler_params(), start_ns=0, first_cycle=0)
@@ -89,6 +95,7 @@ class GaitGenerator(common.ParameterMixin, Node):
         stamp = Time.from_msg(msg.header.stamp).nanoseconds
         while self.in_flight and self.in_flight[0] <= stamp:
             self.in_flight.popleft()
+            self.last_ack = time.monotonic()
         self._pump()
 
     def _pump(self):
@@ -136,8 +143,26 @@ class GaitGenerator(common.ParameterMixin, Node):
         msg.position = lengths.tolist()
         msg.velocity = rates.tolist()
         self.setpoint_pub.publish(msg)
+        self.published += 1
         self.index += 1
         return stamp
+
+    def _publish_diagnostics(self):
+        stalled = (self.fast and self.in_flight and not self.finished
+                   and time.monotonic() - self.last_ack > 2.0)
+        waiting = not self.started
+        level = common.WARN if stalled or waiting else common.OK
+        message = ('no acknowledgement from the simulator for '
+                   f'{time.monotonic() - self.last_ack:.1f} s' if stalled else
+                   'waiting for a setpoint subscriber' if waiting else
+                   'done' if self.finished else 'publishing')
+        values = {'published': self.published, 'epoch': self.epoch,
+                  'cycle': self.first_cycle + self.index // self.schedule.samples,
+                  'in_flight': len(self.in_flight), 'finished': self.finished}
+        self.diag_pub.publish(common.diagnostic_array(
+            self.get_clock().now().to_msg(),
+            [common.status(f'{self.get_fully_qualified_name()}: setpoints', level, message,
+                           values)]))
 
     def shutdown(self):
         pass

@@ -63,14 +63,15 @@ class Simulator(common.ParameterMixin, Node):
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.clock_pub = (self.create_publisher(Clock, '/clock', common.CLOCK_QOS)
                           if self.fast else None)
-        # transient local: setpoints sent before this reader matched are not lost
-        self.create_subscription(JointState, 'setpoints', self._on_setpoint,
-                                 common.SETPOINT_QOS)
+        # history: setpoints sent before this reader matched are not lost
+        self.setpoint_reader = common.HistoryReader(self, JointState, 'setpoints',
+                                                    self._on_setpoint)
         self.create_subscription(String, 'gait', self._on_gait, common.LATCHED_QOS)
         self.create_service(Trigger, '~/reset', self._on_reset)
         self.create_timer(1.0, self._publish_diagnostics)
         self.counts = dict.fromkeys(('received', 'integrated', 'size', 'names', 'nonfinite',
-                                     'nonpositive', 'out_of_order', 'lost', 'resets'), 0)
+                                     'nonpositive', 'out_of_order', 'lost', 'resets',
+                                     'duplicates'), 0)
         self.last_reason = ''
         self.schedule = None
         self._reset_state()
@@ -121,6 +122,9 @@ class Simulator(common.ParameterMixin, Node):
             self._drop(kind, reason)
             return
         stamp = Time.from_msg(msg.header.stamp).nanoseconds
+        if stamp == self.stamp_ns and np.array_equal(lengths, self.lengths):
+            self.counts['duplicates'] += 1  # the same message by a second reader
+            return
         if self.stamp_ns is not None and stamp <= self.stamp_ns:
             self._drop('out_of_order', f'stamp {stamp} ns not after {self.stamp_ns} ns')
             return
