@@ -5,7 +5,7 @@ import os
 
 from ament_index_python.packages import get_package_prefix, get_package_share_directory
 from crawler_ros.core import params as schema
-from crawler_ros.core.schedule import Schedule, cycle_displacements
+from crawler_ros.core.schedule import cycle_displacements, Schedule
 from crawler_ros.core.theory import predict
 import pytest
 

@@ -29,8 +29,8 @@ def test_cycles_are_reported_once_in_order_even_with_odometry_first():
     tracker = CycleTracker()
     early = feed(tracker, schedule, x, indices=range(5))  # before the gait is known
     assert early == []
-    results = tracker.set_gait(description, LAW) + feed(tracker, schedule, x,
-                                                       indices=range(5, len(x)))
+    results = tracker.set_gait(description, LAW)
+    results += feed(tracker, schedule, x, indices=range(5, len(x)))
     results += feed(tracker, schedule, x)  # duplicates: nothing new
     assert [r['cycle'] for r in results] == [1, 2, 3]
     assert all(r['measured'] == pytest.approx(0.05, rel=1e-12) for r in results)

@@ -37,7 +37,7 @@ PROGRESS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
 
 
 def _reason(error) -> str:
-    """The useful part of rclpy's message (it repeats the name and the value)."""
+    """Keep the useful part of rclpy's message (it repeats the name and the value)."""
     text = str(error)
     if 'Reason: ' in text:
         text = text.split('Reason: ', 1)[1]
