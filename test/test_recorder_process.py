@@ -39,9 +39,12 @@ class Talker:
         self.context = Context()
         rclpy.init(context=self.context, domain_id=domain)
         self.node = rclpy.create_node('talker', context=self.context)
+        # as the gait generator offers them: transient local, so the stream's start is not
+        # lost to the moment between the talker's and the recorder's view of the match
         self.pub = self.node.create_publisher(
             JointState, '/crawler/setpoints',
-            QoSProfile(depth=10000, reliability=ReliabilityPolicy.RELIABLE))
+            QoSProfile(depth=10000, reliability=ReliabilityPolicy.RELIABLE,
+                       durability=DurabilityPolicy.TRANSIENT_LOCAL))
         self.gait = self.node.create_publisher(
             String, '/crawler/gait', QoSProfile(
                 depth=1, reliability=ReliabilityPolicy.RELIABLE,
