@@ -24,8 +24,8 @@ RELIABLE = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 
 
 def domain_id(offset: int) -> int:
-    """Return a ROS domain of this test run's own, in 150..200."""
-    return 150 + (os.getpid() * 7 + offset) % 51
+    """Return this test run's own ROS domain (test/conftest.py claims it for the run)."""
+    return int(os.environ['ROS_DOMAIN_ID'])
 
 
 @pytest.fixture

@@ -28,8 +28,8 @@ LOSS_BOUND = 1.5
 
 
 def domain_id(offset: int) -> int:
-    """Return a ROS domain of this test run's own, in 150..200."""
-    return 150 + (os.getpid() * 7 + offset) % 51
+    """Return this test run's own ROS domain (test/conftest.py claims it for the run)."""
+    return int(os.environ['ROS_DOMAIN_ID'])
 
 
 class Talker:
