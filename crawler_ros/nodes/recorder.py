@@ -92,6 +92,7 @@ class Recorder(Node):
         self.get_logger().info(f'recording every topic to {self.bag} ({storage})')
         namespace = self.get_namespace().rstrip('/')
         self.latched_known = {}
+        self.undeclared = {}
         for name, (msgtype, qos) in KNOWN_TOPICS.items():
             self._record(f'{namespace}/{name}', msgtype, None, qos)
             self.latched_known[f'{namespace}/{name}'] = msgtype
@@ -128,9 +129,13 @@ class Recorder(Node):
         """Subscribe raw; `qos` given: a known topic, offered (and taken) with that QoS."""
         try:
             msg_class = bag_ros.message_class(msgtype)
-            offered = [qos] if qos is not None else [p.qos_profile for p in publishers]
-            qos = qos if qos is not None else choose_qos(publishers)
-            self.writer.add_topic(topic, msgtype, [bag_ros.qos_to_rosbags(q) for q in offered])
+            if qos is None:
+                qos = choose_qos(publishers)
+                self.writer.add_topic(topic, msgtype, [bag_ros.qos_to_rosbags(p.qos_profile)
+                                                       for p in publishers])
+            else:
+                # into the bag at its first message, with what its publishers offer then
+                self.undeclared[topic] = (msgtype, qos)
         except BagError as error:
             self._skip(topic, str(error))
             return
@@ -145,19 +150,23 @@ class Recorder(Node):
             f'recording {topic} [{msgtype}] {qos.reliability.name.lower()}, '
             f'{qos.durability.name.lower()}, depth {qos.depth}')
 
+    def _declare(self, topic: str) -> None:
+        msgtype, qos = self.undeclared.pop(topic)
+        offers = [p.qos_profile for p in self.get_publishers_info_by_topic(topic)] or [qos]
+        self.writer.add_topic(topic, msgtype, [bag_ros.qos_to_rosbags(q) for q in offers])
+
     def _relax(self, topic: str) -> None:
         """
-        Once a known topic's publishers show up, store what they really offer.
+        Take a known topic volatile once a publisher offers only that.
 
-        If one offers only volatile durability our transient-local reader would not match
-        it: the topic is then taken volatile.
+        Our transient-local reader would not match such a publisher.
         """
         publishers = self.get_publishers_info_by_topic(topic)
         if not publishers:
             return
         msgtype = self.latched_known.pop(topic)
-        self.writer.set_offered_qos(topic, [bag_ros.qos_to_rosbags(p.qos_profile)
-                                            for p in publishers])
+        # the offered QoS stays the one declared at the start: rosbags reads a split only
+        # through connections equal to the metadata's, so it must not change mid-bag
         if not any(p.qos_profile.durability == DurabilityPolicy.VOLATILE for p in publishers):
             return
         self.destroy_subscription(self.recording.pop(topic))
@@ -183,6 +192,8 @@ class Recorder(Node):
         else:
             stamp = info.get('received_timestamp') or time.time_ns()
         try:
+            if topic in self.undeclared:
+                self._declare(topic)
             self.writer.write(topic, stamp, data)
         except (BagError, OSError) as error:
             self.write_errors += 1
@@ -223,6 +234,9 @@ class Recorder(Node):
 
     def close(self) -> Path:
         """Close the bag (metadata.yaml over every split); idempotent."""
+        for topic, (msgtype, qos) in list(self.undeclared.items()):
+            self.writer.add_topic(topic, msgtype, [bag_ros.qos_to_rosbags(qos)])  # silent
+        self.undeclared.clear()
         path = self.writer.close()
         text = (f'bag closed: {self.bag} ({self.writer.messages} messages, '
                 f'{len(self.writer.topics)} topics)')
