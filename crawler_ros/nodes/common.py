@@ -2,15 +2,18 @@
 
 import json
 import math
+import signal
 
 from crawler_ros.core import params as schema
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 SetParametersResult)
 import rclpy
+from rclpy.duration import Duration
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
 
 # Setpoints must never be lost: reliable, deep enough to ride out a stalled reader, and
 # transient local so a reader matched a moment late (the recorder) still gets them all.
@@ -168,31 +171,60 @@ def to_json(value) -> str:
     return json.dumps(value, sort_keys=True)
 
 
-def spin(node):
-    """
-    Spin until shutdown (SIGINT: KeyboardInterrupt, SIGTERM: ExternalShutdownException).
+class StopRequest:
+    """SIGINT and SIGTERM set a flag; the spin loop then ends and the node winds down.
 
-    rclpy's experimental EventsExecutor receives several times more messages per second,
-    but in this build (rclpy 7.1.6) our nodes' timers never ran under it and SIGTERM went
-    unanswered, so the SingleThreadedExecutor it is.
+    rclpy's own handlers shut the context down at once, which drops what is still queued
+    or unacknowledged (the recorder's readers, the last progress of a run); ours let the
+    node finish: wait for its reliable messages to be acknowledged, drain, close.
     """
-    rclpy.spin(node)
+
+    def __init__(self):
+        self.requested = False
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, self._request)
+
+    def _request(self, signum, frame):
+        self.requested = True
+
+
+def spin_until_stopped(node, stop: StopRequest):
+    """Spin until a stop is requested or the context ends."""
+    executor = SingleThreadedExecutor(context=node.context)
+    executor.add_node(node)
+    try:
+        while not stop.requested and node.context.ok():
+            executor.spin_once(timeout_sec=0.1)
+        node.wind_down(executor)
+    finally:
+        executor.remove_node(node)
+        executor.shutdown()
+
+
+class GracefulNode:
+    """Mixin: after a stop, wait (bounded) until reliable readers have what we published."""
+
+    ACK_TIMEOUT = Duration(seconds=2.0)
+
+    def wind_down(self, executor):
+        for publisher in self.publishers:
+            if publisher.qos_profile.reliability == ReliabilityPolicy.RELIABLE:
+                publisher.wait_for_all_acked(self.ACK_TIMEOUT)
+
+    def shutdown(self):
+        pass
 
 
 def spin_node(node_class, args=None, **kwargs):
-    """Run a node, the Jazzy way: SIGINT and SIGTERM end it without a traceback."""
-    rclpy.init(args=args)
+    """Run a node: SIGINT and SIGTERM end it cleanly, without a traceback."""
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    stop = StopRequest()
     node = None
     try:
         node = node_class(**kwargs)
-        spin(node)
+        spin_until_stopped(node, stop)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except RuntimeError:
-        # rclpy 7.1.6 can fail a take() that races the SIGINT shutdown of the context:
-        # a clean stop all the same; any other runtime error is raised
-        if rclpy.ok():
-            raise
     except SystemExit as error:
         if node is None and isinstance(error.code, str):
             print(error.code, flush=True)

@@ -18,7 +18,7 @@ from rclpy.time import Time
 from std_msgs.msg import String
 
 
-class Estimator(common.ParameterMixin, Node):
+class Estimator(common.ParameterMixin, common.GracefulNode, Node):
     """Segments odometry into cycles and compares each with the theory."""
 
     def __init__(self, **kwargs):
@@ -91,9 +91,6 @@ class Estimator(common.ParameterMixin, Node):
             self.get_clock().now().to_msg(),
             [common.status(f'{self.get_fully_qualified_name()}: progress', level,
                            'ok' if level == common.OK else 'cycles missed', values)]))
-
-    def shutdown(self):
-        pass
 
 
 def main(args=None):

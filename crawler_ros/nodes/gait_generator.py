@@ -25,7 +25,7 @@ from std_msgs.msg import String
 FAST_WINDOW = 64
 
 
-class GaitGenerator(common.ParameterMixin, Node):
+class GaitGenerator(common.ParameterMixin, common.GracefulNode, Node):
     """Turns the configured stroke into a stream of stamped JointState setpoints."""
 
     def __init__(self, **kwargs):
@@ -163,9 +163,6 @@ class GaitGenerator(common.ParameterMixin, Node):
             self.get_clock().now().to_msg(),
             [common.status(f'{self.get_fully_qualified_name()}: setpoints', level, message,
                            values)]))
-
-    def shutdown(self):
-        pass
 
 
 def main(args=None):

@@ -13,7 +13,6 @@ kill loses about the last second; SIGINT and SIGTERM close it properly.
 
 import functools
 from pathlib import Path
-import signal
 import sys
 import time
 
@@ -30,11 +29,14 @@ from rclpy.exceptions import InvalidParameterTypeException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
 
 DISCOVERY_PERIOD = 0.5
 HEALTH_PERIOD = 1.0
 # The writer closes a split once it is a second old; check often so that holds when idle.
 TICK_PERIOD = 0.1
+# After a stop, how long the readers may still be drained into the bag at most.
+DRAIN_LIMIT = 10.0
 
 
 # The crawler's own topics are subscribed from the start, with the QoS their publishers
@@ -232,6 +234,15 @@ class Recorder(Node):
             values=[KeyValue(key=k, value=str(v)) for k, v in values.items()])]
         self.health_pub.publish(msg)
 
+    def wind_down(self, executor) -> None:
+        """Take what the readers still hold: spin until 0.3 s pass without a message."""
+        deadline = time.monotonic() + DRAIN_LIMIT
+        while time.monotonic() < deadline and self.context.ok():
+            before = self.writer.messages
+            executor.spin_once(timeout_sec=0.3)
+            if self.writer.messages == before:
+                break
+
     def close(self) -> Path:
         """Close the bag (metadata.yaml over every split); idempotent."""
         for topic, (msgtype, qos) in list(self.undeclared.items()):
@@ -265,32 +276,22 @@ def choose_qos(publishers) -> QoSProfile:
 
 
 def main(args=None) -> int:
-    """Run the recorder until SIGINT or SIGTERM, then close the bag properly."""
-    rclpy.init(args=args)
+    """Run the recorder until SIGINT or SIGTERM, then drain its readers and close the bag."""
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    stop = common.StopRequest()  # a second signal while closing changes nothing
     node = None
     code = 0
     try:
         node = Recorder()
-        common.spin(node)
+        common.spin_until_stopped(node, stop)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except RuntimeError:
-        if rclpy.ok():  # a take() racing the SIGINT shutdown (see nodes.common)
-            raise
     except RecorderError as error:
         print(f'recorder: error: {error}', file=sys.stderr)
         code = 2
     finally:
         if node is not None:
-            # A second Ctrl-C must not tear the bag while it is being closed.
-            previous = {s: signal.signal(s, signal.SIG_IGN)
-                        for s in (signal.SIGINT, signal.SIGTERM)}
-            try:
-                node.close()
-            finally:
-                for sig, handler in previous.items():
-                    if handler is not None:  # None: installed from C, not restorable
-                        signal.signal(sig, handler)
+            node.close()
             node.destroy_node()
         rclpy.try_shutdown()
     return code

@@ -46,7 +46,7 @@ def check_setpoint(msg: JointState, segments: int):
     return lengths, None, None
 
 
-class Simulator(common.ParameterMixin, Node):
+class Simulator(common.ParameterMixin, common.GracefulNode, Node):
     """The crawler's body on the substrate, integrated exactly setpoint to setpoint."""
 
     def __init__(self, **kwargs):
@@ -212,9 +212,6 @@ class Simulator(common.ParameterMixin, Node):
             self.get_clock().now().to_msg(),
             [common.status(f'{self.get_fully_qualified_name()}: setpoints', level, message,
                            values)]))
-
-    def shutdown(self):
-        pass
 
 
 def main(args=None):
