@@ -95,7 +95,9 @@ def repair(path, *, force: bool = False) -> RepairReport:
             storage = document['rosbag2_bagfile_information']['storage_identifier']
             with Reader(bag) as reader:
                 count = sum(1 for _ in reader.messages())
-            return RepairReport(bag, storage, messages=count, was_whole=True)
+            # fewer than the metadata counts: some file's connections do not match it
+            if count == document['rosbag2_bagfile_information']['message_count']:
+                return RepairReport(bag, storage, messages=count, was_whole=True)
         except Exception:  # noqa: B902 - any failure to read means: rebuild it
             pass
     storage = journal['storage'] or _guess_storage(bag)
@@ -106,7 +108,8 @@ def repair(path, *, force: bool = False) -> RepairReport:
     for torn in sorted((bag / OPEN_DIR).glob(f'*/*{meta.STORAGES[storage][0]}')):
         report.salvaged += _salvage(torn, bag / torn.name, storage)
 
-    topics = dict(journal['topics'])
+    # the journal's QoS is the last word; without one (a closed bag), metadata.yaml's
+    topics = dict(journal['topics']) or _metadata_topics(bag)
     splits = []
     for file in _storage_files(bag, storage):
         try:
@@ -116,6 +119,12 @@ def repair(path, *, force: bool = False) -> RepairReport:
             continue
         for topic in found:
             topics.setdefault(topic.name, topic)
+        if any(split.counts.get(t.name) and t.qos != topics[t.name].qos for t in found):
+            try:
+                conform(file, topics)
+            except Exception as error:  # noqa: B902 - as unreadable: the file is left out
+                report.dropped.append(f'{file.name} ({_one_line(error)})')
+                continue
         splits.append(split)
         report.files.append(file.name)
     if not splits and not topics:
@@ -134,6 +143,61 @@ def repair(path, *, force: bool = False) -> RepairReport:
         os.unlink(bag / JOURNAL)
     shutil.rmtree(bag / OPEN_DIR, ignore_errors=True)
     return report
+
+
+def _metadata_topics(bag: Path) -> dict:
+    """Return the TopicRecords of an existing metadata.yaml, or {} if it does not read."""
+    try:
+        document = yaml.safe_load((bag / meta.METADATA).read_text(encoding='utf-8'))
+        entries = document['rosbag2_bagfile_information']['topics_with_message_count']
+        records = [meta.TopicRecord(
+            t['name'], t['type'], t.get('type_description_hash', ''),
+            meta.qos_from_dicts(t.get('offered_qos_profiles')),
+            t.get('serialization_format', 'cdr'))
+            for t in (entry['topic_metadata'] for entry in entries)]
+    except Exception:  # noqa: B902 - missing, torn or foreign: rebuild from the files
+        return {}
+    return {record.name: record for record in records}
+
+
+def conform(file: Path, topics: dict) -> None:
+    """
+    Rewrite a storage file so that its connections carry the offered QoS of `topics`.
+
+    `topics` maps topic names to TopicRecords (the bag's final word). rosbags reads a
+    file's messages only through connections equal to metadata.yaml's, QoS included, so a
+    split written before a topic's offered QoS was known would otherwise read as empty.
+    The new file replaces the old one atomically; messages keep their order and bytes.
+    """
+    storage = meta.storage_of(file)
+    suffix, plugin = meta.STORAGES[storage]
+    work = file.parent / OPEN_DIR / f'{file.stem}.conform'
+    shutil.rmtree(work, ignore_errors=True)
+    work.parent.mkdir(exist_ok=True)
+    writer = Writer(work, version=meta.VERSION, storage_plugin=plugin)
+    writer.open()
+    typestore = get_typestore(Stores.ROS2_JAZZY)
+    try:
+        with Reader(file) as reader:
+            connections = {}
+            for c in reader.connections:
+                known = topics.get(c.topic)
+                qos = known.qos if known is not None else tuple(c.ext.offered_qos_profiles)
+                rihs01 = c.digest or (known.rihs01 if known is not None else '') or _hash(
+                    c, typestore)
+                connections[c.id] = writer.add_connection(
+                    c.topic, c.msgtype, msgdef=c.msgdef.data, rihs01=rihs01,
+                    serialization_format=c.ext.serialization_format,
+                    offered_qos_profiles=list(qos))
+            for connection, timestamp, data in reader.messages():
+                writer.write(connections[connection.id], timestamp, data)
+    except BaseException:
+        writer.abort()
+        shutil.rmtree(work, ignore_errors=True)
+        raise
+    writer.close()
+    os.replace(work / f'{work.name}{suffix}', file)
+    shutil.rmtree(work, ignore_errors=True)
 
 
 def _empty_split(bag: Path, stem: str, storage: str, topics) -> meta.SplitRecord:

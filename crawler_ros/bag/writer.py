@@ -41,6 +41,7 @@ class _Split:
         self.index, self.name, self.writer, self.file = index, name, writer, file
         self.opened = opened
         self.connections = {}
+        self.qos = {}
         self.count = 0
         self.counts = {}
         self.start = None
@@ -76,6 +77,8 @@ class BagWriter:
         self.stem = self.path.name
         self.topics = {}
         self.splits = []
+        # offered QoS per topic written into each closed split, by file name
+        self._split_qos = {}
         self.messages = 0
         self.bytes = 0
         self.counts = {}
@@ -130,6 +133,7 @@ class BagWriter:
         elif not self.splits:
             # A bag needs a storage file, even if nothing was recorded.
             self._finish(self._open_split())
+        self._conform_splits()
         meta.write(self.path, meta.build(self.storage, list(self.topics.values()),
                                          self.splits, {'writer': 'crawler_ros.bag'}))
         self._close_journal()
@@ -173,7 +177,13 @@ class BagWriter:
         return record
 
     def set_offered_qos(self, name: str, offered_qos: Sequence[Qos]) -> None:
-        """Replace a topic's offered QoS (once its publishers are known) in the metadata."""
+        """
+        Replace a topic's offered QoS (once its publishers are known) in the metadata.
+
+        Splits that hold messages of the topic under the old QoS are rewritten with the new
+        one at close (rosbags matches a file's connections to metadata.yaml's by QoS too,
+        and would skip their messages).
+        """
         self._check_open()
         record = dataclasses.replace(self.topics[name], qos=tuple(offered_qos))
         self._journal({'kind': 'topic', **record.to_json()})
@@ -205,8 +215,10 @@ class BagWriter:
         if self.clock() - split.opened < self.split_seconds:
             return False
         self._busy = True
-        self._split = None
+        # still the open split until it is finished: interrupted in there (a SIGINT lands
+        # anywhere), close() must see it, or the whole split is lost
         self._finish(split)
+        self._split = None
         self._busy = False
         return True
 
@@ -248,6 +260,7 @@ class BagWriter:
 
     def _connect(self, split: _Split, record: meta.TopicRecord):
         msgdef, rihs01 = self._definition(record.msgtype)
+        split.qos[record.name] = tuple(record.qos)
         split.connections[record.name] = split.writer.add_connection(
             record.name, record.msgtype, msgdef=msgdef, rihs01=rihs01,
             serialization_format=record.serialization_format,
@@ -262,7 +275,17 @@ class BagWriter:
                                   dict(split.counts))
         self._journal({'kind': 'split', **record.to_json()})
         self.splits.append(record)
+        self._split_qos[record.path] = dict(split.qos)
         shutil.rmtree(split.file.parent, ignore_errors=True)
+
+    def _conform_splits(self):
+        """Rewrite the closed splits that hold a topic's messages under an older QoS."""
+        from crawler_ros.bag.recovery import conform
+        for split in self.splits:
+            written = self._split_qos.get(split.path, {})
+            if any(count and written.get(name, self.topics[name].qos) != self.topics[name].qos
+                   for name, count in split.counts.items() if name in self.topics):
+                conform(self.path / split.path, self.topics)
 
     def _discard(self, split: _Split):
         self._abort(split)

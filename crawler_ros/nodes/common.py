@@ -172,7 +172,8 @@ def to_json(value) -> str:
 
 
 class StopRequest:
-    """SIGINT and SIGTERM set a flag; the spin loop then ends and the node winds down.
+    """
+    SIGINT and SIGTERM set a flag; the spin loop then ends and the node winds down.
 
     rclpy's own handlers shut the context down at once, which drops what is still queued
     or unacknowledged (the recorder's readers, the last progress of a run); ours let the

@@ -1,0 +1,152 @@
+"""
+`crawler paper`: the paper's results by simulation, beside its closed forms.
+
+Writes DIR/README.md (markdown tables, figures embedded by relative links) and the PNG
+figures into DIR, and with --json DIR/paper.json with every number. Each item compares the
+exact simulator of crawler_ros.core with the closed forms of crawler_ros.core.theory; the
+paper's errors found by the cross-checks (docs/paper-notes.md) come last, each with the
+simulation that shows it. matplotlib and the sweeps are imported when the verb runs, not
+when `crawler` builds its parser.
+"""
+
+import argparse
+import importlib
+import json
+import os
+import sys
+import time
+
+# (module, function) of every item, in the order of the report
+ITEMS = [
+    ('crawler_ros.paper.section3', 'table1', 'Table 1 (breather velocity)'),
+    ('crawler_ros.paper.section3', 'breathing', '(3.15), (3.17) (breathing cycles)'),
+    ('crawler_ros.paper.section3', 'composite', 'section 3.3 (composite stride map)'),
+    ('crawler_ros.paper.section4', 'fig6', 'Fig. 6 (stick-slip waves)'),
+    ('crawler_ros.paper.section4', 'fig7', 'Fig. 7 (Newtonian sliding waves)'),
+    ('crawler_ros.paper.section4', 'table2', 'Table 2 (regime map)'),
+    ('crawler_ros.paper.section4', 'convergence', 'convergence in N'),
+    ('crawler_ros.paper.errata', 'errata', 'errata'),
+]
+
+
+def add_parser(verbs) -> None:
+    """Add the `paper` verb to the `crawler` command's subparsers."""
+    paper = verbs.add_parser(
+        'paper', help="reproduce the paper's tables and figures by simulation, beside its "
+        'closed forms', description="Reproduce the paper's results (Table 1, (3.15), (3.17), "
+        'section 3.3, Fig. 6, Fig. 7, Table 2) by exact simulation beside the closed forms, '
+        'the convergence of N-segment square waves, and the errors of the paper, as '
+        'DIR/README.md with PNG figures.')
+    paper.add_argument('--out', default='paper', metavar='DIR',
+                       help='output directory (created if needed; default ./paper)')
+    paper.add_argument('--quick', action='store_true',
+                       help='coarser grids and fewer segments (under two minutes)')
+    paper.add_argument('--json', action='store_true',
+                       help='also write DIR/paper.json with the numbers of every item')
+    paper.set_defaults(func=cmd_paper)
+
+
+class _Progress:
+    """Item i/n and elapsed time on stderr; long sweeps report every few seconds."""
+
+    def __init__(self, total: int, stream=sys.stderr):
+        self.total, self.stream = total, stream
+        self.start = self.last = time.monotonic()
+        self.index, self.title, self.item_start = 0, '', self.start
+
+    def elapsed(self) -> float:
+        return time.monotonic() - self.start
+
+    def item(self, title: str) -> None:
+        self.index += 1
+        self.title, self.item_start = title, time.monotonic()
+        self._say(f'[{self.index}/{self.total}] {title} ...')
+
+    def done(self) -> None:
+        took = time.monotonic() - self.item_start
+        self._say(f'[{self.index}/{self.total}] {self.title}: {took:.1f} s')
+
+    def tick(self, done: int, total: int) -> None:
+        now = time.monotonic()
+        if now - self.last >= 5.0 and done < total:
+            self._say(f'[{self.index}/{self.total}] {self.title}: {done}/{total} simulations')
+
+    def _say(self, text: str) -> None:
+        self.last = time.monotonic()
+        print(f'{text} (elapsed {self.elapsed():.1f} s)', file=self.stream, flush=True)
+
+
+def cmd_paper(args: argparse.Namespace) -> int:
+    """Run every item, write README.md, the figures and (with --json) paper.json."""
+    from crawler_ros.paper.grids import grids as make_grids
+    from crawler_ros.paper.output import jsonable
+    grids = make_grids(args.quick)
+    os.makedirs(args.out, exist_ok=True)
+    progress = _Progress(len(ITEMS))
+    mode = 'quick' if args.quick else 'full'
+    print(f'crawler paper: {mode} report into {args.out} ({len(ITEMS)} items)',
+          file=sys.stderr, flush=True)
+    sections = []
+    for module, name, label in ITEMS:
+        progress.item(label)
+        function = getattr(importlib.import_module(module), name)
+        sections.append(function(grids, args.out, progress))
+        progress.done()
+    elapsed = progress.elapsed()
+    figures = [f for s in sections for f in s.figures]
+    with open(os.path.join(args.out, 'README.md'), 'w', encoding='utf-8') as stream:
+        stream.write(_readme(sections, grids, elapsed))
+    if args.json:
+        document = {
+            'command': 'crawler paper' + (' --quick' if args.quick else ''),
+            'quick': args.quick, 'elapsed_s': elapsed, 'grids': vars_of(grids),
+            'figures': figures,
+            'summary': [dict(vars(row), item=s.key) for s in sections for row in s.summary],
+            'items': {s.key: s.data for s in sections}}
+        with open(os.path.join(args.out, 'paper.json'), 'w', encoding='utf-8') as stream:
+            json.dump(jsonable(document), stream, indent=1)
+    print(f'crawler paper: wrote {os.path.join(args.out, "README.md")} and {len(figures)} '
+          f'figures in {elapsed:.1f} s', file=sys.stderr, flush=True)
+    return 0
+
+
+def vars_of(grids) -> dict:
+    """Return the grids as a dict (a frozen dataclass)."""
+    import dataclasses
+    return dataclasses.asdict(grids)
+
+
+def _readme(sections, grids, elapsed: float) -> str:
+    from crawler_ros.paper.output import diff, markdown_table
+    mode = ('quick (`--quick`: coarser grids, fewer segments)' if grids.quick
+            else 'full')
+    head = [
+        '# Crawling on directional surfaces, reproduced by simulation',
+        '',
+        'Gidoni, Noselli, DeSimone, *Crawling on directional surfaces* (2014), item by item: '
+        'the exact simulator of `crawler_ros.core` (force balance (2.6) solved in closed form '
+        'at every instant, integrated exactly between setpoints) beside the closed forms of '
+        '`crawler_ros.core.theory`, and their difference. Units: L = 1 m, c = 1 m/s; a law '
+        'is written (tau_-, tau_+, mu_-, mu_+) in N/m and N s/m^2. docs/paper-notes.md '
+        'explains the findings; the errata section below shows each with its simulation.',
+        '',
+        f'Generated by `crawler paper{" --quick" if grids.quick else ""}` ({mode} grids, '
+        f'{elapsed:.0f} s on this machine). Square waves run on N segments (N -> infinity is '
+        "the paper's continuum): Fig. 6 uses N = "
+        f'{grids.fig6_segments}, Fig. 7 N = {grids.fig7_segments} and {2 * grids.fig7_segments} '
+        f'(Richardson-extrapolated), Table 2 N = {grids.regime_segments}. Regenerate with '
+        '`crawler paper --out DIR` (`--quick`: coarser grids; `--json`: also DIR/paper.json '
+        'with every number).',
+        '',
+        '## Summary',
+        '',
+    ]
+    rows = [[s.short or s.title, row.equation, row.what, str(row.points), diff(row.worst),
+             row.verdict] for s in sections for row in s.summary]
+    head.append(markdown_table(['item', 'equation', 'compared', 'points',
+                                'worst difference', 'verdict'], rows))
+    head.append('')
+    head.append('Worst difference: absolute in m (or m/s) unless the item says relative.')
+    head.append('')
+    body = [s.markdown() for s in sections]
+    return '\n'.join(head) + '\n' + '\n'.join(body)

@@ -1,0 +1,88 @@
+"""
+Every simulation of `crawler paper` goes through this module.
+
+The sweeps hand over lists of jobs and get arrays back. Cycle displacements go through
+_first_cycles(), which has the signature of the core's batch API
+(crawler_ros.core.batch.batch_cycle_displacements), so that switching to it is one line.
+Square waves and polygons are piecewise linear, so their simulated cycles are exact for any
+sampling rate; breathers are sampled at `rate` setpoints per second plus their kinks.
+"""
+
+from typing import NamedTuple, Optional
+
+from crawler_ros.core.balance import solve_velocity
+from crawler_ros.core.friction import Friction
+from crawler_ros.core.simulate import cycle_displacements, sampled_run
+import numpy as np
+
+RATE = 10.0     # setpoints per second besides the kinks, as in test/test_theory.py
+
+
+class Job(NamedTuple):
+    """One cycle of `stroke` on `friction`, sampled at `rate` setpoints per second."""
+
+    stroke: object
+    friction: Friction
+    rate: float = RATE
+
+
+class Progress:
+    """Receive job counts from long sweeps; the command line prints them (no-op here)."""
+
+    def tick(self, done: int, total: int) -> None:
+        """Report `done` of `total` jobs finished."""
+
+
+_QUIET = Progress()
+
+
+def displacements(jobs, progress: Optional[Progress] = None) -> np.ndarray:
+    """Return the displacement of x1 over the first cycle of every job."""
+    progress = progress or _QUIET
+    out = np.empty(len(jobs))
+    by_rate = {}
+    for k, job in enumerate(jobs):
+        by_rate.setdefault(job.rate, []).append(k)
+    done = 0
+    for rate, members in by_rate.items():
+        def tick(count, offset=done):
+            progress.tick(offset + count, len(jobs))
+        out[members] = _first_cycles([jobs[k].stroke for k in members],
+                                     [jobs[k].friction for k in members], rate, tick)
+        done += len(members)
+    return out
+
+
+def _first_cycles(strokes, frictions, rate: float, tick) -> np.ndarray:
+    """
+    Return the first-cycle displacement of every stroke on its law, all sampled at `rate`.
+
+    The signature of crawler_ros.core.batch.batch_cycle_displacements: switching to the
+    batch API is replacing the line below with `return batch_cycle_displacements(strokes,
+    frictions, rate)` (progress then comes per call, not per stroke).
+    """
+    return np.array([_one(stroke, friction, rate, tick, k)
+                     for k, (stroke, friction) in enumerate(zip(strokes, frictions))])
+
+
+def _one(stroke, friction: Friction, rate: float, tick, k: int) -> float:
+    value = cycle_displacements(stroke, friction, rate, 1)[0]
+    tick(k + 1)
+    return float(value)
+
+
+def runs(jobs, progress: Optional[Progress] = None) -> list:
+    """Return (sample times, x1 at every sample) over the first cycle of every job."""
+    progress = progress or _QUIET
+    out = []
+    for k, job in enumerate(jobs):
+        times, _, x = sampled_run(job.stroke, job.friction, job.rate, 1)
+        out.append((times, x))
+        progress.tick(k + 1, len(jobs))
+    return out
+
+
+def velocities(cases) -> np.ndarray:
+    """Return the left-end velocity of the exact force balance for (lengths, rates, law)."""
+    return np.array([solve_velocity(lengths, rates, friction)
+                     for lengths, rates, friction in cases])

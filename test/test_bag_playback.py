@@ -1,0 +1,475 @@
+"""
+Bags of real runs, and what `crawler bag replay`, `crawler bag play` and `crawler report` do.
+
+`crawler run --cycles 3 --fast` (the installed executables, as separate processes) records a
+bag in each storage; the assertions are on the bag alone: message counts, setpoint stamps
+against the schedule, x1 against the core's `run_cycles` bit for bit, the recorded
+/crawler/progress against the odometry, and the offline replay of the estimator. The mcap
+bag is then played back into a fresh estimator process and plotted. Offline tests build
+small bags in tmp_path for the replay's differences and errors.
+"""
+
+import json
+import os
+import signal
+import subprocess
+import time
+
+from ament_index_python.packages import get_package_prefix
+from crawler_ros import cli
+from crawler_ros.bag import BagWriter, read_messages
+from crawler_ros.bag.metadata import qos_from_dicts
+from crawler_ros.core import params as schema
+from crawler_ros.core.estimation import CycleTracker
+from crawler_ros.core.schedule import NS, run_cycles, Schedule
+import numpy as np
+import pytest
+from rosbags.typesys import get_typestore, Stores
+
+LIB = os.path.join(get_package_prefix('crawler_ros'), 'lib', 'crawler_ros')
+CRAWLER = os.path.join(LIB, 'crawler')
+CYCLES = 3
+PNG_SIGNATURE = b'\x89PNG\r\n\x1a\n'
+STORE = get_typestore(Stores.ROS2_JAZZY)
+T = STORE.types
+INFINITE = {'sec': 9223372036, 'nsec': 854775807}
+
+
+def offered(durability: str, depth: int = 0) -> tuple:
+    return qos_from_dicts([{
+        'history': 'unknown' if not depth else 'keep_last', 'depth': depth,
+        'reliability': 'reliable', 'durability': durability, 'deadline': INFINITE,
+        'lifespan': INFINITE, 'liveliness': 'automatic',
+        'liveliness_lease_duration': INFINITE, 'avoid_ros_namespace_conventions': False}])
+
+
+LATCHED = offered('transient_local')
+
+
+def stamp_ns(stamp) -> int:
+    return stamp.sec * NS + stamp.nanosec
+
+
+def progress_of(msg) -> dict:
+    """Return {cycle: values} of a DiagnosticArray, with the header stamp."""
+    found = {}
+    for status in msg.status:
+        values = {kv.key: kv.value for kv in status.values}
+        values['header.stamp'] = str(stamp_ns(msg.header.stamp))
+        found[int(values['cycle'])] = values
+    return found
+
+
+# -- a real run, recorded -----------------------------------------------------------------
+
+@pytest.fixture(scope='module', params=['mcap', 'sqlite3'])
+def recorded(request, tmp_path_factory):
+    """Record `crawler run --cycles 3 --fast` into a bag; return the bag and what it holds."""
+    storage = request.param
+    bag = tmp_path_factory.mktemp(f'run_{storage}') / 'bag'
+    result = subprocess.run([CRAWLER, 'run', '--cycles', str(CYCLES), '--fast', '--json',
+                             '--bag', str(bag), '--storage', storage],
+                            capture_output=True, text=True, timeout=60)
+    assert result.returncode == 0, result.stdout + result.stderr
+    streams = {}
+    for topic, _, _, msg in read_messages(bag):
+        streams.setdefault(topic, []).append(msg)
+    return {'bag': bag, 'storage': storage, 'run': json.loads(result.stdout),
+            'streams': streams}
+
+
+def expected_run():
+    """Return the parameters, the schedule and x1 at every setpoint, from the core alone."""
+    params = schema.resolve({'gait.cycles': CYCLES})
+    schedule = Schedule.of(schema.build_stroke(params), params['gait.rate'])
+    return params, schedule, run_cycles(schedule, schema.build_friction(params), CYCLES)
+
+
+def require_complete(recorded):
+    """Fail early, and say why, where a test needs the whole run in the bag."""
+    _, schedule, _ = expected_run()
+    streams = recorded['streams']
+    whole = CYCLES * schedule.samples + 1
+    have = {t: len(streams.get(t, [])) for t in ('/crawler/gait', '/crawler/odom')}
+    assert have == {'/crawler/gait': 1, '/crawler/odom': whole}, \
+        f'the recorded bag is incomplete ({have}): see test_recorded_bag_holds_every_message'
+
+
+def test_recorded_bag_holds_every_message(recorded):
+    _, schedule, _ = expected_run()
+    streams = recorded['streams']
+    setpoints = CYCLES * schedule.samples + 1
+    counts = {t: len(streams.get(t, [])) for t in
+              ('/crawler/setpoints', '/crawler/odom', '/crawler/joint_states',
+               '/crawler/gait', '/crawler/config')}
+    assert counts == {'/crawler/setpoints': setpoints, '/crawler/odom': setpoints,
+                      '/crawler/joint_states': setpoints, '/crawler/gait': 1,
+                      '/crawler/config': 1}, f'{recorded["storage"]} bag {recorded["bag"]}'
+    statuses = {}
+    for msg in streams.get('/crawler/progress', []):
+        statuses.update(progress_of(msg))
+    assert sorted(statuses) == list(range(1, CYCLES + 1))
+
+
+def test_setpoint_stamps_follow_the_schedule_without_gaps(recorded):
+    require_complete(recorded)
+    _, schedule, _ = expected_run()
+    streams = recorded['streams']
+    gait = json.loads(streams['/crawler/gait'][0].data)
+    assert gait['schedule'] == schedule.describe()
+    start = gait['start_ns']
+    expected = [schedule.stamp_ns(k, start) for k in range(CYCLES * schedule.samples + 1)]
+    for topic in ('/crawler/setpoints', '/crawler/odom', '/crawler/joint_states'):
+        assert [stamp_ns(m.header.stamp) for m in streams[topic]] == expected, topic
+
+
+def test_odometry_equals_the_core_bit_for_bit(recorded):
+    require_complete(recorded)
+    _, schedule, x = expected_run()
+    odom = np.array([m.pose.pose.position.x for m in recorded['streams']['/crawler/odom']])
+    assert odom.tolist() == x.tolist()
+    n = schedule.samples
+    assert np.diff(odom[::n]).tolist() == np.diff(x[::n]).tolist()
+    assert [c['displacement'] for c in recorded['run']['cycles']] == np.diff(x[::n]).tolist()
+    positions = [m.position.tolist() for m in recorded['streams']['/crawler/joint_states']]
+    lengths = [schedule.sample(k)[0].tolist() for k in range(len(positions))]
+    assert positions == lengths
+
+
+def test_progress_agrees_with_the_odometry(recorded):
+    require_complete(recorded)
+    _, schedule, _ = expected_run()
+    streams = recorded['streams']
+    odom = [(stamp_ns(m.header.stamp), m.pose.pose.position.x) for m in streams['/crawler/odom']]
+    statuses = {}
+    for msg in streams['/crawler/progress']:
+        statuses.update(progress_of(msg))
+    n = schedule.samples
+    for cycle, values in statuses.items():
+        (t0, x0), (t1, x1) = odom[(cycle - 1) * n], odom[cycle * n]
+        assert values['measured'] == repr(x1 - x0)
+        assert values['t_start'] == repr(t0 / NS) and values['t_end'] == repr(t1 / NS)
+        assert values['header.stamp'] == str(t1)
+        measured, predicted = float(values['measured']), float(values['predicted'])
+        assert values['abs_error'] == repr(abs(measured - predicted))
+        assert values['regime'] and values['equation']
+
+
+def test_replay_is_identical(recorded, capsys):
+    require_complete(recorded)
+    assert cli.main(['bag', 'replay', str(recorded['bag'])]) == 0
+    out = capsys.readouterr().out
+    assert 'identical' in out
+    assert cli.main(['bag', 'replay', '--json', str(recorded['bag'])]) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert result['identical'] and result['differences'] == []
+    assert [c['cycle'] for c in result['cycles']] == list(range(1, CYCLES + 1))
+    assert all(c['live'] == c['replayed'] for c in result['cycles'])
+
+
+# -- played back into a fresh estimator ---------------------------------------------------
+
+class Listener:
+    """A /crawler/progress reader in a private rclpy context."""
+
+    def __init__(self):
+        import rclpy
+        from crawler_ros.nodes.common import PROGRESS_QOS
+        from diagnostic_msgs.msg import DiagnosticArray
+        from rclpy.executors import SingleThreadedExecutor
+        self.rclpy = rclpy
+        self.context = rclpy.context.Context()
+        rclpy.init(context=self.context)
+        self.node = rclpy.create_node('progress_listener', context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self.statuses, self.published = {}, {}
+        self.node.create_subscription(DiagnosticArray, '/crawler/progress', self._on_progress,
+                                      PROGRESS_QOS)
+
+    def _on_progress(self, msg):
+        for cycle, values in progress_of(msg).items():
+            self.statuses[cycle] = values
+            self.published[cycle] = self.published.get(cycle, 0) + 1
+
+    def spin_until(self, condition, timeout: float) -> bool:
+        deadline = time.monotonic() + timeout
+        while not condition() and time.monotonic() < deadline:
+            self.executor.spin_once(timeout_sec=0.05)
+        return condition()
+
+    def close(self):
+        self.executor.shutdown()
+        self.node.destroy_node()
+        self.rclpy.try_shutdown(context=self.context)
+
+
+def stop(process, timeout: float = 10.0):
+    if process.poll() is None:
+        process.send_signal(signal.SIGINT)
+        try:
+            process.wait(timeout)
+        except subprocess.TimeoutExpired:
+            process.kill()
+            process.wait()
+    return process.returncode
+
+
+def test_playback_into_a_fresh_estimator(recorded, tmp_path):
+    if recorded['storage'] != 'mcap':
+        pytest.skip('played back from the mcap bag only (time)')
+    require_complete(recorded)
+    recorded_statuses = {}
+    for msg in recorded['streams']['/crawler/progress']:
+        recorded_statuses.update(progress_of(msg))
+    listener = Listener()
+    log = open(tmp_path / 'estimator.log', 'w')
+    # sim time: the bag's /clock is played too; the results are stamped from the odometry
+    estimator = subprocess.Popen([os.path.join(LIB, 'estimator'), '--ros-args', '-p',
+                                  'use_sim_time:=true'], stdout=log, stderr=subprocess.STDOUT,
+                                 start_new_session=True)
+    player = None
+    try:
+        assert listener.spin_until(
+            lambda: listener.node.count_publishers('/crawler/progress') > 0, 20.0), \
+            'the estimator did not come up'
+        # Not /crawler/progress: only the fresh estimator's output is to be seen. In a loop
+        # until it has reported every cycle: DDS discovery of a new process can take
+        # seconds on a busy machine, and what a player that has exited sent is gone (the
+        # tracker takes the repeated odometry as duplicates).
+        player = subprocess.Popen(
+            [CRAWLER, 'bag', 'play', str(recorded['bag']), '--rate', '4.0', '--wait', '0.5',
+             '--loop', '--topics', '/crawler/config', '/crawler/gait', '/crawler/odom',
+             '/clock'], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+            start_new_session=True)
+        done = listener.spin_until(
+            lambda: len(listener.statuses) >= CYCLES or player.poll() is not None, 30.0)
+        assert player.poll() is None, f'the player ended: {player.communicate(timeout=5)[0]}'
+        assert done, f'cycles from the fresh estimator: {sorted(listener.statuses)}'
+        listener.spin_until(lambda: False, 1.0)  # a cycle published twice would show now
+    finally:
+        played = stop(player) if player is not None else 0
+        code = stop(estimator)
+        log.close()
+        listener.close()
+    assert played in (0, 130, -signal.SIGINT), player.communicate()[0]
+    assert code in (0, -signal.SIGINT), (tmp_path / 'estimator.log').read_text()
+    assert sorted(listener.statuses) == sorted(recorded_statuses)
+    assert set(listener.published.values()) == {1}, listener.published
+    for cycle, values in recorded_statuses.items():
+        again = listener.statuses[cycle]
+        assert (again['measured'], again['predicted']) == (values['measured'],
+                                                           values['predicted'])
+        assert again == values
+
+
+# -- the report ---------------------------------------------------------------------------
+
+def test_report_writes_pngs_and_a_readme(recorded, tmp_path, capsys):
+    if recorded['storage'] != 'mcap':
+        pytest.skip('reported from the mcap bag only (time)')
+    require_complete(recorded)
+    out = tmp_path / 'report'
+    assert cli.main(['report', str(recorded['bag']), '--out', str(out), '--json']) == 0
+    written = json.loads(capsys.readouterr().out)
+    for name in ('x1.png', 'body.png', 'cycles.png'):
+        data = (out / name).read_bytes()
+        assert data.startswith(PNG_SIGNATURE) and len(data) > 1000, name
+        assert str(out / name) in written.values()
+    readme = (out / 'README.md').read_text()
+    assert 'breathing' in readme and 'τ₋' in readme
+    for name in ('x1.png', 'body.png', 'cycles.png'):
+        assert f']({name})' in readme
+    rows = [line for line in readme.splitlines() if line.startswith('| ') and
+            line.split('|')[1].strip().isdigit()]
+    assert len(rows) == CYCLES
+    assert 'identical' in readme
+    # the default output is BAG/report
+    assert cli.main(['report', str(recorded['bag'])]) == 0
+    capsys.readouterr()
+    assert (recorded['bag'] / 'report' / 'README.md').is_file()
+
+
+# -- offline: small bags made here --------------------------------------------------------
+
+def serialize(msg) -> bytes:
+    return bytes(STORE.serialize_cdr(msg, msg.__msgtype__))
+
+
+def header(ns: int):
+    return T['std_msgs/msg/Header'](stamp=T['builtin_interfaces/msg/Time'](
+        sec=ns // NS, nanosec=ns % NS), frame_id='odom')
+
+
+def odometry(ns: int, x: float):
+    pose = T['geometry_msgs/msg/PoseWithCovariance'](
+        pose=T['geometry_msgs/msg/Pose'](
+            position=T['geometry_msgs/msg/Point'](x=x, y=0.0, z=0.0),
+            orientation=T['geometry_msgs/msg/Quaternion'](x=0.0, y=0.0, z=0.0, w=1.0)),
+        covariance=np.zeros(36))
+    twist = T['geometry_msgs/msg/TwistWithCovariance'](
+        twist=T['geometry_msgs/msg/Twist'](
+            linear=T['geometry_msgs/msg/Vector3'](x=0.0, y=0.0, z=0.0),
+            angular=T['geometry_msgs/msg/Vector3'](x=0.0, y=0.0, z=0.0)),
+        covariance=np.zeros(36))
+    return T['nav_msgs/msg/Odometry'](header=header(ns), child_frame_id='base_link',
+                                      pose=pose, twist=twist)
+
+
+def diagnostics(ns: int, values: dict):
+    status = T['diagnostic_msgs/msg/DiagnosticStatus'](
+        level=0, name='crawler/progress', message='', hardware_id='',
+        values=[T['diagnostic_msgs/msg/KeyValue'](key=k, value=v) for k, v in values.items()])
+    return T['diagnostic_msgs/msg/DiagnosticArray'](header=header(ns), status=[status])
+
+
+def make_bag(path, cycles: int = 2, tamper=None, gait: bool = True, config=None):
+    """
+    Write a bag as a run would leave it: config, gait, odometry, progress.
+
+    The progress is what the estimator's tracker makes of the odometry; `tamper(cycle,
+    values)` may change it before it is written.
+    """
+    params = schema.resolve({'gait.rate': 20.0, 'gait.cycles': cycles})
+    stroke, friction = schema.build_stroke(params), schema.build_friction(params)
+    schedule = Schedule.of(stroke, params['gait.rate'])
+    x = run_cycles(schedule, friction, cycles)
+    description = {'params': {k: v for k, v in params.items() if k.startswith(('body', 'gait'))},
+                   'start_ns': 0, 'first_cycle': 0, 'epoch': 0, 'type': stroke.kind,
+                   'stroke': stroke.describe(), 'schedule': schedule.describe()}
+    config = config if config is not None else {
+        k: v for k, v in params.items() if k.startswith(('body', 'friction'))}
+    writer = BagWriter(path).open()
+    string = T['std_msgs/msg/String']
+    for topic, msgtype in (('/crawler/config', 'std_msgs/msg/String'),
+                           ('/crawler/gait', 'std_msgs/msg/String'),
+                           ('/crawler/odom', 'nav_msgs/msg/Odometry'),
+                           ('/crawler/progress', 'diagnostic_msgs/msg/DiagnosticArray')):
+        writer.add_topic(topic, msgtype, LATCHED)
+    writer.write('/crawler/config', 0, serialize(string(data=json.dumps(config))))
+    if gait:
+        writer.write('/crawler/gait', 0, serialize(string(data=json.dumps(description))))
+    tracker = CycleTracker()
+    tracker.set_gait(description, friction)
+    for k, value in enumerate(x):
+        stamp = schedule.stamp_ns(k)
+        writer.write('/crawler/odom', stamp, serialize(odometry(stamp, float(value))))
+        for result in tracker.add(stamp, float(value), friction):
+            values = {key: v if isinstance(v, str) else repr(v) for key, v in result.items()
+                      if key != 'stamp_ns'}
+            if tamper is not None:
+                tamper(result['cycle'], values)
+            writer.write('/crawler/progress', stamp, serialize(diagnostics(stamp, values)))
+    writer.close()
+    return path
+
+
+def test_replay_of_a_consistent_bag_is_identical(tmp_path, capsys):
+    bag = make_bag(tmp_path / 'bag')
+    assert cli.main(['bag', 'replay', str(bag)]) == 0
+    assert 'identical' in capsys.readouterr().out
+
+
+def test_replay_prints_where_it_differs(tmp_path, capsys):
+    def tamper(cycle, values):
+        if cycle == 2:
+            values['measured'] = repr(float(np.nextafter(float(values['measured']), 1.0)))
+
+    bag = make_bag(tmp_path / 'bag', tamper=tamper)
+    live = {}
+    for _, _, _, msg in read_messages(bag, ['/crawler/progress']):
+        live.update(progress_of(msg))
+    assert cli.main(['bag', 'replay', str(bag)]) == 1
+    out = capsys.readouterr().out
+    assert 'DIFFERENT: 1 value(s)' in out
+    line = next(line for line in out.splitlines() if line.startswith('2 '))
+    assert line.split()[1:3] == ['measured', live[2]['measured']]
+    assert cli.main(['bag', 'replay', '--json', str(bag)]) == 1
+    result = json.loads(capsys.readouterr().out)
+    assert not result['identical']
+    [difference] = result['differences']
+    assert difference['cycle'] == 2 and difference['key'] == 'measured'
+    assert difference['live'] == live[2]['measured'] != difference['replayed']
+
+
+def test_replay_reports_missing_and_extra_cycles(tmp_path, capsys):
+    def tamper(cycle, values):
+        if cycle == 1:
+            values['cycle'] = '7'
+
+    bag = make_bag(tmp_path / 'bag', tamper=tamper)
+    assert cli.main(['bag', 'replay', '--json', str(bag)]) == 1
+    result = json.loads(capsys.readouterr().out)
+    assert [(d['cycle'], d['key'], d['live'], d['replayed']) for d in result['differences']] \
+        == [(1, '(cycle)', None, 'replayed'), (7, '(cycle)', 'published', None)]
+
+
+def test_replay_of_a_bad_bag_exits_2(tmp_path, capsys):
+    assert cli.main(['bag', 'replay', str(tmp_path / 'missing')]) == 2
+    assert 'no such bag' in capsys.readouterr().err
+    bag = make_bag(tmp_path / 'nogait', gait=False)
+    assert cli.main(['bag', 'replay', str(bag)]) == 2
+    err = capsys.readouterr().err
+    assert err.count('\n') == 1 and '/crawler/gait has no message' in err
+
+
+def test_report_of_a_small_bag_without_joint_states(tmp_path, capsys):
+    bag = make_bag(tmp_path / 'bag', config={'body.length': 1.0, 'body.segments': 1,
+                                             'friction.tau_minus': 3.0,
+                                             'friction.tau_plus': 1.0,
+                                             'estimator.tolerance': 0.05})
+    assert cli.main(['report', str(bag)]) == 0
+    capsys.readouterr()
+    out = bag / 'report'
+    for name in ('x1.png', 'body.png', 'cycles.png'):
+        assert (out / name).read_bytes().startswith(PNG_SIGNATURE)
+    readme = (out / 'README.md').read_text()
+    assert 'tolerance 0.05' in readme and 'identical' in readme
+
+
+# -- the writer: a topic's offered QoS learnt after its first messages ---------------------
+
+@pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
+def test_messages_written_before_the_offered_qos_was_known_are_read(tmp_path, storage):
+    # The recorder subscribes to the crawler's topics before their publishers exist and
+    # replaces the offered QoS once it sees them; splits closed before that must still read.
+    clock = [0.0]
+    writer = BagWriter(tmp_path / 'bag', storage, clock=lambda: clock[0]).open()
+    writer.add_topic('/crawler/gait', 'std_msgs/msg/String', offered('transient_local', 1))
+    string = T['std_msgs/msg/String']
+    writer.write('/crawler/gait', 1, serialize(string(data='first')))
+    clock[0] = 2.0
+    writer.tick()  # the first split is closed with the provisional QoS
+    writer.set_offered_qos('/crawler/gait', LATCHED)
+    writer.write('/crawler/gait', 2, serialize(string(data='second')))
+    writer.close()
+    assert [m.data for _, _, _, m in read_messages(tmp_path / 'bag')] == ['first', 'second']
+
+
+@pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
+@pytest.mark.parametrize('finished', [False, True])
+def test_an_interrupted_split_rotation_keeps_the_split(tmp_path, storage, finished):
+    # A SIGINT raised in the recorder's callback can land inside the rotation of a split;
+    # in fast mode that split holds the whole run.
+    clock = [0.0]
+    writer = BagWriter(tmp_path / 'bag', storage, clock=lambda: clock[0]).open()
+    writer.add_topic('/crawler/gait', 'std_msgs/msg/String', LATCHED)
+    string = T['std_msgs/msg/String']
+    for i in range(100):
+        writer.write('/crawler/gait', i, serialize(string(data=str(i))))
+    split = writer._split
+    close = split.writer.close
+
+    def interrupted():
+        if finished:
+            close()
+        raise KeyboardInterrupt
+
+    split.writer.close = interrupted
+    clock[0] = 2.0
+    with pytest.raises(KeyboardInterrupt):
+        writer.tick()
+    split.writer.close = close
+    writer.close()
+    assert [m.data for _, _, _, m in read_messages(tmp_path / 'bag')] == [
+        str(i) for i in range(100)]
