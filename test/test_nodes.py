@@ -105,6 +105,22 @@ def test_simulator_integrates_and_drops_malformed_setpoints(ros):
     assert spin_until(reported, timeout=3.0)
 
 
+def test_simulator_takes_a_burst_and_reports_a_jump(ros):
+    context, add, spin_until = ros
+    sim = add(Simulator(context=context))
+    node, inbox = probe(context, add)
+    pub = node.create_publisher(JointState, '/crawler/setpoints', RELIABLE)
+    assert spin_until(lambda: pub.get_subscription_count() >= 2)
+    burst = 3000  # all at once, far above any rate: none may be lost
+    for k in range(burst):
+        pub.publish(setpoint(k * 1000, [1.0 + 0.05 * (k % 2)]))
+    pub.publish(setpoint(burst * 1000, [2.5]))  # a 138 % step
+    assert spin_until(lambda: len(inbox['odom']) == burst + 1, timeout=30.0)
+    assert sim.counts['integrated'] == burst + 1 and sim.counts['jumps'] == 1
+    assert all(math.isfinite(m.pose.pose.position.x) for m in inbox['odom'])
+    assert 'changed by 138%' in sim.last_reason
+
+
 def test_simulator_rejects_bad_friction_and_keeps_the_old_value(ros):
     context, add, _ = ros
     sim = add(Simulator(context=context))

@@ -30,6 +30,7 @@ from std_srvs.srv import Trigger
 from visualization_msgs.msg import Marker, MarkerArray
 
 MARKER_PERIOD_NS = 50_000_000  # RViz needs 20 Hz, not every setpoint
+JUMP_STRAIN = 0.5  # a step of more than 50 % of a length between setpoints is reported
 
 
 def check_setpoint(msg: JointState, segments: int):
@@ -71,7 +72,7 @@ class Simulator(common.ParameterMixin, common.GracefulNode, Node):
         self.create_timer(1.0, self._publish_diagnostics)
         self.counts = dict.fromkeys(('received', 'integrated', 'size', 'names', 'nonfinite',
                                      'nonpositive', 'out_of_order', 'lost', 'resets',
-                                     'duplicates'), 0)
+                                     'duplicates', 'jumps'), 0)
         self.last_reason = ''
         self.schedule = None
         self._reset_state()
@@ -131,6 +132,12 @@ class Simulator(common.ParameterMixin, common.GracefulNode, Node):
         self._count_lost(stamp)
         rates = np.zeros(self.segments)
         if self.lengths is not None:
+            jump = float(np.max(np.abs(lengths - self.lengths) / self.lengths))
+            if jump > JUMP_STRAIN:
+                # integrated all the same (exactly), but nobody commands this on purpose
+                self.counts['jumps'] += 1
+                self.last_reason = f'a length changed by {jump:.0%} in one setpoint'
+                self.get_logger().warn(self.last_reason, throttle_duration_sec=1.0)
             duration = (stamp - self.stamp_ns) / NS
             rates = (lengths - self.lengths) / duration
             step = integrate_interval(self.lengths, lengths, duration, self.friction)
@@ -205,7 +212,8 @@ class Simulator(common.ParameterMixin, common.GracefulNode, Node):
     def _publish_diagnostics(self):
         dropped = sum(self.counts[k] for k in ('size', 'names', 'nonfinite', 'nonpositive',
                                                'out_of_order'))
-        level = common.OK if dropped == 0 and self.counts['lost'] == 0 else common.WARN
+        trouble = dropped or self.counts['lost'] or self.counts['jumps']
+        level = common.WARN if trouble else common.OK
         message = 'ok' if level == common.OK else self.last_reason
         values = dict(self.counts, dropped=dropped, x1=self.x1)
         self.diag_pub.publish(common.diagnostic_array(
