@@ -6,7 +6,7 @@ VENV := .venv
 # Keyed on requirements.txt: the venv is (re)installed only when the pins change.
 STAMP := $(VENV)/.requirements.stamp
 
-.PHONY: setup test demo clean
+.PHONY: setup test demo soak clean
 
 setup: $(STAMP)
 	$(VENV)/bin/colcon --log-base log build --paths . --build-base build --install-base install
@@ -32,6 +32,11 @@ test: setup
 # the per-cycle table against the paper, and the bag they leave under bags/.
 demo: setup
 	. ./env.sh && crawler run --params config/crawler.yaml --cycles 5
+
+# Not part of `make test`: an hour at 1 kHz with memory sampled (SOAK_MINUTES=10 for short).
+SOAK_MINUTES ?= 60
+soak: setup
+	. ./env.sh && python scripts/soak.py --minutes $(SOAK_MINUTES)
 
 # Everything `make setup` made, the venv included.
 clean:

@@ -1,0 +1,89 @@
+"""Soak: the whole system at 1 kHz for an hour (or --minutes M), memory sampled.
+
+Starts the four nodes as `crawler run` does (the ament index executables, this shell's
+ROS_DOMAIN_ID, loopback discovery), samples each process's resident memory every
+--every seconds from /proc, and prints the growth per process at the end. Exit 1 if a
+node died, a cycle was missed, or a process grew by more than --max-growth MiB after
+the first sample (the warm-up: imports, DDS buffers, the first bag split).
+"""
+
+import argparse
+import os
+import sys
+import tempfile
+import time
+
+from crawler_ros import run
+from crawler_ros.core import params as schema
+
+
+def rss_mib(pid: int) -> float:
+    with open(f'/proc/{pid}/status') as status:
+        for line in status:
+            if line.startswith('VmRSS:'):
+                return int(line.split()[1]) / 1024.0
+    return float('nan')
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument('--minutes', type=float, default=60.0)
+    parser.add_argument('--rate', type=float, default=1000.0, help='setpoints per second')
+    parser.add_argument('--every', type=float, default=30.0, help='seconds between samples')
+    parser.add_argument('--max-growth', type=float, default=20.0, help='MiB per process')
+    parser.add_argument('--bag', default=None, help='bag directory (default: a temp dir)')
+    args = parser.parse_args(argv)
+    params = schema.resolve({'gait.rate': args.rate, 'gait.cycles': 0})
+    work = tempfile.mkdtemp(prefix='crawler-soak-')
+    params['recorder.output'] = args.bag or os.path.join(work, 'bag')
+    run.params_file(params, os.path.join(work, 'params.yaml'))
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    common = ['--params-file', os.path.join(work, 'params.yaml')]
+    watcher = run.Watcher()
+    processes = []
+    samples = {}
+    failure = ''
+    try:
+        for name in run.NODES[:-1]:
+            processes.append((name, run._start(name, common, work, env)))
+        failure = run._wait_matched(watcher, processes, True, time.monotonic() + 30.0)
+        if not failure:
+            processes.append(('gait_generator', run._start('gait_generator', common, work,
+                                                           env)))
+        end = time.monotonic() + 60.0 * args.minutes
+        next_sample = time.monotonic()
+        while not failure and time.monotonic() < end:
+            watcher.spin(0.2)
+            for name, process in processes:
+                if process.poll() is not None:
+                    failure = f'{name} died with exit code {process.returncode}'
+            if time.monotonic() >= next_sample:
+                next_sample += args.every
+                for name, process in processes:
+                    samples.setdefault(name, []).append(rss_mib(process.pid))
+                line = ', '.join(f'{n} {v[-1]:.1f}' for n, v in samples.items())
+                print(f'[{time.strftime("%H:%M:%S")}] RSS MiB: {line}; cycles '
+                      f'{len(watcher.rows)}', flush=True)
+    finally:
+        codes = run._stop(processes)
+        watcher.close()
+    cycles = sorted(watcher.rows)
+    if cycles and cycles != list(range(cycles[0], cycles[-1] + 1)):
+        failure = failure or 'a cycle is missing from /crawler/progress'
+    print(f'{len(cycles)} cycles at {args.rate:g} setpoints/s; exit codes {codes}')
+    for name, values in samples.items():
+        warm = values[min(1, len(values) - 1)]
+        growth = max(values[1:], default=values[0]) - warm
+        print(f'{name:15s} first {values[0]:7.1f} MiB, after warm-up {warm:7.1f}, '
+              f'last {values[-1]:7.1f}, max growth {growth:+.1f} MiB')
+        if growth > args.max_growth:
+            failure = failure or f'{name} grew by {growth:.1f} MiB'
+    if failure:
+        print(f'soak: FAILED: {failure} (logs in {work})', file=sys.stderr)
+        return 1
+    print(f'soak: ok (logs and bag in {work})')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
