@@ -22,7 +22,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
 # Setpoints in flight in fast mode: far below the QoS depth, enough to keep a pipeline.
-FAST_WINDOW = 64
+FAST_WINDOW = 1000
 
 
 class GaitGenerator(common.ParameterMixin, common.GracefulNode, Node):

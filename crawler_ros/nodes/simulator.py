@@ -74,6 +74,10 @@ class Simulator(common.ParameterMixin, common.GracefulNode, Node):
                                      'nonpositive', 'out_of_order', 'lost', 'resets',
                                      'duplicates', 'jumps'), 0)
         self.last_reason = ''
+        self._odom = Odometry()
+        self._odom.header.frame_id, self._odom.child_frame_id = 'odom', 'base_link'
+        self._odom.pose.pose.orientation.w = 1.0
+        self._joints = JointState(name=[f'segment_{i}' for i in range(self.segments)])
         self.schedule = None
         self._reset_state()
         self._publish_config()
@@ -164,17 +168,13 @@ class Simulator(common.ParameterMixin, common.GracefulNode, Node):
         self.expected_index = index + 1
 
     def _publish_state(self, stamp, rates):
-        odom = Odometry()
-        odom.header.stamp = stamp
-        odom.header.frame_id = 'odom'
-        odom.child_frame_id = 'base_link'
+        # one message object per topic, refilled: building an Odometry costs more than
+        # integrating the interval (publish serialises it at once, so reuse is safe)
+        odom, joints = self._odom, self._joints
+        odom.header.stamp = joints.header.stamp = stamp
         odom.pose.pose.position.x = self.x1
-        odom.pose.pose.orientation.w = 1.0
         odom.twist.twist.linear.x = self.velocity
         self.odom_pub.publish(odom)
-        joints = JointState()
-        joints.header.stamp = stamp
-        joints.name = [f'segment_{i}' for i in range(self.segments)]
         joints.position = self.lengths.tolist()
         joints.velocity = rates.tolist()
         self.joint_pub.publish(joints)
