@@ -6,7 +6,7 @@ VENV := .venv
 # Keyed on requirements.txt: the venv is (re)installed only when the pins change.
 STAMP := $(VENV)/.requirements.stamp
 
-.PHONY: setup test demo soak clean
+.PHONY: setup test demo soak paper clean
 
 setup: $(STAMP)
 	$(VENV)/bin/colcon --log-base log build --paths . --build-base build --install-base install
@@ -32,6 +32,10 @@ test: setup
 # the per-cycle table against the paper, and the bag they leave under bags/.
 demo: setup
 	. ./env.sh && crawler run --params config/crawler.yaml --cycles 5
+
+# Not part of `make test`: re-make docs/paper/ (the paper by simulation, a few minutes).
+paper: setup
+	. ./env.sh && crawler paper --out docs/paper --json
 
 # Not part of `make test`: an hour at 1 kHz with memory sampled (SOAK_MINUTES=10 for short).
 SOAK_MINUTES ?= 60
