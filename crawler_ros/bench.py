@@ -1,0 +1,565 @@
+"""
+`crawler bench`: how fast the exact core, the batch API and the running system are.
+
+Every figure is a median over repeats, on fixed pseudo-random inputs (seed 0):
+
+- balance: one force balance (solve_velocity) at N = 1 .. 10^4, random lengths and rates,
+  30 % rigid segments, a Bingham law (every branch of the law in play) [us];
+- cycles: one full cycle of each stroke family at the default 200 setpoints/s, through the
+  path `crawler simulate` and the simulator node take (Schedule, then integrate_interval
+  per setpoint interval) and through the batch API, with the error against the paper's
+  closed form (theory.predict) beside the time;
+- batch: B crawlers of N = 10 (peristaltic waves at random phases, random laws) stepped
+  one 5 ms interval in one call of batch.step [segment-steps/s];
+- system (skipped by --quick): the four nodes in fast mode end to end (setpoints/s and the
+  count lost, from the bag), and the real-time latency from setpoint stamp to odometry
+  receive at 200 Hz and 1 kHz (p50, p99);
+- recorder: BagWriter fed directly, and (not --quick) the recorder node fed by a
+  publisher: sustained messages/s and bytes/s, and the messages that did not reach the bag.
+
+--json prints the same figures under stable keys; docs/benchmarks.md keeps a full run.
+"""
+
+import json
+import os
+import platform
+import signal
+import statistics
+import subprocess
+import tempfile
+import time
+
+from crawler_ros.core import params as schema
+from crawler_ros.core import theory
+from crawler_ros.core.balance import solve_velocity
+from crawler_ros.core.batch import batch_cycle_displacements, step
+from crawler_ros.core.friction import Friction
+from crawler_ros.core.schedule import interval_displacements, Schedule
+from crawler_ros.core.strokes import composite_stride, SquareWave
+import numpy as np
+
+BINGHAM = Friction(1.0, 0.5, 2.0, 0.7)
+# sliding square wave of Table 2 (tau_+ = 0, (4.22)): its N = 1000 body is within 0.1 %
+WAVE_LAW = Friction(0.5, 0.0, 1.0, 2.0)
+WAVE = {'epsilon': 0.5, 'width': 0.25, 'speed': 1.0}
+TARGETS = {'balance_10_us': 50.0, 'balance_10000_us': 200.0, 'breathing_ms': 1.0,
+           'breathing_error': 1e-9, 'square_wave_1000_ms': 1000.0,
+           'square_wave_1000_error': 1e-3, 'batch_10000_segment_steps_per_s': 1e7}
+
+
+def add_parser(verbs):
+    bench = verbs.add_parser('bench', help='time the core, the batch API and the system '
+                             '(balance, cycles, batch, fast mode, latency, recorder)')
+    bench.add_argument('--json', action='store_true', help='print JSON instead of a table')
+    bench.add_argument('--quick', action='store_true',
+                       help='few repeats, no system figures (a smoke test)')
+    bench.set_defaults(func=cmd_bench)
+
+
+def cmd_bench(args) -> int:
+    figures = run(quick=args.quick)
+    if args.json:
+        print(json.dumps(figures, indent=2))
+    else:
+        print(format_figures(figures))
+    return 0
+
+
+def run(quick: bool = False) -> dict:
+    """Measure everything; the figures as one JSON-ready dict."""
+    figures = {'machine': machine(), 'quick': quick,
+               'balance': bench_balance(quick), 'cycles': bench_cycles(quick),
+               'batch': bench_batch(quick)}
+    if quick:
+        figures['system'] = {'skipped': 'quick'}
+    else:
+        figures['system'] = {'fast': _guarded(bench_fast_mode),
+                             'latency': {str(rate): _guarded(bench_latency, rate)
+                                         for rate in (200, 1000)}}
+    figures['recorder'] = {'writer': _guarded(bench_writer, quick),
+                           'node': ({'skipped': 'quick'} if quick
+                                    else _guarded(bench_recorder_node))}
+    figures['targets'] = targets(figures)
+    return figures
+
+
+def _guarded(function, *args):
+    try:
+        return function(*args)
+    except Exception as error:  # noqa: B902 - a failed figure is reported, not fatal
+        return {'error': f'{type(error).__name__}: {error}'}
+
+
+def machine() -> dict:
+    """CPU model, cores, Python and numpy: what the figures were taken on."""
+    model = platform.processor() or platform.machine()
+    try:
+        lscpu = subprocess.run(['lscpu'], capture_output=True, text=True, timeout=10).stdout
+        for line in lscpu.splitlines():
+            if line.startswith('Model name:'):
+                model = line.split(':', 1)[1].strip()
+    except (OSError, subprocess.SubprocessError):
+        pass
+    return {'cpu': model, 'cores': os.cpu_count(), 'python': platform.python_version(),
+            'numpy': np.__version__, 'system': f'{platform.system()} {platform.release()}',
+            'load_average': [round(x, 2) for x in os.getloadavg()]}
+
+
+def _median_time(function, repeats: int, inner: int = 1) -> float:
+    """Median over `repeats` of the time per call [s], each timing `inner` calls."""
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        for _ in range(inner):
+            function()
+        times.append((time.perf_counter() - start) / inner)
+    return statistics.median(times)
+
+
+# ----------------------------------------------------------------------------------------
+# The core
+# ----------------------------------------------------------------------------------------
+
+
+def random_body(rng, segments: int):
+    lengths = rng.uniform(0.1, 1.0, segments)
+    rates = rng.normal(size=segments) * (rng.uniform(size=segments) < 0.7)
+    return lengths, rates
+
+
+def bench_balance(quick: bool) -> dict:
+    """One force balance at N = 1 .. 10^4 [us]."""
+    rng = np.random.default_rng(0)
+    out = {}
+    for segments in (1, 10, 100, 1000, 10000):
+        bodies = [random_body(rng, segments) for _ in range(8)]
+        inner = 1 if segments >= 1000 else 20
+        repeats = 3 if quick else (15 if segments >= 1000 else 40)
+        times = [_median_time(lambda b=b: solve_velocity(b[0], b[1], BINGHAM),
+                              repeats, inner) for b in bodies]
+        out[str(segments)] = round(1e6 * statistics.median(times), 2)
+    return {'law': BINGHAM.as_dict(), 'us': out}
+
+
+def cycle_cases():
+    """(key, stroke, friction): the stroke families at the defaults of config/crawler.yaml."""
+    defaults = schema.resolve({})
+    friction = schema.build_friction(defaults)
+    breathing = schema.build_stroke(defaults)
+    constant = schema.build_stroke(schema.resolve({'gait.type': 'constant_length',
+                                                   'body.segments': 2}))
+    stride = composite_stride(defaults['gait.stride_delta'], defaults['gait.stride_lambda'],
+                              defaults['gait.stride_h'], defaults['gait.period'])
+    waves = [(f'square_wave_{n}', SquareWave(1.0, WAVE['epsilon'], WAVE['width'],
+                                             WAVE['speed'], n), WAVE_LAW) for n in (100, 1000)]
+    return [('breathing_1', breathing, friction), ('constant_length', constant, friction),
+            ('composite_stride', stride, friction)] + waves
+
+
+def bench_cycles(quick: bool) -> dict:
+    """One full cycle of each stroke family, timed, beside the paper's closed form."""
+    rate = schema.resolve({})['gait.rate']
+    out = {}
+    for key, stroke, friction in cycle_cases():
+        schedule = Schedule.of(stroke, rate)
+        big = stroke.n_segments >= 1000
+        repeats = 1 if quick or big else 7
+        steps = interval_displacements(schedule, friction)
+        seconds = _median_time(lambda: interval_displacements(schedule, friction), repeats)
+        batch_seconds = _median_time(
+            lambda: batch_cycle_displacements([stroke], friction, rate), repeats)
+        batch = float(batch_cycle_displacements([stroke], friction, rate)[0])
+        displacement = float(np.cumsum(steps)[-1])
+        prediction = theory.predict(stroke, friction)
+        predicted = prediction.displacement
+        error = (None if predicted is None else
+                 abs(displacement - predicted) / max(abs(predicted), 1e-300))
+        out[key] = {'segments': stroke.n_segments, 'intervals': schedule.samples,
+                    'law': friction.as_dict(), 'ms': round(1e3 * seconds, 3),
+                    'batch_ms': round(1e3 * batch_seconds, 3),
+                    'displacement': displacement, 'predicted': predicted,
+                    'equation': prediction.equation, 'rel_error': error,
+                    'batch_vs_simulate': abs(batch - displacement) / max(abs(displacement),
+                                                                         1e-300)}
+    return out
+
+
+def peristaltic_states(rng, crawlers: int, segments: int, dt: float):
+    """Lengths of `crawlers` peristaltic waves at random phases, now and dt later."""
+    eps = rng.uniform(0.05, 0.5, crawlers) * rng.choice([-1.0, 1.0], crawlers)
+    wavelength = rng.uniform(0.3, 2.0, crawlers)
+    speed = rng.uniform(0.2, 2.0, crawlers)
+    phase = rng.uniform(0.0, 10.0, crawlers)
+    middles = (np.arange(segments) + 0.5) / segments
+
+    def lengths(t):
+        argument = np.pi * (speed[:, None] * t[:, None] - middles) / wavelength[:, None]
+        return (1.0 + eps[:, None] * np.sin(argument) ** 2) / segments
+    return lengths(phase), lengths(phase + dt)
+
+
+def bench_batch(quick: bool) -> dict:
+    """B crawlers of N = 10 stepped one interval in one call [segment-steps/s]."""
+    rng = np.random.default_rng(0)
+    segments, dt = 10, 0.005
+    out, ms = {}, {}
+    for crawlers in (1, 100, 10000):
+        start, end = peristaltic_states(rng, crawlers, segments, dt)
+        laws = rng.uniform(0.0, 2.0, (crawlers, 4))
+        durations = np.full(crawlers, dt)
+        repeats = 2 if quick else (7 if crawlers == 10000 else 30)
+        seconds = _median_time(lambda: step(start, end, durations, laws), repeats)
+        out[str(crawlers)] = round(crawlers * segments / seconds)
+        ms[str(crawlers)] = round(1e3 * seconds, 3)
+    return {'segments': segments, 'stroke': 'peristaltic wave, 5 ms step, random laws',
+            'segment_steps_per_s': out, 'ms': ms}
+
+
+# ----------------------------------------------------------------------------------------
+# The system: processes, as `crawler run` starts them
+# ----------------------------------------------------------------------------------------
+
+
+def _crawler_env() -> dict:
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    env.setdefault('ROS_DOMAIN_ID', str(1 + os.getpid() % 100))
+    return env
+
+
+def _fast_run(cycles: int, rate: float, work: str) -> dict:
+    from crawler_ros import bag
+    from crawler_ros.run import executable
+    path = os.path.join(work, f'bag-{cycles}')
+    command = [executable('crawler'), 'run', '--fast', '--json', '--cycles', str(cycles),
+               '--bag', path, '--set', f'gait.rate={rate!r}']
+    start = time.perf_counter()
+    done = subprocess.run(command, capture_output=True, text=True, env=_crawler_env(),
+                          timeout=300)
+    seconds = time.perf_counter() - start
+    if done.returncode != 0:
+        raise RuntimeError(f'crawler run exited {done.returncode}: '
+                           f'{done.stderr.strip().splitlines()[-1:]}')
+    rows = json.loads(done.stdout)['cycles']
+    topic = bag.summary(path).topic('/crawler/setpoints')
+    stroke = schema.build_stroke(schema.resolve({'gait.rate': rate}))
+    # setpoints 0 .. cycles * n: the last closes the last cycle
+    expected = cycles * Schedule.of(stroke, rate).samples + 1
+    return {'seconds': seconds, 'in_bag': topic.count if topic else 0, 'expected': expected,
+            'cycles': len(rows), 'rel_error': max((abs(r['rel_error']) for r in rows
+                                                   if r['rel_error'] is not None),
+                                                  default=None)}
+
+
+def bench_fast_mode() -> dict:
+    """
+    Run the four nodes in fast (sim-time) mode, end to end; count from the bag.
+
+    Two runs of the default breather at 2000 setpoints/s, 1 and 6 cycles: the difference
+    takes the start-up and shut-down of the processes out of the rate. `crawler run`
+    returns once the estimator has reported every cycle, so every setpoint was integrated
+    (the cycles' error against (3.15) shows none was lost on the way); the bag's count
+    shows what the recorder kept of them.
+    """
+    rate = 2000.0
+    with tempfile.TemporaryDirectory(prefix='crawler-bench-') as work:
+        short = _fast_run(1, rate, work)
+        long = _fast_run(6, rate, work)
+    extra = long['expected'] - short['expected']
+    per_s = extra / max(long['seconds'] - short['seconds'], 1e-9)
+    return {'gait_rate': rate, 'cycles': long['cycles'], 'setpoints': long['expected'],
+            'setpoints_per_s': round(per_s, 1), 'wall_s': round(long['seconds'], 2),
+            'one_cycle_wall_s': round(short['seconds'], 2),
+            'cycle_rel_error': long['rel_error'], 'in_bag': long['in_bag'],
+            'lost_in_bag': long['expected'] - long['in_bag']}
+
+
+class _Listener:
+    """A private rclpy context in this process: counts what arrives, with receive times."""
+
+    def __init__(self):
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+        self.rclpy = rclpy
+        self.context = rclpy.context.Context()
+        rclpy.init(context=self.context)
+        self.node = rclpy.create_node('crawler_bench', context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+
+    def spin(self, seconds: float):
+        self.executor.spin_once(timeout_sec=seconds)
+
+    def close(self):
+        self.executor.shutdown()
+        self.node.destroy_node()
+        self.rclpy.try_shutdown(context=self.context)
+
+
+def _start(name: str, params: dict, work: str, env: dict):
+    from crawler_ros.run import executable, params_file
+    path = os.path.join(work, f'{name}.yaml')
+    params_file(params, path)
+    log = open(os.path.join(work, f'{name}.log'), 'w')
+    process = subprocess.Popen([executable(name), '--ros-args', '--params-file', path],
+                               stdout=log, stderr=subprocess.STDOUT, env=env,
+                               start_new_session=True)
+    log.close()
+    return process
+
+
+def _stop(processes, timeout: float = 10.0):
+    for process in processes:
+        if process.poll() is None:
+            process.send_signal(signal.SIGINT)
+    for process in processes:
+        try:
+            process.wait(timeout)
+        except subprocess.TimeoutExpired:
+            process.kill()
+            process.wait()
+
+
+def _wait(listener, condition, seconds: float, processes=()) -> bool:
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline:
+        listener.spin(0.02)
+        if condition():
+            return True
+        if any(p.poll() is not None for p in processes):
+            return False
+    return False
+
+
+def bench_latency(rate: int) -> dict:
+    """
+    Real time: setpoint stamp to odometry receive time, simulator and gait generator.
+
+    The receive time is DDS's (the message info of a raw subscription), so this process's
+    own executor does not add to it; the stamp is read from the CDR header (after the
+    4-byte encapsulation: int32 sec, uint32 nanosec, little endian here).
+    """
+    from crawler_ros.nodes.common import STATE_QOS
+    from nav_msgs.msg import Odometry
+    seconds = 4.0
+    params = schema.resolve({'gait.rate': float(rate), 'gait.cycles': int(seconds)})
+    latencies = []
+    listener = _Listener()
+
+    def delay(data, info):
+        sec = int.from_bytes(data[4:8], 'little', signed=True)
+        nanosec = int.from_bytes(data[8:12], 'little')
+        received = info.get('received_timestamp') or time.time_ns()
+        return received - (sec * 1_000_000_000 + nanosec)
+    listener.node.create_subscription(Odometry, '/crawler/odom',
+                                      lambda data, info: latencies.append(delay(data, info)),
+                                      STATE_QOS, raw=True)
+    env = _crawler_env()
+    processes = []
+    with tempfile.TemporaryDirectory(prefix='crawler-bench-') as work:
+        try:
+            processes.append(_start('simulator', params, work, env))
+            if not _wait(listener, lambda: listener.node.count_subscribers(
+                    '/crawler/setpoints') >= 1 and listener.node.count_publishers(
+                    '/crawler/odom') >= 1, 30.0, processes):
+                raise RuntimeError('the simulator did not come up')
+            processes.append(_start('gait_generator', params, work, env))
+            expected = int(round(seconds * rate)) + 1
+            _wait(listener, lambda: len(latencies) >= expected, seconds + 20.0, processes)
+        finally:
+            _stop(processes)
+            listener.close()
+    values = np.array(latencies[rate // 4:], dtype=float) * 1e-6   # after a warm-up
+    if not len(values):
+        raise RuntimeError('no odometry received')
+    return {'rate': rate, 'received': len(latencies), 'expected': expected,
+            'p50_ms': round(float(np.percentile(values, 50)), 3),
+            'p99_ms': round(float(np.percentile(values, 99)), 3),
+            'max_ms': round(float(values.max()), 3),
+            # the delay at the start and the end of the run: a growing one falls behind
+            'first_s_p50_ms': round(float(np.percentile(values[:rate], 50)), 3),
+            'last_s_p50_ms': round(float(np.percentile(values[-rate:], 50)), 3)}
+
+
+# ----------------------------------------------------------------------------------------
+# The recorder
+# ----------------------------------------------------------------------------------------
+
+
+def _joint_state_cdr(typestore, segments: int, k: int) -> bytes:
+    types = typestore.types
+    header = types['std_msgs/msg/Header'](
+        stamp=types['builtin_interfaces/msg/Time'](sec=k // 1000, nanosec=(k % 1000) * 10 ** 6),
+        frame_id='')
+    msg = types['sensor_msgs/msg/JointState'](
+        header=header, name=[f'segment_{i}' for i in range(segments)],
+        position=np.full(segments, 0.1), velocity=np.zeros(segments),
+        effort=np.zeros(0))
+    return bytes(typestore.serialize_cdr(msg, 'sensor_msgs/msg/JointState'))
+
+
+def bench_writer(quick: bool) -> dict:
+    """Feed a BagWriter as fast as it takes: messages/s, bytes/s, what did not arrive."""
+    from crawler_ros.bag import BagWriter, summary
+    from rosbags.typesys import get_typestore, Stores
+    typestore = get_typestore(Stores.ROS2_JAZZY)
+    data = _joint_state_cdr(typestore, 10, 1)
+    count = 2000 if quick else 50000
+    out = {}
+    for storage in ('mcap', 'sqlite3'):
+        with tempfile.TemporaryDirectory(prefix='crawler-bench-') as work:
+            path = os.path.join(work, 'bag')
+            start = time.perf_counter()
+            with BagWriter(path, storage) as writer:
+                writer.add_topic('/crawler/setpoints', 'sensor_msgs/msg/JointState')
+                for k in range(count):
+                    writer.write('/crawler/setpoints', 1_000_000 * k, data)
+            seconds = time.perf_counter() - start
+            stored = summary(path).message_count
+        out[storage] = {'messages': count, 'bytes_per_message': len(data),
+                        'messages_per_s': round(count / seconds),
+                        'bytes_per_s': round(count * len(data) / seconds),
+                        'dropped': count - stored}
+    return out
+
+
+def bench_recorder_node() -> dict:
+    """Feed the recorder process from a publisher here, 4 s at 500 Hz and at 5 kHz."""
+    return {str(int(rate)): _recorder_at(rate) for rate in (500.0, 5000.0)}
+
+
+def _recorder_at(rate: float) -> dict:
+    from crawler_ros import bag
+    from crawler_ros.nodes.common import SETPOINT_QOS
+    from rclpy.serialization import serialize_message
+    from sensor_msgs.msg import JointState
+    seconds, segments = 4.0, 10
+    listener = _Listener()
+    publisher = listener.node.create_publisher(JointState, '/crawler/setpoints', SETPOINT_QOS)
+    env = _crawler_env()
+    sent = 0
+    with tempfile.TemporaryDirectory(prefix='crawler-bench-') as work:
+        path = os.path.join(work, 'bag')
+        params = schema.resolve({'recorder.output': path})
+        recorder = _start('recorder', params, work, env)
+        try:
+            if not _wait(listener, lambda: publisher.get_subscription_count() >= 1, 30.0,
+                         [recorder]):
+                raise RuntimeError('the recorder did not subscribe')
+            msg = JointState()
+            msg.name = [f'segment_{i}' for i in range(segments)]
+            msg.position = [0.1] * segments
+            msg.velocity = [0.0] * segments
+            size = len(serialize_message(msg))
+            start = time.perf_counter()
+            while True:
+                elapsed = time.perf_counter() - start
+                if elapsed >= seconds:
+                    break
+                while sent < elapsed * rate:
+                    msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(sent, 1000)
+                    msg.header.stamp.nanosec *= 10 ** 6
+                    publisher.publish(msg)
+                    sent += 1
+                listener.spin(0.0)
+            _wait(listener, lambda: False, 1.5)   # let the last ones arrive
+        finally:
+            _stop([recorder])
+            listener.close()
+        topic = bag.summary(path).topic('/crawler/setpoints')
+        stored = topic.count if topic else 0
+    return {'rate': rate, 'seconds': seconds, 'published': sent, 'stored': stored,
+            'dropped': sent - stored, 'messages_per_s': round(stored / seconds),
+            'bytes_per_s': round(stored * size / seconds)}
+
+
+# ----------------------------------------------------------------------------------------
+# Targets and the table
+# ----------------------------------------------------------------------------------------
+
+
+def targets(figures: dict) -> dict:
+    """Each target of the issue: the figure, the bound, met or not."""
+    balance = figures['balance']['us']
+    cycles = figures['cycles']
+    batch = figures['batch']['segment_steps_per_s']
+    rows = {
+        'balance_10_us': (balance['10'], TARGETS['balance_10_us'], '<='),
+        'balance_10000_us': (balance['10000'], TARGETS['balance_10000_us'], '<='),
+        'breathing_ms': (cycles['breathing_1']['ms'], TARGETS['breathing_ms'], '<='),
+        'breathing_error': (cycles['breathing_1']['rel_error'], TARGETS['breathing_error'],
+                            '<='),
+        'square_wave_1000_ms': (cycles['square_wave_1000']['ms'],
+                                TARGETS['square_wave_1000_ms'], '<='),
+        'square_wave_1000_error': (cycles['square_wave_1000']['rel_error'],
+                                   TARGETS['square_wave_1000_error'], '<='),
+        'batch_10000_segment_steps_per_s': (batch['10000'],
+                                            TARGETS['batch_10000_segment_steps_per_s'], '>='),
+    }
+    out = {}
+    for key, (value, bound, sense) in rows.items():
+        met = value is not None and (value <= bound if sense == '<=' else value >= bound)
+        out[key] = {'value': value, 'target': bound, 'sense': sense, 'met': bool(met)}
+    return out
+
+
+def _g(value) -> str:
+    if value is None:
+        return '-'
+    if isinstance(value, float):
+        return f'{value:.3g}'
+    return str(value)
+
+
+def format_figures(figures: dict) -> str:
+    m = figures['machine']
+    lines = [f"crawler bench{' --quick' if figures['quick'] else ''}: {m['cpu']}, "
+             f"{m['cores']} cores, Python {m['python']}, numpy {m['numpy']}", '',
+             'force balance (solve_velocity), Bingham law, 30 % rigid [us]']
+    lines += [f'  N = {n:>5}: {_g(us)}' for n, us in figures['balance']['us'].items()]
+    lines += ['', 'one cycle at 200 setpoints/s: simulate path [ms], batch [ms], '
+              'error against the closed form']
+    for key, row in figures['cycles'].items():
+        lines.append(f"  {key:<18} N={row['segments']:<5} {row['intervals']:>5} intervals "
+                     f"{row['ms']:>10.3f} ms {row['batch_ms']:>10.3f} ms   "
+                     f"{row['equation']:<8} rel error {_g(row['rel_error'])}")
+    batch = figures['batch']
+    lines += ['', f"batch.step, N = {batch['segments']} ({batch['stroke']}) "
+              '[segment-steps/s]']
+    lines += [f'  B = {b:>5}: {v:.3g}   ({batch["ms"][b]} ms per call)'
+              for b, v in batch['segment_steps_per_s'].items()]
+    lines += ['', 'system']
+    system = figures['system']
+    if 'skipped' in system:
+        lines.append('  skipped (--quick)')
+    else:
+        fast = system['fast']
+        lines.append('  fast mode: ' + (fast.get('error') or (
+            f"{fast['setpoints_per_s']:.0f} setpoints/s end to end ({fast['setpoints']} "
+            f"setpoints, cycle error {_g(fast['cycle_rel_error'])}); in the bag "
+            f"{fast['in_bag']}, lost {fast['lost_in_bag']}")))
+        for rate, row in system['latency'].items():
+            lines.append(f'  latency at {rate} Hz: ' + (row.get('error') or (
+                f"p50 {row['p50_ms']} ms, p99 {row['p99_ms']} ms, max {row['max_ms']} ms "
+                f"({row['received']} of {row['expected']} odometry; p50 over the first "
+                f"second {row['first_s_p50_ms']} ms, the last {row['last_s_p50_ms']} ms)")))
+    lines += ['', 'recorder']
+    writer = figures['recorder']['writer']
+    if 'error' in writer:
+        lines.append(f"  BagWriter: {writer['error']}")
+    else:
+        for storage, row in writer.items():
+            lines.append(f"  BagWriter {storage:<7}: {row['messages_per_s']:.3g} msg/s, "
+                         f"{row['bytes_per_s']:.3g} B/s, dropped {row['dropped']}")
+    node = figures['recorder']['node']
+    if 'skipped' in node or 'error' in node:
+        lines.append('  recorder node: ' + node.get('error', 'skipped (--quick)'))
+    for rate, row in ({} if 'skipped' in node or 'error' in node else node).items():
+        text = row.get('error') or (
+            f"{row['messages_per_s']:.3g} msg/s, {row['bytes_per_s']:.3g} B/s, "
+            f"dropped {row['dropped']} of {row['published']}")
+        lines.append(f'  recorder node at {rate} Hz: ' + text)
+    lines += ['', 'targets']
+    for key, row in figures['targets'].items():
+        lines.append(f"  {key:<32} {_g(row['value']):>10} {row['sense']} {_g(row['target'])}"
+                     f"   {'met' if row['met'] else 'MISSED'}")
+    return '\n'.join(lines)

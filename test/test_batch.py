@@ -1,0 +1,216 @@
+"""
+The batch API and the fast paths equal the general integrator to 1e-12 relative.
+
+batch.step against integrate_interval row by row (rigid segments, free-side laws, dry and
+Newtonian laws, rows with and without a change of state inside the interval); the
+constant-velocity shortcuts against the event-split integral; the plain-float, histogram
+and table engines of the balance against each other; whole cycles against the schedule.
+"""
+
+from crawler_ros.core import balance, batch
+from crawler_ros.core.balance import force_bounds, single_velocity, solve_velocity
+from crawler_ros.core.friction import Friction
+from crawler_ros.core.integrate import general_interval, integrate_interval
+from crawler_ros.core.schedule import run_cycles, Schedule
+from crawler_ros.core.strokes import (Breathing, composite_stride, ConstantLength,
+                                      PeristalticWave, SquareWave)
+import numpy as np
+import pytest
+
+EXACT = 1e-12
+# dry, Newtonian, Bingham; each side free in turn
+LAWS = np.array([[3.0, 1.0, 0.0, 0.0], [0.0, 0.0, 4.0, 1.0], [1.0, 0.5, 2.0, 0.7],
+                 [1.0, 0.0, 1.0, 0.0], [0.0, 1.0, 0.0, 2.0], [0.5, 0.0, 1.0, 2.0],
+                 [0.0, 0.8, 2.0, 1.0], [0.3, 0.3, 1.0, 1.0]])
+
+
+def random_laws(rng, rows: int) -> np.ndarray:
+    laws = rng.uniform(0.0, 2.0, (rows, 4)) * (rng.uniform(size=(rows, 4)) < 0.7)
+    laws[~laws.any(axis=1)] = [1.0, 0.5, 0.0, 0.0]
+    laws[:len(LAWS)] = LAWS
+    return laws
+
+
+def random_intervals(rng, rows: int, segments: int):
+    """Return starts, ends and durations of every kind: large, small, proportional, rigid."""
+    start = rng.uniform(0.1, 1.0, (rows, segments))
+    kind = rng.integers(4, size=rows)
+    moving = rng.uniform(size=(rows, segments)) < 0.7
+    end = start * np.exp(0.3 * rng.normal(size=(rows, segments)) * moving)
+    small = kind == 1
+    end[small] = start[small] * np.exp(1e-3 * rng.normal(size=(small.sum(), segments)))
+    scaled = kind == 2
+    end[scaled] = start[scaled] * rng.uniform(0.5, 1.5, (scaled.sum(), 1))
+    still = kind == 3
+    end[still] = start[still]
+    end[still, 0] *= 1.1
+    return start, end, rng.uniform(0.001, 1.0, rows)
+
+
+def assert_rows_close(got, want, start, end):
+    scale = np.maximum(np.abs(want), 1e-3 * np.abs(end - start).sum(axis=1)) + 1e-300
+    error = np.abs(got - want) / scale
+    worst = int(np.argmax(error))
+    assert error[worst] <= EXACT, (worst, got[worst], want[worst])
+
+
+@pytest.mark.parametrize('segments', [1, 2, 3, 5, 10, 30])
+def test_step_equals_integrate_interval(segments):
+    rng = np.random.default_rng(segments)
+    rows = 160
+    laws = random_laws(rng, rows)
+    start, end, durations = random_intervals(rng, rows, segments)
+    got = batch.step(start, end, durations, laws)
+    want = np.array([integrate_interval(start[i], end[i], durations[i], Friction(*laws[i]))
+                     for i in range(rows)])
+    assert_rows_close(got, want, start, end)
+
+
+def test_step_with_many_state_changes():
+    # large changes: most rows cross breakpoints, the vectorised multi-part path
+    rng = np.random.default_rng(7)
+    rows, segments = 300, 6
+    laws = random_laws(rng, rows)
+    start = rng.uniform(0.1, 1.0, (rows, segments))
+    end = start * np.exp(rng.normal(size=(rows, segments)))
+    durations = rng.uniform(0.1, 2.0, rows)
+    got = batch.step(start, end, durations, laws)
+    want = np.array([integrate_interval(start[i], end[i], durations[i], Friction(*laws[i]))
+                     for i in range(rows)])
+    assert_rows_close(got, want, start, end)
+
+
+def test_step_on_smooth_strokes_and_one_law():
+    # the common case of a sampled stroke: short steps, one law for all rows
+    law = Friction(1.0, 0.5, 2.0, 0.7)
+    for stroke in (PeristalticWave(1.0, 0.3, 0.7, 1.0, 10), SquareWave(1.0, 0.4, 0.2, 1.0, 10),
+                   composite_stride(0.1, 0.2, 2.0, 1.0)):
+        times = stroke.sample_times(97.0)
+        lengths = stroke.lengths(times)
+        got = batch.step(lengths[:-1], lengths[1:], np.diff(times), law)
+        want = np.array([integrate_interval(a, b, t, law) for a, b, t in
+                         zip(lengths[:-1], lengths[1:], np.diff(times))])
+        assert_rows_close(got, want, lengths[:-1], lengths[1:])
+
+
+def test_long_bodies_go_row_by_row():
+    rng = np.random.default_rng(3)
+    law = Friction(0.5, 0.0, 1.0, 2.0)
+    for segments, moving in ((40, 40), (300, 2)):
+        start = rng.uniform(0.1, 1.0, (12, segments))
+        end = start.copy()
+        columns = rng.choice(segments, moving, replace=False)
+        end[:, columns] *= np.exp(0.01 * rng.normal(size=(12, moving)))
+        got = batch.step(start, end, 0.01, law)
+        want = np.array([integrate_interval(a, b, 0.01, law) for a, b in zip(start, end)])
+        assert_rows_close(got, want, start, end)
+
+
+def test_cycles_equal_the_schedule():
+    law = Friction(1.0, 0.5, 2.0, 0.7)
+    strokes = [Breathing(1.0, 0.1, 1.0, 1), Breathing(1.0, -0.2, 0.5, 4),
+               ConstantLength(1.0, 0.1, 1.0), composite_stride(0.1, 0.2, 2.0, 1.0),
+               SquareWave(1.0, 0.5, 0.25, 1.0, 20), PeristalticWave(1.0, 0.3, 0.7, 1.0, 5)]
+    got = batch.batch_cycle_displacements(strokes, law, 50.0)
+    for stroke, value in zip(strokes, got):
+        schedule = Schedule.of(stroke, 50.0)
+        want = run_cycles(schedule, law, 1)[-1]
+        assert abs(value - want) <= EXACT * max(abs(want), 1e-12), stroke.kind
+
+
+def test_law_arrays_are_checked():
+    start = np.ones((2, 3))
+    with pytest.raises(ValueError, match='all zero'):
+        batch.step(start, 1.1 * start, 1.0, [[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0]])
+    with pytest.raises(ValueError, match='>= 0'):
+        batch.step(start, 1.1 * start, 1.0, [-1.0, 0.0, 0.0, 0.0])
+    laws = [Friction(1.0, 0.5), Friction(0.0, 0.0, 1.0, 2.0)]
+    assert batch.law_array(laws, 2).tolist() == [[1.0, 0.5, 0.0, 0.0], [0.0, 0.0, 1.0, 2.0]]
+
+
+# ----------------------------------------------------------------------------------------
+# Fast paths against the general path
+# ----------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize('law', LAWS.tolist())
+def test_constant_velocity_shortcuts_equal_the_event_split(law):
+    friction = Friction(*law)
+    rng = np.random.default_rng(11)
+    for _ in range(40):
+        segments = int(rng.integers(1, 12))
+        start = rng.uniform(0.1, 1.0, segments)
+        if rng.uniform() < 0.5:
+            start[:] = start[0]          # a breather of equal segments
+        end = start * rng.uniform(0.3, 2.0)
+        duration = rng.uniform(0.01, 1.0)
+        fast = integrate_interval(start, end, duration, friction)
+        general = general_interval(start, (end - start) / duration, duration, friction)
+        scale = max(abs(general), 1e-3 * np.abs(end - start).sum())
+        assert abs(fast - general) <= EXACT * scale, (segments, fast, general)
+
+
+def test_one_segment_is_table_1():
+    for law in LAWS:
+        friction = Friction(*law)
+        for rate in (-3.0, -0.01, 0.0, 1e-9, 0.2, 7.0):
+            one = single_velocity(rate, balance.law_of(friction))
+            table = balance._solve_table(np.array([0.7]), np.array([rate]), friction)
+            assert abs(one - table) <= EXACT * max(abs(rate), 1e-300)
+
+
+@pytest.mark.parametrize('seed', range(3))
+def test_balance_engines_agree(seed, monkeypatch):
+    # plain floats (few elements), the histogram (many), the sorted table: one root
+    rng = np.random.default_rng(50 + seed)
+    for _ in range(120):
+        law = Friction(*random_laws(rng, 9)[int(rng.integers(9))])
+        segments = int(rng.choice([2, 5, 12, 24, 60, 300]))
+        lengths = rng.uniform(0.1, 1.0, segments)
+        rates = rng.normal(size=segments) * (rng.uniform(size=segments) < 0.7)
+        if rng.uniform() < 0.3:
+            rates = rng.choice([-1.0, 0.0, 0.5, 1.0], segments)     # tied breakpoints
+        table = balance._solve_table(lengths, rates, law)
+        small = balance._solve_small(balance._reduce_lists(lengths.tolist(), rates.tolist()),
+                                     balance.law_of(law)) if not balance.free_side(
+            balance.law_of(law)) else table
+        monkeypatch.setattr(balance, 'SMALL', 0)
+        binned = solve_velocity(lengths, rates, law)
+        monkeypatch.undo()
+        low, high = force_bounds(lengths, rates, law, binned)
+        scale = lengths.sum() * (law.tau_minus + law.tau_plus + (law.mu_minus + law.mu_plus)
+                                 * (abs(binned) + np.abs(rates).sum()))
+        assert low <= 1e-12 * scale and high >= -1e-12 * scale
+        for other in (small, table):
+            assert abs(other - binned) <= EXACT * max(abs(binned), np.abs(rates).max(), 1e-300)
+
+
+def test_integration_engines_agree(monkeypatch):
+    # a body reduced to a few elements, and the same body through the numpy table
+    rng = np.random.default_rng(5)
+    for _ in range(60):
+        law = Friction(*random_laws(rng, 9)[int(rng.integers(9))])
+        segments = int(rng.integers(2, 10))
+        start = rng.uniform(0.1, 1.0, segments)
+        end = start * np.exp(0.3 * rng.normal(size=segments) * (rng.uniform(size=segments) < 0.7))
+        rates = (end - start) / 0.3
+        small = general_interval(start, rates, 0.3, law)
+        monkeypatch.setattr(balance, 'SMALL', 0)
+        table = general_interval(start, rates, 0.3, law)
+        monkeypatch.undo()
+        assert abs(small - table) <= EXACT * max(abs(table), 1e-3 * np.abs(end - start).sum())
+
+
+def test_integrate_interval_has_no_memory():
+    # the simulator and `crawler simulate` must get the same bits whatever ran before
+    rng = np.random.default_rng(9)
+    law = Friction(1.0, 0.5, 2.0, 0.7)
+    cases = [(rng.uniform(0.1, 1.0, n), rng.uniform(0.1, 1.0, n)) for n in (1, 3, 10, 40)]
+    first = [integrate_interval(a, b, 0.01, law) for a, b in cases]
+    for a, b in cases[::-1]:
+        integrate_interval(b, a, 0.02, Friction(0.0, 0.0, 4.0, 1.0))
+    again = [integrate_interval(a, b, 0.01, law) for a, b in cases]
+    assert first == again
+    rows = np.array([np.resize(a, 10) for a, _ in cases])
+    ends = np.array([np.resize(b, 10) for _, b in cases])
+    assert np.array_equal(batch.step(rows, ends, 0.01, law), batch.step(rows, ends, 0.01, law))

@@ -1,0 +1,47 @@
+"""`crawler bench --quick --json`, the installed executable: it runs and has every key."""
+
+import json
+import os
+import subprocess
+import time
+
+from ament_index_python.packages import get_package_prefix
+
+CRAWLER = os.path.join(get_package_prefix('crawler_ros'), 'lib', 'crawler_ros', 'crawler')
+
+
+def test_quick_bench_has_the_figures():
+    start = time.monotonic()
+    result = subprocess.run([CRAWLER, 'bench', '--quick', '--json'], capture_output=True,
+                            text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    assert time.monotonic() - start < 60.0
+    figures = json.loads(result.stdout)
+    assert set(figures) == {'machine', 'quick', 'balance', 'cycles', 'batch', 'system',
+                            'recorder', 'targets'}
+    assert figures['quick'] is True
+    assert set(figures['machine']) == {'cpu', 'cores', 'python', 'numpy', 'system',
+                                       'load_average'}
+    assert set(figures['balance']['us']) == {'1', '10', '100', '1000', '10000'}
+    assert all(v > 0.0 for v in figures['balance']['us'].values())
+    assert set(figures['cycles']) == {'breathing_1', 'constant_length', 'composite_stride',
+                                      'square_wave_100', 'square_wave_1000'}
+    for key, row in figures['cycles'].items():
+        assert {'ms', 'batch_ms', 'intervals', 'displacement', 'predicted', 'rel_error',
+                'equation', 'batch_vs_simulate'} <= set(row), key
+        assert row['batch_vs_simulate'] <= 1e-12, key
+    # the exact families are exact, the N = 1000 square wave within 0.1 % of the continuum
+    for key in ('breathing_1', 'constant_length', 'composite_stride'):
+        assert figures['cycles'][key]['rel_error'] <= 1e-9, key
+    assert figures['cycles']['square_wave_1000']['rel_error'] <= 1e-3
+    assert set(figures['batch']['segment_steps_per_s']) == {'1', '100', '10000'}
+    assert figures['system'] == {'skipped': 'quick'}
+    assert set(figures['recorder']['writer']) == {'mcap', 'sqlite3'}
+    for row in figures['recorder']['writer'].values():
+        assert row['dropped'] == 0 and row['messages_per_s'] > 0
+    assert figures['recorder']['node'] == {'skipped': 'quick'}
+    assert set(figures['targets']) == {
+        'balance_10_us', 'balance_10000_us', 'breathing_ms', 'breathing_error',
+        'square_wave_1000_ms', 'square_wave_1000_error', 'batch_10000_segment_steps_per_s'}
+    for row in figures['targets'].values():
+        assert set(row) == {'value', 'target', 'sense', 'met'}
