@@ -114,13 +114,8 @@ def _select(reader: AnyReader, bag: Path, topics: Optional[Iterable[str]]) -> li
     return [c for c in reader.connections if c.topic in wanted]
 
 
-def read_raw(path, topics: Optional[Iterable[str]] = None
-             ) -> Iterator[Tuple[str, str, int, bytes]]:
-    """
-    Yield `(topic, msgtype, timestamp_ns, serialized CDR bytes)` in time order.
-
-    `topics` selects topics (default: all); one that the bag lacks is a BagError.
-    """
+def _iterate(path, topics, convert):
+    """Yield `(topic, msgtype, timestamp_ns, convert(reader, data, msgtype))` in time order."""
     bag = check_bag(path)
     try:
         with AnyReader([bag], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
@@ -128,9 +123,20 @@ def read_raw(path, topics: Optional[Iterable[str]] = None
             if not connections:
                 return
             for connection, timestamp, data in reader.messages(connections=connections):
-                yield connection.topic, connection.msgtype, timestamp, bytes(data)
+                yield (connection.topic, connection.msgtype, timestamp,
+                       convert(reader, data, connection.msgtype))
     except _READ_ERRORS as error:
         raise _unreadable(bag, error) from None
+
+
+def read_raw(path, topics: Optional[Iterable[str]] = None
+             ) -> Iterator[Tuple[str, str, int, bytes]]:
+    """
+    Yield `(topic, msgtype, timestamp_ns, serialized CDR bytes)` in time order.
+
+    `topics` selects topics (default: all); one that the bag lacks is a BagError.
+    """
+    yield from _iterate(path, topics, lambda reader, data, msgtype: bytes(data))
 
 
 def read_messages(path, topics: Optional[Iterable[str]] = None
@@ -142,17 +148,8 @@ def read_messages(path, topics: Optional[Iterable[str]] = None
     (`msg.header.stamp.sec`, `msg.pose.pose.position.x`), numeric arrays are numpy arrays.
     `topics` selects topics (default: all); one that the bag lacks is a BagError.
     """
-    bag = check_bag(path)
-    try:
-        with AnyReader([bag], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
-            connections = _select(reader, bag, topics)
-            if not connections:
-                return
-            for connection, timestamp, data in reader.messages(connections=connections):
-                yield (connection.topic, connection.msgtype, timestamp,
-                       reader.deserialize(data, connection.msgtype))
-    except _READ_ERRORS as error:
-        raise _unreadable(bag, error) from None
+    yield from _iterate(path, topics, lambda reader, data, msgtype: reader.deserialize(
+        data, msgtype))
 
 
 def expect_type(bag_summary: BagSummary, topic: str, msgtype: str) -> bool:
