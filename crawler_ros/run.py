@@ -106,7 +106,7 @@ def _start(name, args, log_dir, env):
     return process
 
 
-def _stop(processes, timeout: float = 10.0):
+def _stop(processes, timeout: float = 15.0):
     """
     SIGINT the nodes, the recorder last (it must see their final messages).
 

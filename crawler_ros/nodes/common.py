@@ -205,7 +205,7 @@ def spin_until_stopped(node, stop: StopRequest):
 class GracefulNode:
     """Mixin: after a stop, wait (bounded) until reliable readers have what we published."""
 
-    ACK_TIMEOUT = Duration(seconds=2.0)
+    ACK_TIMEOUT = Duration(seconds=8.0)  # a lagging recorder must get the tail of a fast run
 
     def wind_down(self, executor):
         for publisher in self.publishers:
