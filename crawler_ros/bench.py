@@ -423,8 +423,8 @@ def bench_writer(quick: bool) -> dict:
 
 
 def bench_recorder_node() -> dict:
-    """Feed the recorder process from a publisher here, 4 s at 500 Hz and at 5 kHz."""
-    return {str(int(rate)): _recorder_at(rate) for rate in (500.0, 5000.0)}
+    """Feed the recorder process from a publisher here, 4 s at 500 Hz, 5 kHz and 20 kHz."""
+    return {str(int(rate)): _recorder_at(rate) for rate in (500.0, 5000.0, 20000.0)}
 
 
 def _recorder_at(rate: float) -> dict:

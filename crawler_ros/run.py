@@ -129,6 +129,14 @@ def _stop(processes, timeout: float = 15.0):
     return codes
 
 
+class Interrupted(Exception):
+    """SIGINT or SIGTERM reached `crawler run`: stop the nodes it started, then exit."""
+
+
+def _interrupt(signum, frame):
+    raise Interrupted(signal.Signals(signum).name)
+
+
 def _wait_matched(watcher, processes, recording: bool, deadline: float) -> str:
     """Wait until the simulator, estimator (and recorder) listen; '' or what is missing."""
     need = {'/crawler/setpoints': 1 + recording, '/crawler/odom': 1 + recording}
@@ -166,6 +174,7 @@ def cmd_run(args) -> int:
     deadline = time.monotonic() + budget
     watcher = Watcher()
     processes, failure = [], ''
+    previous = {sig: signal.signal(sig, _interrupt) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
         for name in NODES[:-1]:
             if name == 'recorder' and not recording:
@@ -177,9 +186,16 @@ def cmd_run(args) -> int:
             processes.append(('gait_generator', _start('gait_generator', common_args, work,
                                                        env)))
             failure = _wait_cycles(watcher, processes, cycles, deadline)
+    except Interrupted as signalled:
+        failure = f'stopped by {signalled}'
     finally:
+        # a second signal must not cut the stop short: the nodes would be orphaned
+        for sig in previous:
+            signal.signal(sig, signal.SIG_IGN)
         codes = _stop(processes)
         watcher.close()
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
     for name, code in codes.items():
         if code not in (0, -signal.SIGINT) and not failure:
             failure = f'{name} ended with {code}'

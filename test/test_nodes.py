@@ -6,6 +6,7 @@ import time
 
 from crawler_ros.core import params as schema
 from crawler_ros.core.schedule import NS, run_cycles, Schedule
+from crawler_ros.nodes.common import PROGRESS_QOS
 from crawler_ros.nodes.estimator import Estimator
 from crawler_ros.nodes.gait_generator import GaitGenerator
 from crawler_ros.nodes.simulator import Simulator
@@ -68,8 +69,9 @@ def probe(context, add, name='probe'):
     inbox = {'odom': [], 'diagnostics': [], 'progress': [], 'gait': [], 'setpoints': []}
     node.create_subscription(Odometry, '/crawler/odom', inbox['odom'].append, RELIABLE)
     node.create_subscription(DiagnosticArray, '/diagnostics', inbox['diagnostics'].append, 10)
+    # deep: a fast-mode run may report many cycles between two spins of this probe
     node.create_subscription(DiagnosticArray, '/crawler/progress', inbox['progress'].append,
-                             LATCHED)
+                             PROGRESS_QOS)
     node.create_subscription(String, '/crawler/gait', inbox['gait'].append, LATCHED)
     node.create_subscription(JointState, '/crawler/setpoints', inbox['setpoints'].append,
                              RELIABLE)
@@ -192,7 +194,9 @@ def test_fast_mode_pipeline_and_change_at_cycle_boundary(ros):
     assert measured[:switch] == pytest.approx([0.05] * switch, rel=1e-9)
     assert measured[switch:] == pytest.approx([0.10] * (40 - switch), rel=1e-9)
     assert all(r['equation'] == '(3.15)' for r in rows)
-    assert len(inbox['setpoints']) == 40 * 50 + 1  # every setpoint, the closing one too
+    # every setpoint, the closing one too (this probe takes one per spin: let it catch up)
+    assert spin_until(lambda: len(inbox['setpoints']) >= 40 * 50 + 1)
+    assert len(inbox['setpoints']) == 40 * 50 + 1
 
 
 def test_estimator_identifies_alpha_from_a_dry_breather(ros):

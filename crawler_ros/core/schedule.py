@@ -8,6 +8,7 @@ nodes in real time (any start stamp) and in fast mode (start 0) all integrate th
 numbers and agree to the last bit (DESIGN.md, "Time and exactness").
 """
 
+import bisect
 from dataclasses import dataclass
 
 import numpy as np
@@ -53,7 +54,7 @@ class Schedule:
         cycle, rest = divmod(stamp_ns - start_ns, self.period_ns)
         if cycle < 0:
             return None
-        position = int(np.searchsorted(self.offsets_ns, rest))
+        position = bisect.bisect_left(self.offsets_ns, rest)  # a tuple: no array per call
         if position < self.samples and self.offsets_ns[position] == rest:
             return cycle * self.samples + position
         return None

@@ -10,7 +10,8 @@ from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescr
                                 SetParametersResult)
 import rclpy
 from rclpy.duration import Duration
-from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
+from rclpy.exceptions import (InvalidHandle, InvalidParameterTypeException,
+                              InvalidParameterValueException)
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
@@ -30,8 +31,9 @@ LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
 # Odometry feeds the estimator's cycle accounting: like the setpoints, so a late or
 # restarted estimator resynchronises from the history.
 STATE_QOS = SETPOINT_QOS
-# /clock as rclpy's time source subscribes to it (reliable, volatile, shallow).
-CLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
+# /clock as rclpy's time source subscribes to it (reliable, volatile); deep on the writer's
+# side so a recorder that lags a fast-mode window behind still gets every tick.
+CLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10000,
                        reliability=ReliabilityPolicy.RELIABLE)
 # Progress is one message per cycle and must reach late readers such as `crawler run`.
 PROGRESS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
@@ -125,6 +127,34 @@ class ParameterMixin:
         pass
 
 
+# At most this many messages taken in one go from one reader: the other readers and the
+# timers get their turn at least this often.
+DRAIN_BATCH = 500
+
+
+def drain(subscription, handle, limit: int = DRAIN_BATCH) -> int:
+    """
+    Take what `subscription` holds now and pass each (message, info) to `handle`.
+
+    The executor takes one message per wait; a burst then costs a wait-set round trip
+    per message (about 1 ms in rclpy). Called from the subscription's own callback,
+    this takes the rest of the burst straight from the reader. Returns the count.
+    """
+    count = 0
+    try:
+        with subscription.handle:
+            while count < limit:
+                taken = subscription.handle.take_message(subscription.msg_type,
+                                                         subscription.raw)
+                if taken is None:
+                    break
+                handle(*taken)
+                count += 1
+    except InvalidHandle:
+        pass  # destroyed under us: nothing left to take
+    return count
+
+
 class HistoryReader:
     """
     A transient-local reader of a stream, and a volatile one once a source needs it.
@@ -132,20 +162,29 @@ class HistoryReader:
     Transient local gets what a publisher of ours sent before the match; a source that
     offers only volatile durability (`ros2 topic pub`, a robot's driver) would not match
     it, so a volatile reader is added as soon as one appears. A message may then arrive
-    twice: the callers ignore exact repeats.
+    twice: the callers ignore exact repeats. `raw`: the callback gets the CDR bytes.
     """
 
-    def __init__(self, node, msg_type, topic: str, callback, qos=None):
-        self.node, self.msg_type, self.callback = node, msg_type, callback
-        self.readers = [node.create_subscription(msg_type, topic, callback,
-                                                 qos or SETPOINT_QOS)]
+    def __init__(self, node, msg_type, topic: str, callback, qos=None, raw=False):
+        self.node, self.msg_type, self.callback, self.raw = node, msg_type, callback, raw
+        self.readers = []
+        self._subscribe(topic, qos or SETPOINT_QOS)
         self.timer = node.create_timer(0.2, self._check)
+
+    def _subscribe(self, topic: str, qos):
+        index = len(self.readers)
+        self.readers.append(self.node.create_subscription(
+            self.msg_type, topic, lambda msg: self._on_message(index, msg), qos,
+            raw=self.raw))
+
+    def _on_message(self, index: int, msg):
+        self.callback(msg)
+        drain(self.readers[index], lambda taken, info: self.callback(taken))
 
     def _check(self):
         offers = self.node.get_publishers_info_by_topic(self.readers[0].topic_name)
         if any(o.qos_profile.durability == DurabilityPolicy.VOLATILE for o in offers):
-            self.readers.append(self.node.create_subscription(
-                self.msg_type, self.readers[0].topic_name, self.callback, LIVE_QOS))
+            self._subscribe(self.readers[0].topic_name, LIVE_QOS)
             self.node.destroy_timer(self.timer)
 
 

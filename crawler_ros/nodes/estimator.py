@@ -10,7 +10,7 @@ import json
 
 from crawler_ros.core import params as schema
 from crawler_ros.core.estimation import CycleTracker
-from crawler_ros.nodes import common
+from crawler_ros.nodes import cdr, common
 from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
@@ -35,7 +35,8 @@ class Estimator(common.ParameterMixin, common.GracefulNode, Node):
         self.create_subscription(String, 'config', self._on_config, common.LATCHED_QOS)
         self.create_subscription(String, 'gait', self._on_gait, common.LATCHED_QOS)
         # history: the opening sample of cycle 1 cannot be missed (duplicates are harmless)
-        self.odom_reader = common.HistoryReader(self, Odometry, 'odom', self._on_odom)
+        self.odom_reader = common.HistoryReader(self, Odometry, 'odom', self._on_odom,
+                                                raw=True)
         self.create_timer(1.0, self._publish_diagnostics)
 
     def check_params(self, params: dict):
@@ -60,9 +61,9 @@ class Estimator(common.ParameterMixin, common.GracefulNode, Node):
             return
         self._publish(results)
 
-    def _on_odom(self, msg: Odometry):
-        stamp = Time.from_msg(msg.header.stamp).nanoseconds
-        self._publish(self.tracker.add(stamp, msg.pose.pose.position.x, self.friction))
+    def _on_odom(self, data: bytes):
+        stamp, x1 = cdr.odometry_stamp_x(data)
+        self._publish(self.tracker.add(stamp, x1, self.friction))
 
     def _publish(self, results):
         tolerance = self.get_parameter('estimator.tolerance').value

@@ -3,9 +3,10 @@ gait_generator: publishes the stroke's segment-length setpoints.
 
 Real time: each setpoint is published when the clock reaches its stamp. Fast mode:
 stamps start at 0 and setpoints go out as fast as the simulator acknowledges them
-(its odometry carries the setpoint's stamp), a bounded window in flight, so none is
-lost. A change to the stroke takes effect at the next cycle boundary and is
-re-published on /crawler/gait.
+(its odometry carries the setpoint's stamp), a bounded window in flight, and, when a
+recorder runs, as fast as it records them (its ~/recorded stamp), so none is lost.
+A change to the stroke takes effect at the next cycle boundary and is re-published
+on /crawler/gait.
 """
 
 from collections import deque
@@ -13,16 +14,20 @@ import time
 
 from crawler_ros.core import params as schema
 from crawler_ros.core.schedule import Schedule
-from crawler_ros.nodes import common
+from crawler_ros.nodes import cdr, common
 from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
-from rclpy.time import Time
 from sensor_msgs.msg import JointState
-from std_msgs.msg import String
+from std_msgs.msg import Header, String
 
 # Setpoints in flight in fast mode: far below the QoS depth, enough to keep a pipeline.
 FAST_WINDOW = 1000
+# Real time: the shortest timer wait [ns]; a setpoint already due goes out at once.
+MIN_WAIT_NS = 50_000
+# Setpoints published but not yet in the bag, in fast mode with a recorder running: the
+# recorder must not fall a QoS depth behind (it would lose messages).
+RECORDER_WINDOW = 3000
 
 
 class GaitGenerator(common.ParameterMixin, common.GracefulNode, Node):
@@ -49,7 +54,12 @@ class GaitGenerator(common.ParameterMixin, common.GracefulNode, Node):
         if self.fast:
             # transient local: an acknowledgement sent before we matched still arrives
             self.odom_sub = self.create_subscription(Odometry, 'odom', self._on_odom,
-                                                     common.STATE_QOS)
+                                                     common.STATE_QOS, raw=True)
+            self.unrecorded = deque()
+            self.recorded_ns = -1
+            self.recorded_sub = self.create_subscription(Header, 'recorder/recorded',
+                                                         self._on_recorded,
+                                                         common.LATCHED_QOS)
             self.timer = self.create_timer(0.01, self._pump)
         else:
             self.timer = self.create_timer(1.0 / max(self.params['gait.rate'], 1.0),
@@ -59,7 +69,7 @@ class GaitGenerator(common.ParameterMixin, common.GracefulNode, Node):
         self.params = dict(params)
         self.stroke = schema.build_stroke(params)
         self.schedule = Schedule.of(self.stroke, params['gait.rate'])
-        self.names = [f'segment_{i}' for i in range(self.stroke.n_segments)]
+        self.setpoint = cdr.joint_state_template(self.stroke.n_segments)
         self.start_ns, self.first_cycle, self.index = start_ns, first_cycle, 0
 
     def _publish_gait(self, params: dict, start_ns: int, first_cycle: int, epoch: int):
@@ -91,12 +101,31 @@ class GaitGenerator(common.ParameterMixin, common.GracefulNode, Node):
         self.get_logger().info(f'stroke change accepted: it applies at the cycle boundary '
                                f'{self.pending[1]} ns')
 
-    def _on_odom(self, msg: Odometry):
-        stamp = Time.from_msg(msg.header.stamp).nanoseconds
+    def _on_odom(self, data: bytes):
+        self._acknowledge(data)
+        common.drain(self.odom_sub, lambda taken, info: self._acknowledge(taken))
+        self._pump()
+
+    def _acknowledge(self, data: bytes):
+        stamp, _ = cdr.odometry_stamp_x(data)
         while self.in_flight and self.in_flight[0] <= stamp:
             self.in_flight.popleft()
             self.last_ack = time.monotonic()
+
+    def _on_recorded(self, msg: Header):
+        self.recorded_ns = msg.stamp.sec * 1_000_000_000 + msg.stamp.nanosec
+        while self.unrecorded and self.unrecorded[0] <= self.recorded_ns:
+            self.unrecorded.popleft()
         self._pump()
+
+    def _recorder_lags(self) -> bool:
+        """Fast mode: a running recorder is a window behind (a vanished one is not waited for)."""
+        if len(self.unrecorded) < RECORDER_WINDOW:
+            return False
+        if self.recorded_sub.get_publisher_count() == 0:
+            self.unrecorded.clear()
+            return False
+        return True
 
     def _pump(self):
         if self.finished:
@@ -113,12 +142,19 @@ class GaitGenerator(common.ParameterMixin, common.GracefulNode, Node):
             self.get_logger().info(f'{self.stroke.kind}: {self.schedule.samples} setpoints '
                                    f'per {self.stroke.period!r} s cycle')
         if self.fast:
-            while len(self.in_flight) < FAST_WINDOW and not self.finished:
-                self.in_flight.append(self._publish_next())
+            while (len(self.in_flight) < FAST_WINDOW and not self.finished
+                   and not self._recorder_lags()):
+                stamp = self._publish_next()
+                self.in_flight.append(stamp)
+                self.unrecorded.append(stamp)
         else:
             now = self.get_clock().now().nanoseconds
             while not self.finished and self._next_stamp() <= now:
                 self._publish_next()
+            # fire at the next stamp, not up to a period after it (a periodic timer drifts
+            # against the schedule and a setpoint would wait for the following tick)
+            self.timer.timer_period_ns = max(self._next_stamp() - now, MIN_WAIT_NS)
+            self.timer.reset()
 
     def _next_stamp(self) -> int:
         return self.schedule.stamp_ns(self.index, self.start_ns)
@@ -137,12 +173,11 @@ class GaitGenerator(common.ParameterMixin, common.GracefulNode, Node):
                 self.get_logger().info(f'{done} cycles done')
         stamp = self._next_stamp()
         lengths, rates = self.schedule.sample(self.index)
-        msg = JointState()
-        msg.header.stamp = Time(nanoseconds=stamp).to_msg()
-        msg.name = self.names
-        msg.position = lengths.tolist()
-        msg.velocity = rates.tolist()
-        self.setpoint_pub.publish(msg)
+        setpoint = self.setpoint
+        setpoint.set_stamp(stamp)
+        setpoint.set_array('position', lengths)
+        setpoint.set_array('velocity', rates)
+        self.setpoint_pub.publish(setpoint.data())
         self.published += 1
         self.index += 1
         return stamp

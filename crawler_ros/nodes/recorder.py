@@ -13,6 +13,7 @@ kill loses about the last second; SIGINT and SIGTERM close it properly.
 
 import functools
 from pathlib import Path
+import struct
 import sys
 import time
 
@@ -30,6 +31,7 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
+from std_msgs.msg import Header
 
 DISCOVERY_PERIOD = 0.5
 HEALTH_PERIOD = 1.0
@@ -49,6 +51,19 @@ KNOWN_TOPICS = {
     'odom': ('nav_msgs/msg/Odometry', common.STATE_QOS),
     'progress': ('diagnostic_msgs/msg/DiagnosticArray', common.PROGRESS_QOS),
 }
+
+
+# The streams stamped with the setpoint's stamp; `~/recorded` is the least stamp of them.
+STAMPED_STREAMS = ('setpoints', 'joint_states', 'odom')
+# `~/recorded` goes out at most this often [s] (a fast-mode window takes about 0.25 s)
+RECORDED_PERIOD = 0.01
+
+
+def header_stamp_ns(data: bytes) -> int:
+    """Return the header stamp of a CDR message that starts with a std_msgs/Header."""
+    order = '<' if data[1] == 1 else '>'
+    sec, nanosec = struct.unpack_from(order + 'iI', data, 4)
+    return sec * 1_000_000_000 + nanosec
 
 
 class RecorderError(Exception):
@@ -86,6 +101,11 @@ class Recorder(Node):
         self.lost = 0
         self.write_errors = 0
         self.health_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        # how far the stamped crawler streams are in the bag: fast mode paces on it
+        self.recorded_pub = self.create_publisher(Header, '~/recorded', common.LATCHED_QOS)
+        self.stamped = {}
+        self.recorded_ns = -1
+        self.recorded_sent = 0.0
         # Steady-clock timers: with use_sim_time and no /clock, ROS-time timers never fire.
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(DISCOVERY_PERIOD, self.discover, clock=steady)
@@ -98,6 +118,8 @@ class Recorder(Node):
         for name, (msgtype, qos) in KNOWN_TOPICS.items():
             self._record(f'{namespace}/{name}', msgtype, None, qos)
             self.latched_known[f'{namespace}/{name}'] = msgtype
+            if name in STAMPED_STREAMS:
+                self.stamped[f'{namespace}/{name}'] = -1
         self._record('/clock', 'rosgraph_msgs/msg/Clock', None, common.CLOCK_QOS)
         self.discover()
 
@@ -188,6 +210,27 @@ class Recorder(Node):
     # -- recording ----------------------------------------------------------------------
 
     def _on_message(self, topic: str, data: bytes, info) -> None:
+        self._write(topic, data, info)
+        subscription = self.recording.get(topic)
+        if subscription is not None:
+            common.drain(subscription, functools.partial(self._write, topic))
+        if topic in self.stamped:
+            self.stamped[topic] = header_stamp_ns(data)
+            self._publish_recorded()
+
+    def _publish_recorded(self, force: bool = False) -> None:
+        """Publish the stamp up to which every stamped crawler stream is in the bag."""
+        now = time.monotonic()
+        if not force and now - self.recorded_sent < RECORDED_PERIOD:
+            return
+        recorded = min(self.stamped.values())
+        if recorded > self.recorded_ns:
+            self.recorded_ns, self.recorded_sent = recorded, now
+            msg = Header(frame_id='setpoints, joint_states, odom')
+            msg.stamp.sec, msg.stamp.nanosec = divmod(recorded, 1_000_000_000)
+            self.recorded_pub.publish(msg)
+
+    def _write(self, topic: str, data: bytes, info) -> None:
         clock = self.get_clock()
         if clock.ros_time_is_active:
             stamp = clock.now().nanoseconds
@@ -208,6 +251,7 @@ class Recorder(Node):
                                   throttle_duration_sec=5.0)
 
     def _tick(self) -> None:
+        self._publish_recorded(force=True)
         try:
             self.writer.tick()
         except (BagError, OSError) as error:

@@ -16,7 +16,7 @@ from crawler_ros.core import params as schema
 from crawler_ros.core.balance import solve_velocity
 from crawler_ros.core.integrate import integrate_interval
 from crawler_ros.core.schedule import NS, Schedule
-from crawler_ros.nodes import common
+from crawler_ros.nodes import cdr, common
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Point
 from nav_msgs.msg import Odometry
@@ -40,10 +40,11 @@ def check_setpoint(msg: JointState, segments: int):
     if msg.name and list(msg.name) != [f'segment_{i}' for i in range(segments)]:
         return None, 'names', f'joint names {list(msg.name)[:3]}... do not match'
     lengths = np.array(msg.position, dtype=float)
-    if not np.all(np.isfinite(lengths)):
+    low, high = float(lengths.min()), float(lengths.max())  # NaN propagates into both
+    if not (math.isfinite(low) and math.isfinite(high)):
         return None, 'nonfinite', 'NaN or infinite length'
-    if not np.all(lengths > 0.0):
-        return None, 'nonpositive', f'non-positive length {float(lengths.min())!r}'
+    if low <= 0.0:
+        return None, 'nonpositive', f'non-positive length {low!r}'
     return lengths, None, None
 
 
@@ -74,10 +75,9 @@ class Simulator(common.ParameterMixin, common.GracefulNode, Node):
                                      'nonpositive', 'out_of_order', 'lost', 'resets',
                                      'duplicates', 'jumps'), 0)
         self.last_reason = ''
-        self._odom = Odometry()
-        self._odom.header.frame_id, self._odom.child_frame_id = 'odom', 'base_link'
-        self._odom.pose.pose.orientation.w = 1.0
-        self._joints = JointState(name=[f'segment_{i}' for i in range(self.segments)])
+        self._odom = cdr.odometry_template()
+        self._joints = cdr.joint_state_template(self.segments)
+        self._clock_bytes = cdr.ClockBytes()
         self.schedule = None
         self._reset_state()
         self._publish_config()
@@ -136,7 +136,7 @@ class Simulator(common.ParameterMixin, common.GracefulNode, Node):
         self._count_lost(stamp)
         rates = np.zeros(self.segments)
         if self.lengths is not None:
-            jump = float(np.max(np.abs(lengths - self.lengths) / self.lengths))
+            jump = float((np.abs(lengths - self.lengths) / self.lengths).max())
             if jump > JUMP_STRAIN:
                 # integrated all the same (exactly), but nobody commands this on purpose
                 self.counts['jumps'] += 1
@@ -168,18 +168,19 @@ class Simulator(common.ParameterMixin, common.GracefulNode, Node):
         self.expected_index = index + 1
 
     def _publish_state(self, stamp, rates):
-        # one message object per topic, refilled: building an Odometry costs more than
-        # integrating the interval (publish serialises it at once, so reuse is safe)
+        # serialised templates, patched: building an Odometry costs more than integrating
+        # the interval it reports
         odom, joints = self._odom, self._joints
-        odom.header.stamp = joints.header.stamp = stamp
-        odom.pose.pose.position.x = self.x1
-        odom.twist.twist.linear.x = self.velocity
-        self.odom_pub.publish(odom)
-        joints.position = self.lengths.tolist()
-        joints.velocity = rates.tolist()
-        self.joint_pub.publish(joints)
+        odom.set_stamp(self.stamp_ns)
+        odom.set_double('x', self.x1)
+        odom.set_double('velocity', self.velocity)
+        self.odom_pub.publish(odom.data())
+        joints.set_stamp(self.stamp_ns)
+        joints.set_array('position', self.lengths)
+        joints.set_array('velocity', rates)
+        self.joint_pub.publish(joints.data())
         if self.clock_pub is not None:
-            self.clock_pub.publish(Clock(clock=stamp))
+            self.clock_pub.publish(self._clock_bytes.data(self.stamp_ns))
         if self.stamp_ns - self.last_marker_ns >= MARKER_PERIOD_NS:
             self.last_marker_ns = self.stamp_ns
             self.marker_pub.publish(self._markers(stamp, rates))
