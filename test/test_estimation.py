@@ -69,3 +69,24 @@ def test_a_new_epoch_closes_the_old_cycle_and_opens_its_own():
     assert [r['cycle'] for r in results] == [1, 2, 3, 4]
     assert [round(r['measured'], 12) for r in results] == [0.05, 0.05, 0.1, 0.1]
     assert [r['predicted'] for r in results] == pytest.approx([0.05, 0.05, 0.1, 0.1])
+
+
+def test_a_restarted_generator_numbers_its_cycles_on():
+    friction = Friction(3.0, 1.0)
+    stroke = schema.build_stroke(schema.resolve({}))
+    schedule = Schedule.of(stroke, 10.0)
+    tracker = CycleTracker()
+
+    def gait(run, start_ns):
+        return {'params': {}, 'start_ns': start_ns, 'first_cycle': 0, 'epoch': 0,
+                'run': run, 'schedule': schedule.describe()}
+    period = schedule.period_ns
+    tracker.set_gait(gait('first', 0), friction)
+    numbers = [r['cycle'] for k in range(3)
+               for r in tracker.add(k * period, 0.05 * k, friction)]
+    assert numbers == [1, 2]
+    # killed mid-cycle 3; the new run starts later and counts its epochs from 0 again
+    tracker.set_gait(gait('second', 10 * period), friction)
+    numbers = [r['cycle'] for k in range(10, 13)
+               for r in tracker.add(k * period, 0.05 * k, friction)]
+    assert numbers == [3, 4]

@@ -8,6 +8,7 @@ none (or its formula is not admissible for these parameters).
 """
 
 from collections import deque
+import dataclasses
 from dataclasses import dataclass
 import math
 
@@ -78,7 +79,8 @@ class CycleTracker:
     The gait comes in epochs: a change takes effect at a cycle boundary, which closes
     the last cycle of the old epoch and opens the first of the new one. Each epoch
     owns the stamps from its start to the next epoch's start; every global cycle is
-    reported once.
+    reported once. A restarted gait generator is a new `run` (its epochs and cycles
+    count from 0 again): its cycles are numbered on from the last one reported.
     """
 
     def __init__(self):
@@ -89,6 +91,7 @@ class CycleTracker:
         self.reported = set()
         self.missed = 0
         self.resyncs = 0
+        self.runs = {}
 
     @property
     def gait(self):
@@ -97,6 +100,10 @@ class CycleTracker:
     def set_gait(self, description: dict, friction: Friction):
         """Add an epoch (or replace one with the same start); rescan odometry after it."""
         gait = Gait.from_description(description)
+        run = description.get('run')
+        if run not in self.runs:
+            self.runs[run] = max(self.reported, default=0)
+        gait = dataclasses.replace(gait, first_cycle=gait.first_cycle + self.runs[run])
         known = self.epochs.get(gait.start_ns)
         if known is not None and known.epoch >= gait.epoch:
             return []

@@ -3,6 +3,7 @@
 import json
 import math
 import signal
+import time
 
 from crawler_ros.core import params as schema
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -186,6 +187,50 @@ class HistoryReader:
         if any(o.qos_profile.durability == DurabilityPolicy.VOLATILE for o in offers):
             self._subscribe(self.readers[0].topic_name, LIVE_QOS)
             self.node.destroy_timer(self.timer)
+
+
+# A stream that should flow and is quiet this long [s] is reported.
+SILENCE = 2.0
+
+
+def gait_end_ns(gait: dict):
+    """Return the stamp of a gait description's last setpoint, None if it runs on."""
+    cycles = gait.get('cycles') or 0
+    if not cycles:
+        return None
+    return gait['start_ns'] + (cycles - gait['first_cycle']) * gait['schedule']['period_ns']
+
+
+def silence(last_at, last_stamp_ns, end_ns):
+    """Seconds without a message on a stream that should flow, or 0.0."""
+    if last_at is None or (end_ns is not None and last_stamp_ns is not None
+                           and last_stamp_ns >= end_ns):
+        return 0.0
+    quiet = time.monotonic() - last_at
+    return quiet if quiet > SILENCE else 0.0
+
+
+class PeerWatch:
+    """
+    Notices a peer node of the crawler that went away, and one that came back.
+
+    DDS drops a killed process from the graph when its lease ends (about 20 s with
+    Fast DDS); the nodes that can tell from their data flow (no setpoint, no
+    odometry) say so sooner.
+    """
+
+    def __init__(self, node, peers):
+        self.node, self.peers = node, tuple(peers)
+        self.seen = set()
+
+    def gone(self) -> list:
+        """Return the peers seen once and absent now, as fully qualified names."""
+        namespace = self.node.get_namespace().rstrip('/')
+        present = {f'{ns.rstrip("/")}/{name}'
+                   for name, ns in self.node.get_node_names_and_namespaces()}
+        wanted = [f'{namespace}/{peer}' for peer in self.peers]
+        self.seen.update(p for p in wanted if p in present)
+        return [p for p in wanted if p in self.seen and p not in present]
 
 
 OK, WARN, ERROR = DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR

@@ -7,6 +7,7 @@ One DiagnosticArray per finished cycle goes to /crawler/progress (keys of DESIGN
 """
 
 import json
+import time
 
 from crawler_ros.core import params as schema
 from crawler_ros.core.estimation import CycleTracker
@@ -38,6 +39,9 @@ class Estimator(common.ParameterMixin, common.GracefulNode, Node):
         self.odom_reader = common.HistoryReader(self, Odometry, 'odom', self._on_odom,
                                                 raw=True)
         self.create_timer(1.0, self._publish_diagnostics)
+        self.peers = common.PeerWatch(self, ('simulator', 'gait_generator'))
+        self.gait_end_ns = None
+        self.last_odom_at = self.last_stamp_ns = None
 
     def check_params(self, params: dict):
         schema.build_friction(params)
@@ -55,7 +59,9 @@ class Estimator(common.ParameterMixin, common.GracefulNode, Node):
 
     def _on_gait(self, msg: String):
         try:
-            results = self.tracker.set_gait(json.loads(msg.data), self.friction)
+            gait = json.loads(msg.data)
+            results = self.tracker.set_gait(gait, self.friction)
+            self.gait_end_ns = common.gait_end_ns(gait)
         except (ValueError, KeyError, TypeError) as error:
             self.get_logger().warn(f'ignoring malformed /crawler/gait: {error!r}')
             return
@@ -63,6 +69,7 @@ class Estimator(common.ParameterMixin, common.GracefulNode, Node):
 
     def _on_odom(self, data: bytes):
         stamp, x1 = cdr.odometry_stamp_x(data)
+        self.last_odom_at, self.last_stamp_ns = time.monotonic(), stamp
         self._publish(self.tracker.add(stamp, x1, self.friction))
 
     def _publish(self, results):
@@ -85,13 +92,20 @@ class Estimator(common.ParameterMixin, common.GracefulNode, Node):
             self.published += 1
 
     def _publish_diagnostics(self):
-        level = common.OK if self.tracker.missed == 0 else common.WARN
-        values = {'cycles': self.published, 'warnings': self.warned,
-                  'missed_cycles': self.tracker.missed, 'friction_source': self.friction_source}
+        silent = common.silence(self.last_odom_at, self.last_stamp_ns, self.gait_end_ns)
+        gone = self.peers.gone()
+        missed = self.tracker.missed
+        level = common.WARN if missed or silent or gone else common.OK
+        message = (f'no odometry for {silent:.1f} s' if silent else
+                   f'lost {", ".join(gone)}' if gone else
+                   f'{missed} cycle(s) missed' if missed else 'ok')
+        values = {'cycles': self.published, 'warnings': self.warned, 'missed_cycles': missed,
+                  'resyncs': self.tracker.resyncs, 'runs': len(self.tracker.runs),
+                  'friction_source': self.friction_source, 'peers_gone': ' '.join(gone)}
         self.diag_pub.publish(common.diagnostic_array(
             self.get_clock().now().to_msg(),
-            [common.status(f'{self.get_fully_qualified_name()}: progress', level,
-                           'ok' if level == common.OK else 'cycles missed', values)]))
+            [common.status(f'{self.get_fully_qualified_name()}: progress', level, message,
+                           values)]))
 
 
 def main(args=None):

@@ -10,6 +10,7 @@ on /crawler/gait.
 """
 
 from collections import deque
+import os
 import time
 
 from crawler_ros.core import params as schema
@@ -23,6 +24,8 @@ from std_msgs.msg import Header, String
 
 # Setpoints in flight in fast mode: far below the QoS depth, enough to keep a pipeline.
 FAST_WINDOW = 1000
+# Fast mode: how long [s] the simulator's odometry history may take to arrive once matched
+HISTORY_SETTLE = 0.3
 # Real time: the shortest timer wait [ns]; a setpoint already due goes out at once.
 MIN_WAIT_NS = 50_000
 # Setpoints published but not yet in the bag, in fast mode with a recorder running: the
@@ -48,8 +51,13 @@ class GaitGenerator(common.ParameterMixin, common.GracefulNode, Node):
         self.last_ack = time.monotonic()
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.create_timer(1.0, self._publish_diagnostics)
+        self.peers = common.PeerWatch(self, ('simulator', 'estimator', 'recorder'))
         self.started = False
         self.finished = False
+        # tells a restart from a stroke change: the estimator numbers a new run's cycles on
+        self.run = f'{time.time_ns()}-{os.getpid()}'
+        self.matched_at = None
+        self.resume_after_ns = -1
         self._new_epoch(self.crawler_params(), start_ns=0, first_cycle=0)
         if self.fast:
             # transient local: an acknowledgement sent before we matched still arrives
@@ -80,6 +88,7 @@ class GaitGenerator(common.ParameterMixin, common.GracefulNode, Node):
             'params': {k: v for k, v in params.items() if k.split('.')[0] in ('body', 'gait')},
             'rate': params['gait.rate'], 'fast': self.fast, 'epoch': epoch,
             'start_ns': start_ns, 'first_cycle': first_cycle, 'cycles': params['gait.cycles'],
+            'run': self.run,
             'schedule': schedule.describe()}
         self.gait_pub.publish(String(data=common.to_json(description)))
 
@@ -108,6 +117,10 @@ class GaitGenerator(common.ParameterMixin, common.GracefulNode, Node):
 
     def _acknowledge(self, data: bytes):
         stamp, _ = cdr.odometry_stamp_x(data)
+        if not self.started:
+            # the simulator's history: a restarted generator resumes after its last stamp
+            self.resume_after_ns = max(self.resume_after_ns, stamp)
+            return
         while self.in_flight and self.in_flight[0] <= stamp:
             self.in_flight.popleft()
             self.last_ack = time.monotonic()
@@ -135,9 +148,18 @@ class GaitGenerator(common.ParameterMixin, common.GracefulNode, Node):
                 return
             if self.fast and self.odom_sub.get_publisher_count() == 0:
                 return  # the acknowledgements must be able to reach us
+            if self.fast and not self._history_settled():
+                return
             self.started = True
             if not self.fast:
                 self.start_ns = self.get_clock().now().nanoseconds
+            elif self.resume_after_ns >= 0:
+                # sim time goes on: start at the first cycle boundary after the last stamp
+                period = self.schedule.period_ns
+                self.start_ns = (self.resume_after_ns // period + 1) * period
+                self.get_logger().info(f'the simulator has integrated up to '
+                                       f'{self.resume_after_ns} ns: resuming at '
+                                       f'{self.start_ns} ns')
             self._publish_gait(self.params, self.start_ns, self.first_cycle, self.epoch)
             self.get_logger().info(f'{self.stroke.kind}: {self.schedule.samples} setpoints '
                                    f'per {self.stroke.period!r} s cycle')
@@ -155,6 +177,13 @@ class GaitGenerator(common.ParameterMixin, common.GracefulNode, Node):
             # against the schedule and a setpoint would wait for the following tick)
             self.timer.timer_period_ns = max(self._next_stamp() - now, MIN_WAIT_NS)
             self.timer.reset()
+
+    def _history_settled(self) -> bool:
+        """Fast mode: give the simulator's odometry history a moment to arrive."""
+        now = time.monotonic()
+        if self.matched_at is None:
+            self.matched_at = now
+        return now - self.matched_at >= HISTORY_SETTLE
 
     def _next_stamp(self) -> int:
         return self.schedule.stamp_ns(self.index, self.start_ns)
@@ -186,14 +215,17 @@ class GaitGenerator(common.ParameterMixin, common.GracefulNode, Node):
         stalled = (self.fast and self.in_flight and not self.finished
                    and time.monotonic() - self.last_ack > 2.0)
         waiting = not self.started
-        level = common.WARN if stalled or waiting else common.OK
+        gone = self.peers.gone()
+        level = common.WARN if stalled or waiting or gone else common.OK
         message = ('no acknowledgement from the simulator for '
                    f'{time.monotonic() - self.last_ack:.1f} s' if stalled else
                    'waiting for a setpoint subscriber' if waiting else
+                   f'lost {", ".join(gone)}' if gone else
                    'done' if self.finished else 'publishing')
-        values = {'published': self.published, 'epoch': self.epoch,
+        values = {'published': self.published, 'epoch': self.epoch, 'run': self.run,
                   'cycle': self.first_cycle + self.index // self.schedule.samples,
-                  'in_flight': len(self.in_flight), 'finished': self.finished}
+                  'in_flight': len(self.in_flight), 'finished': self.finished,
+                  'peers_gone': ' '.join(gone)}
         self.diag_pub.publish(common.diagnostic_array(
             self.get_clock().now().to_msg(),
             [common.status(f'{self.get_fully_qualified_name()}: setpoints', level, message,

@@ -11,6 +11,7 @@ time: it publishes /clock at each setpoint's stamp.
 
 import json
 import math
+import time
 
 from crawler_ros.core import params as schema
 from crawler_ros.core.balance import solve_velocity
@@ -79,6 +80,9 @@ class Simulator(common.ParameterMixin, common.GracefulNode, Node):
         self._joints = cdr.joint_state_template(self.segments)
         self._clock_bytes = cdr.ClockBytes()
         self.schedule = None
+        self.gait_end_ns = None
+        self.last_setpoint_at = None
+        self.peers = common.PeerWatch(self, ('gait_generator',))
         self._reset_state()
         self._publish_config()
 
@@ -110,6 +114,7 @@ class Simulator(common.ParameterMixin, common.GracefulNode, Node):
             schedule = gait['schedule']
             self.schedule = (Schedule(schedule['period_ns'], tuple(schedule['offsets_ns']),
                                       None, None), gait['start_ns'])
+            self.gait_end_ns = common.gait_end_ns(gait)
         except (ValueError, KeyError, TypeError) as error:
             self.get_logger().warn(f'ignoring malformed /crawler/gait: {error!r}')
             return
@@ -122,6 +127,7 @@ class Simulator(common.ParameterMixin, common.GracefulNode, Node):
 
     def _on_setpoint(self, msg: JointState):
         self.counts['received'] += 1
+        self.last_setpoint_at = time.monotonic()
         lengths, kind, reason = check_setpoint(msg, self.segments)
         if lengths is None:
             self._drop(kind, reason)
@@ -214,9 +220,13 @@ class Simulator(common.ParameterMixin, common.GracefulNode, Node):
         dropped = sum(self.counts[k] for k in ('size', 'names', 'nonfinite', 'nonpositive',
                                                'out_of_order'))
         trouble = dropped or self.counts['lost'] or self.counts['jumps']
-        level = common.WARN if trouble else common.OK
-        message = 'ok' if level == common.OK else self.last_reason
-        values = dict(self.counts, dropped=dropped, x1=self.x1)
+        silent = common.silence(self.last_setpoint_at, self.stamp_ns, self.gait_end_ns)
+        gone = self.peers.gone()
+        level = common.WARN if trouble or silent or gone else common.OK
+        message = (f'no setpoint for {silent:.1f} s' if silent else
+                   f'lost {", ".join(gone)}' if gone else
+                   'ok' if level == common.OK else self.last_reason)
+        values = dict(self.counts, dropped=dropped, x1=self.x1, peers_gone=' '.join(gone))
         self.diag_pub.publish(common.diagnostic_array(
             self.get_clock().now().to_msg(),
             [common.status(f'{self.get_fully_qualified_name()}: setpoints', level, message,

@@ -1,0 +1,223 @@
+"""
+Faults in a running system: each node SIGKILLed and restarted, the simulator stopped.
+
+The four nodes run as processes, in real time at the default 200 setpoints/s (the dry
+breather of config/crawler.yaml, 0.05 m per cycle by (3.15)), on this test run's own
+ROS domain; a listener here reads /diagnostics and /crawler/progress. The faults are
+applied one after another to the same system, the order of the tests below.
+"""
+
+import os
+import signal
+import subprocess
+import time
+
+from crawler_ros.bag import read_raw, repair
+from crawler_ros.core import params as schema
+from crawler_ros.nodes.common import PROGRESS_QOS
+from crawler_ros.run import executable, params_file
+from diagnostic_msgs.msg import DiagnosticArray
+import pytest
+import rclpy
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
+
+NODES = ('recorder', 'estimator', 'simulator', 'gait_generator')
+PER_CYCLE = 0.05  # (3.15) for the default breather and dry law
+LOSS_BOUND = 1.5  # a killed recorder loses its open split: about a second, plus slack
+
+
+class System:
+    """The four node processes and a listener; `restart` replaces one process."""
+
+    def __init__(self, work):
+        self.work = work
+        self.params = schema.resolve({'gait.cycles': 0, 'recorder.output': ''})
+        self.env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+        self.processes = {}
+        self.bags = []
+        self.context = Context()
+        rclpy.init(context=self.context)
+        self.node = rclpy.create_node('fault_listener', context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self.statuses = []   # (monotonic time, name, level, message, values)
+        self.progress = []   # (monotonic time, values)
+        self.node.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics,
+                                      100)
+        self.node.create_subscription(DiagnosticArray, '/crawler/progress',
+                                      self._on_progress, PROGRESS_QOS)
+
+    def _on_diagnostics(self, msg):
+        for s in msg.status:
+            self.statuses.append((time.monotonic(), s.name, s.level, s.message,
+                                  {kv.key: kv.value for kv in s.values}))
+
+    def _on_progress(self, msg):
+        for s in msg.status:
+            self.progress.append((time.monotonic(), {kv.key: kv.value for kv in s.values}))
+
+    def start(self, name):
+        params = dict(self.params)
+        if name == 'recorder':
+            params['recorder.output'] = os.path.join(self.work, f'bag{len(self.bags)}')
+            self.bags.append(params['recorder.output'])
+        path = os.path.join(self.work, f'{name}.yaml')
+        params_file(params, path)
+        log = open(os.path.join(self.work, f'{name}.log'), 'a')
+        self.processes[name] = subprocess.Popen(
+            [executable(name), '--ros-args', '--params-file', path], stdout=log,
+            stderr=subprocess.STDOUT, env=self.env, start_new_session=True)
+        log.close()
+
+    def wait(self, condition, timeout, what):
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            self.executor.spin_once(timeout_sec=0.05)
+            if condition():
+                return
+        raise AssertionError(f'{what}: not within {timeout} s (logs in {self.work})')
+
+    def alive(self, *names):
+        return all(self.processes[n].poll() is None for n in names)
+
+    def kill(self, name, sig=signal.SIGKILL):
+        self.processes[name].send_signal(sig)
+        if sig == signal.SIGKILL:
+            self.processes[name].wait(10)
+        return time.monotonic()
+
+    def cycles_after(self, moment):
+        return [v for t, v in self.progress if t > moment]
+
+    def warned(self, node, words, after):
+        return any(t > after and name.startswith(f'/crawler/{node}') and level != b'\x00'
+                   and words in message for t, name, level, message, _ in self.statuses)
+
+    def latest(self, node, after=0.0):
+        found = [v for t, name, _, _, v in self.statuses
+                 if t > after and name.startswith(f'/crawler/{node}')]
+        return found[-1] if found else None
+
+    def close(self):
+        for process in self.processes.values():
+            if process.poll() is None:
+                process.send_signal(signal.SIGCONT)
+                process.send_signal(signal.SIGINT)
+        for process in self.processes.values():
+            try:
+                process.wait(20)
+            except subprocess.TimeoutExpired:
+                process.kill()
+                process.wait()
+        self.executor.shutdown()
+        self.node.destroy_node()
+        rclpy.try_shutdown(context=self.context)
+
+
+@pytest.fixture(scope='module')
+def system(tmp_path_factory):
+    running = System(str(tmp_path_factory.mktemp('faults')))
+    try:
+        for name in NODES[:-1]:
+            running.start(name)
+        running.wait(lambda: running.node.count_subscribers('/crawler/setpoints') >= 2
+                     and running.node.count_subscribers('/crawler/odom') >= 2, 30.0,
+                     'the recorder, estimator and simulator came up')
+        running.start('gait_generator')
+        running.wait(lambda: len(running.progress) >= 2, 30.0, 'two cycles reported')
+        yield running
+    finally:
+        running.close()
+
+
+def assert_exact(rows):
+    for row in rows:
+        assert float(row['measured']) == pytest.approx(PER_CYCLE, rel=1e-9), row
+
+
+def test_sigstop_of_the_simulator_loses_no_setpoint(system):
+    stopped = system.kill('simulator', signal.SIGSTOP)
+    system.wait(lambda: system.warned('estimator', 'no odometry', stopped), 10.0,
+                'the estimator reports the silence')
+    time.sleep(1.0)
+    resumed = system.kill('simulator', signal.SIGCONT)
+    system.wait(lambda: len(system.cycles_after(resumed)) >= 2, 20.0, 'cycles after SIGCONT')
+    # reliable QoS held the setpoints sent meanwhile: integrated late, none lost
+    system.wait(lambda: system.latest('simulator', resumed + 1.0) is not None
+                and system.latest('estimator', resumed + 1.0) is not None, 10.0,
+                'diagnostics after SIGCONT')
+    simulator = system.latest('simulator', resumed + 1.0)
+    assert simulator is not None and int(simulator['lost']) == 0, simulator
+    assert int(simulator['dropped']) == 0
+    estimator = system.latest('estimator', resumed + 1.0)
+    assert int(estimator['missed_cycles']) == 0, estimator
+    assert_exact(system.cycles_after(stopped))
+    assert system.alive(*NODES)
+
+
+def test_simulator_killed_and_restarted(system):
+    killed = system.kill('simulator')
+    system.wait(lambda: system.warned('estimator', 'no odometry', killed), 10.0,
+                'the estimator reports the missing odometry')
+    assert system.alive('recorder', 'estimator', 'gait_generator')
+    restarted = time.monotonic()
+    system.start('simulator')
+    # the new simulator replays the setpoints' history from x1 = 0: the estimator sees
+    # time go back, resynchronises and goes on at the next whole cycle
+    system.wait(lambda: len(system.cycles_after(restarted)) >= 2, 30.0,
+                'cycles after the restart')
+    assert_exact(system.cycles_after(restarted))
+    system.wait(lambda: int((system.latest('estimator', restarted) or {}).get('resyncs', 0))
+                >= 1, 5.0, 'the estimator counts the resynchronisation')
+
+
+def test_gait_generator_killed_and_restarted(system):
+    before = max(int(v['cycle']) for _, v in system.progress)
+    killed = system.kill('gait_generator')
+    system.wait(lambda: system.warned('simulator', 'no setpoint', killed), 10.0,
+                'the simulator reports the missing setpoints')
+    assert system.alive('recorder', 'estimator', 'simulator')
+    restarted = time.monotonic()
+    system.start('gait_generator')
+    system.wait(lambda: len(system.cycles_after(restarted)) >= 2, 30.0,
+                'cycles after the restart')
+    rows = system.cycles_after(restarted)
+    assert_exact(rows)
+    # a new run of the stroke: numbered on, not reported as the old cycles again
+    numbers = [int(r['cycle']) for r in rows]
+    assert min(numbers) > before and numbers == sorted(set(numbers)), numbers
+
+
+def test_estimator_killed_and_restarted(system):
+    killed = system.kill('estimator')
+    time.sleep(2.0)
+    assert system.alive('recorder', 'simulator', 'gait_generator')
+    # nothing flows back from the estimator: the others see it leave the graph when its
+    # DDS lease ends (about 20 s)
+    system.wait(lambda: system.warned('gait_generator', 'estimator', killed), 40.0,
+                'the gait generator reports the estimator gone')
+    restarted = time.monotonic()
+    system.start('estimator')
+    system.wait(lambda: any(t > restarted + 1.0 for t, _ in system.progress), 30.0,
+                'cycles after the restart')
+    assert_exact(system.cycles_after(restarted))
+
+
+def test_recorder_killed_keeps_all_but_the_last_second(system):
+    bag = system.bags[-1]
+    killed_wall = time.time()
+    system.kill('recorder')
+    time.sleep(1.0)
+    assert system.alive('estimator', 'simulator', 'gait_generator')
+    repair(bag)
+    stamps = [stamp for _, _, stamp, _ in read_raw(bag, ['/crawler/setpoints'])]
+    assert stamps, "no setpoint in the killed recorder's bag"
+    assert max(stamps) / 1e9 > killed_wall - LOSS_BOUND, (max(stamps) / 1e9, killed_wall)
+    restarted = time.monotonic()
+    system.start('recorder')
+    system.wait(lambda: any(t > restarted and int(v.get('messages', 0)) > 1000
+                            for t, name, _, _, v in system.statuses
+                            if name.startswith('/crawler/recorder')),
+                30.0, 'the restarted recorder records')
+    assert system.alive(*NODES)
