@@ -15,6 +15,7 @@ import time
 
 from crawler_ros import run
 from crawler_ros.core import params as schema
+from crawler_ros.core.schedule import Schedule
 
 
 def rss_mib(pid: int) -> float:
@@ -32,6 +33,9 @@ def main(argv=None) -> int:
     parser.add_argument('--every', type=float, default=30.0, help='seconds between samples')
     parser.add_argument('--max-growth', type=float, default=20.0, help='MiB per process')
     parser.add_argument('--bag', default=None, help='bag directory (default: a temp dir)')
+    parser.add_argument('--warm-up', type=float, default=120.0,
+                        help='seconds before the reference sample (the estimator fills '
+                        'its bounded odometry buffer in 100 s at 1 kHz)')
     args = parser.parse_args(argv)
     params = schema.resolve({'gait.rate': args.rate, 'gait.cycles': 0})
     work = tempfile.mkdtemp(prefix='crawler-soak-')
@@ -50,8 +54,10 @@ def main(argv=None) -> int:
         if not failure:
             processes.append(('gait_generator', run._start('gait_generator', common, work,
                                                            env)))
-        end = time.monotonic() + 60.0 * args.minutes
-        next_sample = time.monotonic()
+        began = time.monotonic()
+        end = began + 60.0 * args.minutes
+        next_sample = began
+        times = []
         while not failure and time.monotonic() < end:
             watcher.spin(0.2)
             for name, process in processes:
@@ -59,6 +65,7 @@ def main(argv=None) -> int:
                     failure = f'{name} died with exit code {process.returncode}'
             if time.monotonic() >= next_sample:
                 next_sample += args.every
+                times.append(time.monotonic() - began)
                 for name, process in processes:
                     samples.setdefault(name, []).append(rss_mib(process.pid))
                 line = ', '.join(f'{n} {v[-1]:.1f}' for n, v in samples.items())
@@ -70,10 +77,19 @@ def main(argv=None) -> int:
     cycles = sorted(watcher.rows)
     if cycles and cycles != list(range(cycles[0], cycles[-1] + 1)):
         failure = failure or 'a cycle is missing from /crawler/progress'
-    print(f'{len(cycles)} cycles at {args.rate:g} setpoints/s; exit codes {codes}')
+    errors = [abs(float(v['rel_error'])) for v in watcher.rows.values()
+              if v.get('rel_error') not in (None, 'None')]
+    print(f'{len(cycles)} cycles at {args.rate:g} setpoints/s in '
+          f'{60.0 * args.minutes:.0f} s (one cycle per {params["gait.period"]:g} s); worst '
+          f'relative error against the closed form {max(errors, default=float("nan")):.2g}; '
+          f'exit codes {codes}')
+    samples_per_cycle = Schedule.of(schema.build_stroke(params), args.rate).samples
+    failure = failure or _bag_check(params['recorder.output'],
+                                    max(cycles, default=0) * samples_per_cycle + 1)
+    reference = next((i for i, t in enumerate(times) if t >= args.warm_up), 0)
     for name, values in samples.items():
-        warm = values[min(1, len(values) - 1)]
-        growth = max(values[1:], default=values[0]) - warm
+        warm = values[min(reference, len(values) - 1)]
+        growth = max(values[reference:], default=values[0]) - warm
         print(f'{name:15s} first {values[0]:7.1f} MiB, after warm-up {warm:7.1f}, '
               f'last {values[-1]:7.1f}, max growth {growth:+.1f} MiB')
         if growth > args.max_growth:
@@ -83,6 +99,20 @@ def main(argv=None) -> int:
         return 1
     print(f'soak: ok (logs and bag in {work})')
     return 0
+
+
+def _bag_check(path: str, expected: int) -> str:
+    """Every setpoint up to the last reported cycle must be in the bag; '' if so."""
+    from crawler_ros import bag
+    try:
+        topics = {t: bag.summary(path).topic(t) for t in ('/crawler/setpoints',
+                                                            '/crawler/odom')}
+    except bag.BagError as error:
+        return f'the bag is unreadable: {error}'
+    counts = {t: (s.count if s else 0) for t, s in topics.items()}
+    print(f'bag {path}: ' + ', '.join(f'{t} {c}' for t, c in counts.items()))
+    print(f'setpoints up to the last reported cycle: {expected}')
+    return '' if min(counts.values()) >= expected else 'the bag misses setpoints'
 
 
 if __name__ == '__main__':

@@ -175,28 +175,29 @@ def test_gait_generator_rejects_inconsistent_gaits(ros):
 
 def test_fast_mode_pipeline_and_change_at_cycle_boundary(ros):
     context, add, spin_until = ros
-    fast = overrides(sim__fast=True, gait__cycles=40, gait__rate=50.0)
+    # more cycles than the generator's fast-mode window holds, so the change lands mid-run
+    fast = overrides(sim__fast=True, gait__cycles=100, gait__rate=50.0)
     add(Simulator(context=context, parameter_overrides=fast))
     add(Estimator(context=context))
     node, inbox = probe(context, add)
     gen = add(GaitGenerator(context=context, parameter_overrides=fast))
     assert spin_until(lambda: len(inbox['progress']) >= 1)
     assert gen.set_parameters([Parameter('gait.amplitude', value=0.2)])[0].successful
-    assert spin_until(lambda: len(inbox['progress']) >= 40, timeout=30.0)
+    assert spin_until(lambda: len(inbox['progress']) >= 100, timeout=60.0)
     rows = [{kv.key: kv.value for kv in m.status[0].values} for m in inbox['progress']]
-    assert [int(r['cycle']) for r in rows] == list(range(1, 41))
+    assert [int(r['cycle']) for r in rows] == list(range(1, 101))
     announced = [json.loads(m.data) for m in inbox['gait']]
     assert [g['epoch'] for g in announced] == [0, 1]
     switch = announced[1]['first_cycle']  # cycles done when the new stroke starts
-    assert 1 <= switch < 40
+    assert 1 <= switch < 100
     measured = [float(r['measured']) for r in rows]
     # (3.15) with alpha = 0.75: 0.5 |delta|, before and after the change at the boundary
     assert measured[:switch] == pytest.approx([0.05] * switch, rel=1e-9)
-    assert measured[switch:] == pytest.approx([0.10] * (40 - switch), rel=1e-9)
+    assert measured[switch:] == pytest.approx([0.10] * (100 - switch), rel=1e-9)
     assert all(r['equation'] == '(3.15)' for r in rows)
     # every setpoint, the closing one too (this probe takes one per spin: let it catch up)
-    assert spin_until(lambda: len(inbox['setpoints']) >= 40 * 50 + 1)
-    assert len(inbox['setpoints']) == 40 * 50 + 1
+    assert spin_until(lambda: len(inbox['setpoints']) >= 100 * 50 + 1, timeout=60.0)
+    assert len(inbox['setpoints']) == 100 * 50 + 1
 
 
 def test_estimator_identifies_alpha_from_a_dry_breather(ros):

@@ -443,7 +443,16 @@ def single_velocity(rate: float, law) -> float:
         return -hi
     b = -tp - tm - mp * hi + mm * lo
     c = -tp * hi - tm * lo + 0.5 * (mm * lo * lo - mp * hi * hi)
-    u = 2.0 * c / (math.sqrt(max(b * b - 2.0 * (mm - mp) * c, 0.0)) - b)
+    # b^2 - 2 (mu_- - mu_+) c expanded so that no term cancels (one of lo, hi is 0):
+    # a sum of non-negative terms, exact to rounding even for mu_- << mu_+
+    if rate > 0.0:
+        square = (tp + tm) ** 2 + 2.0 * tm * mp * hi - 2.0 * mm * c
+    else:
+        square = (tp + tm) ** 2 - 2.0 * tp * mm * lo + 2.0 * mp * c
+    denominator = math.sqrt(max(square, 0.0)) - b
+    if denominator == 0.0:
+        return -0.5 * (lo + hi)  # the drag underflows at this rate: u is below resolution
+    u = 2.0 * c / denominator
     return -hi if u < -hi else -lo if u > -lo else u
 
 
@@ -468,8 +477,56 @@ def solve_velocity(lengths, rates, friction: Friction) -> float:
         return -extreme if extreme != 0.0 else 0.0
     elements = reduce_body(lengths, rates)
     if elements is not None:
-        return _solve_small(elements, law)
-    return _solve_binned(lengths, rates, law)
+        u = _solve_small(elements, law)
+    else:
+        u = _solve_binned(lengths, rates, law)
+    if _ill_conditioned(rates):
+        u = _verified(lengths, rates, friction, u)
+    return u
+
+
+# A segment rate this small against the largest velocity offset makes the fast paths'
+# polynomials (written in absolute u) lose digits near its breakpoints: the answer is then
+# checked the stable way (a cheap proxy for the closest pair of breakpoints, no sort).
+ILL_CONDITIONED = 1e-6
+
+
+def _ill_conditioned(rates) -> bool:
+    magnitudes = np.abs(rates)
+    moving = magnitudes[magnitudes > 0.0]
+    if not len(moving):
+        return False
+    scale = float(np.abs(np.cumsum(rates)).max())
+    return float(moving.min()) < ILL_CONDITIONED * max(scale, float(moving.max()))
+
+
+def _verified(lengths, rates, friction: Friction, u: float) -> float:
+    """Return u if 0 is in F(u) by `force_bounds`, else the root found by bisection on it."""
+    def balance(v):
+        lower, upper = force_bounds(lengths, rates, friction, v)
+        tolerance = 1e-12 * float(np.dot(lengths, np.abs(force_scale(friction, v, rates))))
+        return -1 if upper < -tolerance else 1 if lower > tolerance else 0
+    if balance(u) == 0:
+        return u
+    offsets = np.concatenate([[0.0], np.cumsum(rates)])
+    low, high = -float(offsets.max()), -float(offsets.min())   # F(low) >= 0 >= F(high)
+    for _ in range(200):
+        middle = 0.5 * (low + high)
+        if middle in (low, high):
+            break
+        side = balance(middle)
+        if side == 0:
+            return middle
+        low, high = (middle, high) if side > 0 else (low, middle)
+    return 0.5 * (low + high)
+
+
+def force_scale(friction: Friction, u: float, rates) -> np.ndarray:
+    """Return the size of each segment's friction per length near u (for tolerances)."""
+    offsets = np.concatenate([[0.0], np.cumsum(rates)])
+    speed = np.abs(u) + np.abs(offsets[:-1]) + np.abs(offsets[1:])
+    return (friction.tau_minus + friction.tau_plus
+            + (friction.mu_minus + friction.mu_plus) * speed)
 
 
 def _solve_small(elements, law) -> float:

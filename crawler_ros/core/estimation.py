@@ -144,7 +144,8 @@ class CycleTracker:
             if rest:
                 continue
             self.boundaries[(gait.start_ns, cycle)] = (stamp_ns, x1)
-            opening = self.boundaries.get((gait.start_ns, cycle - 1))
+            # only the previous boundary opens a cycle: older ones would pile up for ever
+            opening = self.boundaries.pop((gait.start_ns, cycle - 1), None)
             number = gait.first_cycle + cycle
             if cycle == 0 or number in self.reported:
                 continue

@@ -9,6 +9,7 @@ point) plus the cross-field rules of the paper (delta < L, epsilon > -1, h > 1, 
 from dataclasses import dataclass
 import math
 
+import numpy as np
 import yaml
 
 from . import strokes
@@ -138,6 +139,10 @@ def load_file(path: str) -> dict:
         where = getattr(error, 'problem_mark', None)
         line = f' (line {where.line + 1})' if where is not None else ''
         raise ParamError(f'params file {path} is not valid YAML{line}') from None
+    except UnicodeDecodeError:
+        raise ParamError(f'params file {path} is not UTF-8 text') from None
+    except YAML_VALUE_ERRORS as error:
+        raise ParamError(f'params file {path}: {_unbuildable(error)}') from None
     if not isinstance(document, dict) or not document:
         raise ParamError(f'params file {path}: expected a mapping of node names')
     flat = {}
@@ -145,12 +150,14 @@ def load_file(path: str) -> dict:
         if not isinstance(section, dict) or 'ros__parameters' not in section:
             raise ParamError(f'params file {path}: section {node!r} has no ros__parameters')
         if not isinstance(section['ros__parameters'], dict):
-            raise ParamError(f'params file {path}: {node}.ros__parameters is not a mapping')
+            raise ParamError(f'params file {path}: {_name(node)}.ros__parameters is not a '
+                             'mapping')
         flat.update(_flatten(section['ros__parameters']))
     flat.pop('use_sim_time', None)
     unknown = sorted(set(flat) - set(SPECS))
     if unknown:
-        raise ParamError(f'params file {path}: unknown parameter(s) {", ".join(unknown)}')
+        raise ParamError(f'params file {path}: unknown parameter(s) '
+                         f'{", ".join(_name(n) for n in unknown)}')
     for name, value in flat.items():
         check_value(name, value)
     return flat
@@ -168,7 +175,17 @@ def parse_assignment(text: str):
         value = yaml.safe_load(raw) if raw.strip() else ''
     except yaml.YAMLError:
         raise ParamError(f'cannot parse value of {name}: {raw!r}') from None
+    except YAML_VALUE_ERRORS as error:
+        raise ParamError(f'cannot parse value of {name}: {_unbuildable(error)}') from None
     expected = type(SPECS[name].default)
+    try:
+        return name, check_value(name, _coerce(expected, value, raw))
+    except OverflowError:
+        raise ParamError(f'{name}: {raw.strip()[:40]}... is too large for a double') from None
+
+
+def _coerce(expected, value, raw: str):
+    """Take what a command line means: an int for a double, `nan` as a float."""
     if expected is float and type(value) is int:
         value = float(value)
     if expected is float and isinstance(value, str):
@@ -180,7 +197,24 @@ def parse_assignment(text: str):
         value = raw.strip()
     if expected is list and isinstance(value, list):
         value = [float(v) if type(v) is int else v for v in value]
-    return name, check_value(name, value)
+    return value
+
+
+# What PyYAML's constructors raise on a tagged value they cannot build (`!!float x`), on
+# nesting deeper than the stack, or on an int too large for a float.
+YAML_VALUE_ERRORS = (ValueError, KeyError, AttributeError, TypeError, RecursionError,
+                     OverflowError)
+
+
+def _unbuildable(error: BaseException) -> str:
+    if isinstance(error, RecursionError):
+        return 'the YAML is nested too deeply'
+    return f'a value YAML cannot build ({type(error).__name__})'
+
+
+def _name(text) -> str:
+    """Quote a name for a one-line message if it holds a line break or the like."""
+    return text if isinstance(text, str) and text.isprintable() else repr(text)
 
 
 def resolve(overrides: dict) -> dict:
@@ -209,6 +243,10 @@ def _need_segments(params, count, kind):
 
 def build_stroke(params: dict):
     """Build the stroke the parameters describe; ParamError names what is inconsistent."""
+    return _finite(_construct(params))
+
+
+def _construct(params: dict):
     kind = params['gait.type']
     length, segments = params['body.length'], params['body.segments']
     try:
@@ -245,3 +283,17 @@ def build_stroke(params: dict):
     except ValueError as error:
         raise ParamError(str(error)) from None
     raise ParamError(f'unknown gait.type {kind!r}')
+
+
+def _finite(stroke):
+    """Refuse a stroke whose period or lengths overflow (each value finite, their sum not)."""
+    if not (math.isfinite(stroke.period) and stroke.period > 0.0):
+        raise ParamError(f'the {stroke.kind} stroke has period {stroke.period!r}: the '
+                         'parameters are out of range')
+    with np.errstate(all='ignore'):
+        times = np.append(np.asarray(stroke.kinks(), dtype=float), stroke.period)
+        lengths = np.asarray(stroke.lengths(times), dtype=float)
+    if not (np.all(np.isfinite(lengths)) and np.all(lengths > 0.0)):
+        raise ParamError(f'the {stroke.kind} stroke reaches non-finite or non-positive '
+                         'lengths: the parameters are out of range')
+    return stroke

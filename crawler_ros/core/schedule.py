@@ -33,8 +33,11 @@ class Schedule:
         times = stroke.sample_times(rate, 1)[:-1]
         # a kink a rounding error away from a grid point is the same setpoint
         offsets, first = np.unique(np.round(times * NS).astype(np.int64), return_index=True)
-        times = times[first]
-        return cls(int(round(stroke.period * NS)), tuple(int(v) for v in offsets),
+        period_ns = int(round(stroke.period * NS))
+        # a kink less than half a nanosecond before the period is the next cycle's start
+        keep = offsets < period_ns
+        offsets, times = offsets[keep], times[first[keep]]
+        return cls(period_ns, tuple(int(v) for v in offsets),
                    stroke.lengths(times), stroke.rates(times))
 
     @property

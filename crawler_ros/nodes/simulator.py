@@ -23,7 +23,6 @@ from geometry_msgs.msg import Point
 from nav_msgs.msg import Odometry
 import numpy as np
 from rclpy.node import Node
-from rclpy.time import Time
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import ColorRGBA, String
@@ -132,7 +131,10 @@ class Simulator(common.ParameterMixin, common.GracefulNode, Node):
         if lengths is None:
             self._drop(kind, reason)
             return
-        stamp = Time.from_msg(msg.header.stamp).nanoseconds
+        stamp = msg.header.stamp.sec * NS + msg.header.stamp.nanosec
+        if stamp < 0:
+            self._drop('out_of_order', f'stamp {stamp} ns is before time 0')
+            return
         if stamp == self.stamp_ns and np.array_equal(lengths, self.lengths):
             self.counts['duplicates'] += 1  # the same message by a second reader
             return
@@ -149,16 +151,31 @@ class Simulator(common.ParameterMixin, common.GracefulNode, Node):
                 self.last_reason = f'a length changed by {jump:.0%} in one setpoint'
                 self.get_logger().warn(self.last_reason, throttle_duration_sec=1.0)
             duration = (stamp - self.stamp_ns) / NS
-            rates = (lengths - self.lengths) / duration
-            step = integrate_interval(self.lengths, lengths, duration, self.friction)
-            if not math.isfinite(step):
-                self._drop('nonfinite', f'integration gave {step!r}')
+            step, velocity, rates, trouble = self._integrate(lengths, duration)
+            if trouble:
+                self._drop('nonfinite', trouble)
                 return
             self.x1 += step
-            self.velocity = solve_velocity(lengths, rates, self.friction)
+            self.velocity = velocity
         self.lengths, self.stamp_ns = lengths, stamp
         self.counts['integrated'] += 1
         self._publish_state(msg.header.stamp, rates)
+
+    def _integrate(self, lengths, duration: float):
+        """Step and velocity over the interval to `lengths`, or why they do not exist."""
+        with np.errstate(all='ignore'):
+            rates = (lengths - self.lengths) / duration
+            if not np.all(np.isfinite(rates)):
+                return 0.0, 0.0, rates, 'the length rates overflow'
+            try:
+                step = integrate_interval(self.lengths, lengths, duration, self.friction)
+                velocity = solve_velocity(lengths, rates, self.friction)
+            except (ArithmeticError, ValueError) as error:
+                # finite lengths whose forces overflow a double: nothing to integrate
+                return 0.0, 0.0, rates, f'the interval cannot be integrated: {error}'
+        if not (math.isfinite(step) and math.isfinite(velocity)):
+            return 0.0, 0.0, rates, f'integration gave {step!r}, velocity {velocity!r}'
+        return step, velocity, rates, ''
 
     def _count_lost(self, stamp: int):
         if self.schedule is None:

@@ -80,8 +80,13 @@ def cmd_paper(args: argparse.Namespace) -> int:
     """Run every item, write README.md, the figures and (with --json) paper.json."""
     from crawler_ros.paper.grids import grids as make_grids
     from crawler_ros.paper.output import jsonable
+    try:
+        os.makedirs(args.out, exist_ok=True)
+    except OSError as error:
+        print(f'crawler paper: error: cannot create {args.out}: {error.strerror}',
+              file=sys.stderr)
+        return 2
     grids = make_grids(args.quick)
-    os.makedirs(args.out, exist_ok=True)
     progress = _Progress(len(ITEMS))
     mode = 'quick' if args.quick else 'full'
     print(f'crawler paper: {mode} report into {args.out} ({len(ITEMS)} items)',
