@@ -44,7 +44,8 @@ WAVE_LAW = Friction(0.5, 0.0, 1.0, 2.0)
 WAVE = {'epsilon': 0.5, 'width': 0.25, 'speed': 1.0}
 TARGETS = {'balance_10_us': 50.0, 'balance_10000_us': 200.0, 'breathing_ms': 1.0,
            'breathing_error': 1e-9, 'square_wave_1000_ms': 1000.0,
-           'square_wave_1000_error': 1e-3, 'batch_10000_segment_steps_per_s': 1e7}
+           'square_wave_1000_error': 1e-3, 'batch_10000_segment_steps_per_s': 1e7,
+           'fast_setpoints_per_s': 5000.0, 'fast_lost_in_bag': 0, 'latency_1000_p99_ms': 5.0}
 
 
 def add_parser(verbs):
@@ -226,51 +227,73 @@ def _crawler_env() -> dict:
     return env
 
 
-def _fast_run(cycles: int, rate: float, work: str) -> dict:
+def _fast_run(cycles: int, rate: float, work: str, run: int) -> dict:
+    """
+    One `crawler run --fast`; the cycles' arrival times on /crawler/progress, here.
+
+    The rate is taken between the first and the last cycle reported, so the start-up and
+    the shut-down of the processes stay out of it.
+    """
     from crawler_ros import bag
+    from crawler_ros.nodes.common import PROGRESS_QOS
     from crawler_ros.run import executable
-    path = os.path.join(work, f'bag-{cycles}')
+    from diagnostic_msgs.msg import DiagnosticArray
+    path = os.path.join(work, f'bag-{run}')
     command = [executable('crawler'), 'run', '--fast', '--json', '--cycles', str(cycles),
                '--bag', path, '--set', f'gait.rate={rate!r}']
-    start = time.perf_counter()
-    done = subprocess.run(command, capture_output=True, text=True, env=_crawler_env(),
-                          timeout=300)
-    seconds = time.perf_counter() - start
-    if done.returncode != 0:
-        raise RuntimeError(f'crawler run exited {done.returncode}: '
-                           f'{done.stderr.strip().splitlines()[-1:]}')
-    rows = json.loads(done.stdout)['cycles']
+    listener = _Listener()
+    arrivals = {}
+
+    def on_progress(msg):
+        for status in msg.status:
+            cycle = next((int(kv.value) for kv in status.values if kv.key == 'cycle'), None)
+            arrivals.setdefault(cycle, time.perf_counter())
+    listener.node.create_subscription(DiagnosticArray, '/crawler/progress', on_progress,
+                                      PROGRESS_QOS)
+    try:
+        process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                   text=True, env=_crawler_env())
+        while process.poll() is None:
+            listener.spin(0.01)
+        out, err = process.communicate(timeout=60)
+    finally:
+        listener.close()
+    if process.returncode != 0:
+        raise RuntimeError(f'crawler run exited {process.returncode}: '
+                           f'{err.strip().splitlines()[-1:]}')
+    rows = json.loads(out)['cycles']
     topic = bag.summary(path).topic('/crawler/setpoints')
     stroke = schema.build_stroke(schema.resolve({'gait.rate': rate}))
-    # setpoints 0 .. cycles * n: the last closes the last cycle
-    expected = cycles * Schedule.of(stroke, rate).samples + 1
-    return {'seconds': seconds, 'in_bag': topic.count if topic else 0, 'expected': expected,
-            'cycles': len(rows), 'rel_error': max((abs(r['rel_error']) for r in rows
-                                                   if r['rel_error'] is not None),
-                                                  default=None)}
+    samples = Schedule.of(stroke, rate).samples
+    expected = cycles * samples + 1   # setpoints 0 .. cycles * n: the last closes the last
+    first, last = min(arrivals), max(arrivals)
+    per_s = (last - first) * samples / max(arrivals[last] - arrivals[first], 1e-9)
+    return {'setpoints_per_s': per_s, 'in_bag': topic.count if topic else 0,
+            'expected': expected, 'cycles': len(rows),
+            'rel_error': max((abs(r['rel_error']) for r in rows
+                              if r['rel_error'] is not None), default=None)}
 
 
 def bench_fast_mode() -> dict:
     """
-    Run the four nodes in fast (sim-time) mode, end to end; count from the bag.
+    Run the four nodes in fast (sim-time) mode, end to end, recording; count from the bag.
 
-    Two runs of the default breather at 2000 setpoints/s, 1 and 6 cycles: the difference
-    takes the start-up and shut-down of the processes out of the rate. `crawler run`
+    The default breather at 2000 setpoints/s for 20 cycles, three times; the rate is the
+    median, each taken between the first and the last cycle reported. `crawler run`
     returns once the estimator has reported every cycle, so every setpoint was integrated
     (the cycles' error against (3.15) shows none was lost on the way); the bag's count
     shows what the recorder kept of them.
     """
-    rate = 2000.0
+    rate, cycles = 2000.0, 20
     with tempfile.TemporaryDirectory(prefix='crawler-bench-') as work:
-        short = _fast_run(1, rate, work)
-        long = _fast_run(6, rate, work)
-    extra = long['expected'] - short['expected']
-    per_s = extra / max(long['seconds'] - short['seconds'], 1e-9)
-    return {'gait_rate': rate, 'cycles': long['cycles'], 'setpoints': long['expected'],
-            'setpoints_per_s': round(per_s, 1), 'wall_s': round(long['seconds'], 2),
-            'one_cycle_wall_s': round(short['seconds'], 2),
-            'cycle_rel_error': long['rel_error'], 'in_bag': long['in_bag'],
-            'lost_in_bag': long['expected'] - long['in_bag']}
+        runs = [_fast_run(cycles, rate, work, k) for k in range(3)]
+    rates = sorted(r['setpoints_per_s'] for r in runs)
+    worst = min(runs, key=lambda r: r['in_bag'] - r['expected'])
+    return {'gait_rate': rate, 'cycles': cycles, 'setpoints': worst['expected'],
+            'setpoints_per_s': round(rates[1], 1),
+            'setpoints_per_s_runs': [round(r, 1) for r in rates],
+            'cycle_rel_error': max(r['rel_error'] for r in runs),
+            'in_bag': worst['in_bag'], 'lost_in_bag': worst['expected'] - worst['in_bag']}
 
 
 class _Listener:
@@ -330,7 +353,15 @@ def _wait(listener, condition, seconds: float, processes=()) -> bool:
     return False
 
 
-def bench_latency(rate: int) -> dict:
+def bench_latency(rate: int, repeats: int = 3) -> dict:
+    """Run `_latency_once` `repeats` times: the medians, and each run's p99."""
+    runs = [_latency_once(rate) for _ in range(repeats)]
+    middle = sorted(runs, key=lambda r: r['p99_ms'])[repeats // 2]
+    return dict(middle, repeats=repeats, p99_ms_runs=sorted(r['p99_ms'] for r in runs),
+                p50_ms=float(np.median([r['p50_ms'] for r in runs])))
+
+
+def _latency_once(rate: int) -> dict:
     """
     Real time: setpoint stamp to odometry receive time, simulator and gait generator.
 
@@ -495,6 +526,15 @@ def targets(figures: dict) -> dict:
         'batch_10000_segment_steps_per_s': (batch['10000'],
                                             TARGETS['batch_10000_segment_steps_per_s'], '>='),
     }
+    system = figures.get('system') or {}
+    fast, fast_hz = system.get('fast') or {}, (system.get('latency') or {}).get('1000') or {}
+    if 'setpoints_per_s' in fast:
+        rows['fast_setpoints_per_s'] = (fast['setpoints_per_s'],
+                                        TARGETS['fast_setpoints_per_s'], '>=')
+        rows['fast_lost_in_bag'] = (fast['lost_in_bag'], TARGETS['fast_lost_in_bag'], '<=')
+    if 'p99_ms' in fast_hz:
+        rows['latency_1000_p99_ms'] = (fast_hz['p99_ms'], TARGETS['latency_1000_p99_ms'],
+                                       '<=')
     out = {}
     for key, (value, bound, sense) in rows.items():
         met = value is not None and (value <= bound if sense == '<=' else value >= bound)
@@ -534,14 +574,18 @@ def format_figures(figures: dict) -> str:
     else:
         fast = system['fast']
         lines.append('  fast mode: ' + (fast.get('error') or (
-            f"{fast['setpoints_per_s']:.0f} setpoints/s end to end ({fast['setpoints']} "
-            f"setpoints, cycle error {_g(fast['cycle_rel_error'])}); in the bag "
-            f"{fast['in_bag']}, lost {fast['lost_in_bag']}")))
+            f"{fast['setpoints_per_s']:.0f} setpoints/s end to end, median of "
+            f"{', '.join(f'{v:.0f}' for v in fast['setpoints_per_s_runs'])} "
+            f"({fast['setpoints']} setpoints a run, cycle error "
+            f"{_g(fast['cycle_rel_error'])}); in the bag {fast['in_bag']}, lost "
+            f"{fast['lost_in_bag']}")))
         for rate, row in system['latency'].items():
             lines.append(f'  latency at {rate} Hz: ' + (row.get('error') or (
-                f"p50 {row['p50_ms']} ms, p99 {row['p99_ms']} ms, max {row['max_ms']} ms "
-                f"({row['received']} of {row['expected']} odometry; p50 over the first "
-                f"second {row['first_s_p50_ms']} ms, the last {row['last_s_p50_ms']} ms)")))
+                f"p50 {row['p50_ms']:.3g} ms, p99 {row['p99_ms']} ms (median of "
+                f"{row['repeats']} runs: {', '.join(str(v) for v in row['p99_ms_runs'])}), "
+                f"max {row['max_ms']} ms ({row['received']} of {row['expected']} odometry; "
+                f"p50 over the first second {row['first_s_p50_ms']} ms, the last "
+                f"{row['last_s_p50_ms']} ms)")))
     lines += ['', 'recorder']
     writer = figures['recorder']['writer']
     if 'error' in writer:

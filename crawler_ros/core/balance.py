@@ -478,11 +478,11 @@ def solve_velocity(lengths, rates, friction: Friction) -> float:
     elements = reduce_body(lengths, rates)
     if elements is not None:
         u = _solve_small(elements, law)
+        risky = _small_ill_conditioned(elements)
     else:
         u = _solve_binned(lengths, rates, law)
-    if _ill_conditioned(rates):
-        u = _verified(lengths, rates, friction, u)
-    return u
+        risky = _ill_conditioned(rates)
+    return _verified(lengths, rates, friction, u) if risky else u
 
 
 # A segment rate this small against the largest velocity offset makes the fast paths'
@@ -491,13 +491,25 @@ def solve_velocity(lengths, rates, friction: Friction) -> float:
 ILL_CONDITIONED = 1e-6
 
 
+# The binned path sums the straddling piece directly, which tolerates more: bodies of
+# thousands of random rates hold rates 1e-6 of the largest offset by chance alone.
+ILL_CONDITIONED_LARGE = 1e-9
+
+
 def _ill_conditioned(rates) -> bool:
     magnitudes = np.abs(rates)
-    moving = magnitudes[magnitudes > 0.0]
-    if not len(moving):
+    smallest = float(np.min(magnitudes, where=magnitudes > 0.0, initial=np.inf))
+    scale = float(np.abs(np.cumsum(rates)).max(initial=0.0))
+    return smallest < ILL_CONDITIONED_LARGE * scale
+
+
+def _small_ill_conditioned(elements) -> bool:
+    _, w1, lo, hi = elements
+    moving = [abs(rate) for rate in w1 if rate]
+    if not moving:
         return False
-    scale = float(np.abs(np.cumsum(rates)).max())
-    return float(moving.min()) < ILL_CONDITIONED * max(scale, float(moving.max()))
+    scale = max(max(map(abs, lo)), max(map(abs, hi)))
+    return min(moving) < ILL_CONDITIONED * max(scale, max(moving))
 
 
 def _verified(lengths, rates, friction: Friction, u: float) -> float:

@@ -277,9 +277,14 @@ def spin_until_stopped(node, stop: StopRequest):
     """Spin until a stop is requested or the context ends."""
     executor = SingleThreadedExecutor(context=node.context)
     executor.add_node(node)
+    # a node that need not answer at once lets messages gather between its wake-ups: one
+    # executor round trip then takes a batch (drain) instead of a message
+    batch = getattr(node, 'batch_pause', 0.0)
     try:
         while not stop.requested and node.context.ok():
             executor.spin_once(timeout_sec=0.1)
+            if batch:
+                time.sleep(batch)
         node.wind_down(executor)
     finally:
         executor.remove_node(node)

@@ -22,6 +22,8 @@ from std_msgs.msg import String
 class Estimator(common.ParameterMixin, common.GracefulNode, Node):
     """Segments odometry into cycles and compares each with the theory."""
 
+    batch_pause = 0.005  # [s] between executor wake-ups: nothing here is latency-bound
+
     def __init__(self, **kwargs):
         super().__init__('estimator', namespace=kwargs.pop('namespace', 'crawler'), **kwargs)
         self.declare_crawler_parameters(('friction', 'estimator'))

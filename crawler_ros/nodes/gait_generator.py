@@ -41,6 +41,8 @@ class GaitGenerator(common.ParameterMixin, common.GracefulNode, Node):
                          **kwargs)
         self.declare_crawler_parameters(('body', 'gait', 'sim'))
         self.fast = self.get_parameter('sim.fast').value
+        # fast mode is throughput, not latency: take the setpoints in batches
+        self.batch_pause = 0.003 if self.fast else 0.0
         self.gait_pub = self.create_publisher(String, 'gait', common.LATCHED_QOS)
         self.setpoint_pub = self.create_publisher(JointState, 'setpoints',
                                                   common.SETPOINT_QOS)
@@ -148,6 +150,8 @@ class GaitGenerator(common.ParameterMixin, common.GracefulNode, Node):
                 return
             if self.fast and self.odom_sub.get_publisher_count() == 0:
                 return  # the acknowledgements must be able to reach us
+            if self.fast and self._recorder_unmatched():
+                return  # a recorder listens: pace on it from the first setpoint
             if self.fast and not self._history_settled():
                 return
             self.started = True
@@ -177,6 +181,12 @@ class GaitGenerator(common.ParameterMixin, common.GracefulNode, Node):
             # against the schedule and a setpoint would wait for the following tick)
             self.timer.timer_period_ns = max(self._next_stamp() - now, MIN_WAIT_NS)
             self.timer.reset()
+
+    def _recorder_unmatched(self) -> bool:
+        """Fast mode: a recorder reads the setpoints but its ~/recorded has not reached us."""
+        readers = self.get_subscriptions_info_by_topic(self.setpoint_pub.topic_name)
+        recording = any(r.node_name == 'recorder' for r in readers)
+        return recording and self.recorded_sub.get_publisher_count() == 0
 
     def _history_settled(self) -> bool:
         """Fast mode: give the simulator's odometry history a moment to arrive."""

@@ -83,6 +83,8 @@ def default_output(now: float = None) -> Path:
 class Recorder(Node):
     """Subscribes to every topic of the graph, raw, and writes it to a bag."""
 
+    batch_pause = 0.005  # [s] between executor wake-ups: nothing here is latency-bound
+
     def __init__(self, **kwargs):
         super().__init__('recorder', namespace=kwargs.pop('namespace', 'crawler'), **kwargs)
         output = self._declare_read_only('recorder.output')

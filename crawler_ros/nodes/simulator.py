@@ -57,6 +57,8 @@ class Simulator(common.ParameterMixin, common.GracefulNode, Node):
         self.declare_crawler_parameters(('body', 'friction', 'sim'))
         self.segments = self.get_parameter('body.segments').value
         self.fast = self.get_parameter('sim.fast').value
+        # fast mode is throughput, not latency: take the setpoints in batches
+        self.batch_pause = 0.003 if self.fast else 0.0
         self.friction = schema.build_friction(self.crawler_params())
         self.odom_pub = self.create_publisher(Odometry, 'odom', common.STATE_QOS)
         self.joint_pub = self.create_publisher(JointState, 'joint_states', common.STATE_QOS)
