@@ -193,12 +193,13 @@ def test_estimator_killed_and_restarted(system):
     killed = system.kill('estimator')
     time.sleep(2.0)
     assert system.alive('recorder', 'simulator', 'gait_generator')
-    # nothing flows back from the estimator: the others see it leave the graph when its
-    # DDS lease ends (about 20 s)
-    system.wait(lambda: system.warned('gait_generator', 'estimator', killed), 40.0,
-                'the gait generator reports the estimator gone')
-    restarted = time.monotonic()
-    system.start('estimator')
+    try:
+        # its progress stops: the gait generator notices within two cycles or so
+        system.wait(lambda: system.warned('gait_generator', 'estimator', killed), 10.0,
+                    'the gait generator reports the estimator silent')
+    finally:
+        restarted = time.monotonic()
+        system.start('estimator')
     system.wait(lambda: any(t > restarted + 1.0 for t, _ in system.progress), 30.0,
                 'cycles after the restart')
     assert_exact(system.cycles_after(restarted))

@@ -54,6 +54,10 @@ class GaitGenerator(common.ParameterMixin, common.GracefulNode, Node):
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.create_timer(1.0, self._publish_diagnostics)
         self.peers = common.PeerWatch(self, ('simulator', 'estimator', 'recorder'))
+        # the estimator answers every cycle: its silence shows long before the DDS lease ends
+        self.last_progress_at = None
+        self.create_subscription(DiagnosticArray, 'progress', self._on_progress,
+                                 common.PROGRESS_QOS)
         self.started = False
         self.finished = False
         # tells a restart from a stroke change: the estimator numbers a new run's cycles on
@@ -182,6 +186,17 @@ class GaitGenerator(common.ParameterMixin, common.GracefulNode, Node):
             self.timer.timer_period_ns = max(self._next_stamp() - now, MIN_WAIT_NS)
             self.timer.reset()
 
+    def _on_progress(self, msg: DiagnosticArray):
+        self.last_progress_at = time.monotonic()
+
+    def _estimator_quiet(self) -> float:
+        """Seconds without progress while cycles go on (two cycles' grace), or 0.0."""
+        if self.last_progress_at is None or self.finished or not self.started:
+            return 0.0
+        quiet = time.monotonic() - self.last_progress_at
+        limit = max(common.SILENCE, 2.5 * self.stroke.period)
+        return quiet if quiet > limit and not self.fast else 0.0
+
     def _recorder_unmatched(self) -> bool:
         """Fast mode: a recorder reads the setpoints but its ~/recorded has not reached us."""
         readers = self.get_subscriptions_info_by_topic(self.setpoint_pub.topic_name)
@@ -226,11 +241,13 @@ class GaitGenerator(common.ParameterMixin, common.GracefulNode, Node):
                    and time.monotonic() - self.last_ack > 2.0)
         waiting = not self.started
         gone = self.peers.gone()
-        level = common.WARN if stalled or waiting or gone else common.OK
+        quiet = self._estimator_quiet()
+        level = common.WARN if stalled or waiting or gone or quiet else common.OK
         message = ('no acknowledgement from the simulator for '
                    f'{time.monotonic() - self.last_ack:.1f} s' if stalled else
                    'waiting for a setpoint subscriber' if waiting else
                    f'lost {", ".join(gone)}' if gone else
+                   f'no progress from the estimator for {quiet:.1f} s' if quiet else
                    'done' if self.finished else 'publishing')
         values = {'published': self.published, 'epoch': self.epoch, 'run': self.run,
                   'cycle': self.first_cycle + self.index // self.schedule.samples,
