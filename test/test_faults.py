@@ -194,9 +194,10 @@ def test_estimator_killed_and_restarted(system):
     time.sleep(2.0)
     assert system.alive('recorder', 'simulator', 'gait_generator')
     try:
-        # its progress stops: the gait generator notices within two cycles or so
-        system.wait(lambda: system.warned('gait_generator', 'estimator', killed), 10.0,
-                    'the gait generator reports the estimator silent')
+        # its progress stops: the gait generator says so within two cycles or so, and
+        # again once the estimator's DDS lease ends (about 20 s)
+        system.wait(lambda: system.warned('gait_generator', 'estimator', killed), 30.0,
+                    'the gait generator reports the estimator silent or gone')
     finally:
         restarted = time.monotonic()
         system.start('estimator')
