@@ -514,13 +514,20 @@ def _small_ill_conditioned(elements) -> bool:
 
 def _verified(lengths, rates, friction: Friction, u: float) -> float:
     """Return u if 0 is in F(u) by `force_bounds`, else the root found by bisection on it."""
+    offsets = np.concatenate([[0.0], np.cumsum(rates)])
+    # rounding tolerance: 1e-12 of the friction's size near v, tau + mu (|v| + |V|) per
+    # length, summed; linear in |v|, so its two coefficients are summed once
+    drag = friction.mu_minus + friction.mu_plus
+    fixed = float(lengths @ (friction.tau_minus + friction.tau_plus
+                             + drag * (np.abs(offsets[:-1]) + np.abs(offsets[1:]))))
+    moving = drag * float(lengths.sum())
+
     def balance(v):
         lower, upper = force_bounds(lengths, rates, friction, v)
-        tolerance = 1e-12 * float(np.dot(lengths, np.abs(force_scale(friction, v, rates))))
+        tolerance = 1e-12 * (fixed + moving * abs(v))
         return -1 if upper < -tolerance else 1 if lower > tolerance else 0
     if balance(u) == 0:
         return u
-    offsets = np.concatenate([[0.0], np.cumsum(rates)])
     low, high = -float(offsets.max()), -float(offsets.min())   # F(low) >= 0 >= F(high)
     for _ in range(200):
         middle = 0.5 * (low + high)
@@ -531,14 +538,6 @@ def _verified(lengths, rates, friction: Friction, u: float) -> float:
             return middle
         low, high = (middle, high) if side > 0 else (low, middle)
     return 0.5 * (low + high)
-
-
-def force_scale(friction: Friction, u: float, rates) -> np.ndarray:
-    """Return the size of each segment's friction per length near u (for tolerances)."""
-    offsets = np.concatenate([[0.0], np.cumsum(rates)])
-    speed = np.abs(u) + np.abs(offsets[:-1]) + np.abs(offsets[1:])
-    return (friction.tau_minus + friction.tau_plus
-            + (friction.mu_minus + friction.mu_plus) * speed)
 
 
 def _solve_small(elements, law) -> float:
