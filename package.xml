@@ -11,7 +11,17 @@
   <maintainer email="crawler_ros@example.com">crawler_ros maintainers</maintainer>
   <license>Apache-2.0</license>
 
+  <!-- Every key is a rosdep key (ros/rosdistro: jazzy/distribution.yaml for the ROS packages,
+       rosdep/python.yaml for the rest); test/test_dependencies.py checks the imports against
+       them. docs/interfaces.md lists where each key was found. -->
+
+  <!-- ROS -->
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>launch</exec_depend>
+  <exec_depend>launch_ros</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
+  <!-- interfaces -->
+  <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
@@ -21,13 +31,22 @@
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>std_srvs</exec_depend>
+  <exec_depend>tf2_msgs</exec_depend>
+  <exec_depend>trajectory_msgs</exec_depend>
+  <!-- the launch file's rviz:=true -->
+  <exec_depend>rviz2</exec_depend>
+  <!-- Python libraries -->
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
+  <!-- no Ubuntu package: rosdep installs it with pip -->
+  <exec_depend>python3-rosbags-pip</exec_depend>
 
+  <test_depend>ament_copyright</test_depend>
   <test_depend>ament_flake8</test_depend>
   <test_depend>ament_pep257</test_depend>
   <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-hypothesis</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

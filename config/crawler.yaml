@@ -23,6 +23,11 @@
       wave_speed: 1.0         # square_wave: c > 0
       cycles: 0               # cycles to run; 0 = forever
       rate: 200.0             # setpoints per second
+    frames:                   # the simulator's REP 105 frames (docs/interfaces.md)
+      odom_frame_id: odom     # parent on /tf; frame of the odometry and markers
+      base_frame_id: base_link  # child on /tf, at x1; the odometry's child_frame_id
+      tf_frame_prefix: ''     # r1 gives r1/odom and r1/base_link; empty = no prefix
+      publish_tf: true        # odom -> base_link on /tf (needs tf2_msgs)
     estimator:
       tolerance: 0.01         # relative error above which a cycle is a WARN
     recorder:

@@ -64,3 +64,18 @@ def test_share_files_installed():
     with open(config) as stream:
         document = yaml.safe_load(stream)
     assert isinstance(document['/**']['ros__parameters'], dict)
+
+
+def test_rviz_config_installed():
+    # what the launch file's rviz:=true hands to rviz2 (docs/interfaces.md, "RViz")
+    path = os.path.join(get_package_share_directory(PACKAGE), 'rviz', 'crawler.rviz')
+    with open(path) as stream:
+        manager = yaml.safe_load(stream)['Visualization Manager']
+    assert manager['Global Options']['Fixed Frame'] == 'odom'
+    displays = {d['Class']: d for d in manager['Displays']}
+    assert displays['rviz_default_plugins/MarkerArray']['Topic']['Value'] == '/crawler/markers'
+    assert displays['rviz_default_plugins/Odometry']['Topic']['Value'] == '/crawler/odom'
+    assert 'rviz_default_plugins/TF' in displays
+    # volatile readers: a transient-local one would be sent the 10 000 odometry of history
+    assert {d['Topic']['Durability Policy'] for d in displays.values() if 'Topic' in d} == {
+        'Volatile'}

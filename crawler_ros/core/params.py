@@ -1,5 +1,5 @@
 """
-The parameters of DESIGN.md: one schema for the nodes and the command line (no ROS).
+The parameters of docs/interfaces.md: one schema for the nodes and the command line (no ROS).
 
 A params file is a ROS 2 one (`/**:` then `ros__parameters:`, nested keys become
 dotted names). Values are checked like rclpy checks them (a double needs a decimal
@@ -13,6 +13,7 @@ import numpy as np
 import yaml
 
 from . import strokes
+from .frames import frame_problem
 from .friction import Friction
 
 GAIT_TYPES = ('breathing', 'constant_length', 'composite_stride', 'square_wave',
@@ -69,6 +70,15 @@ SPECS = {s.name: s for s in (
     _d('gait.rate', 200.0, 'setpoints per second', 0.0, 1.0e6),
     _d('sim.fast', False, 'fast mode: sim time on /clock, as fast as the simulator keeps up',
        read_only=True),
+    # the simulator's REP 105 frames, named as diff_drive_controller names them
+    _d('frames.odom_frame_id', 'odom', 'odometry frame: parent of base_link on /tf, '
+       'header.frame_id of the odometry and markers', read_only=True),
+    _d('frames.base_frame_id', 'base_link', 'body frame at x1: child on /tf and the odometry '
+       'child_frame_id', read_only=True),
+    _d('frames.tf_frame_prefix', '', 'prefix of both frame ids (r1 gives r1/odom); empty = none',
+       read_only=True),
+    _d('frames.publish_tf', True, 'publish odom -> base_link on /tf (as enable_odom_tf of '
+       'diff_drive_controller)', read_only=True),
     _d('estimator.tolerance', 0.01, 'relative error above which a cycle is a WARN',
        0.0, None),
     _d('recorder.output', '', 'bag directory; empty = bags/<time>'),
@@ -81,6 +91,7 @@ _OPEN_LOW = {'body.length', 'gait.period', 'gait.stride_delta', 'gait.stride_lam
              'gait.stride_h', 'gait.wave_epsilon', 'gait.wave_width', 'gait.wave_speed',
              'gait.rate', 'gait.segment_fraction'}
 _OPEN_HIGH = {'gait.segment_fraction'}
+_FRAMES = {'frames.odom_frame_id', 'frames.base_frame_id', 'frames.tf_frame_prefix'}
 
 
 def check_value(name: str, value):
@@ -104,6 +115,9 @@ def check_value(name: str, value):
                          f'{type(value).__name__} {value!r}{hint}')
     if expected is float and not math.isfinite(value):
         raise ParamError(f'{name} must be finite, got {value!r}')
+    problem = name in _FRAMES and frame_problem(value, name == 'frames.tf_frame_prefix')
+    if problem:
+        raise ParamError(f'{name} {problem}, got {value!r}')
     if spec.choices is not None and value not in spec.choices:
         raise ParamError(f'{name} must be one of {", ".join(spec.choices)}, got {value!r}')
     if spec.low is not None:

@@ -75,11 +75,11 @@ class Template:
         return bytes(self.buffer)
 
 
-def odometry_template():
-    """Return an Odometry (odom, child base_link): stamp, x and linear velocity patched."""
+def odometry_template(frame_id: str = 'odom', child_frame_id: str = 'base_link'):
+    """Return an Odometry (frame_id, child_frame_id): stamp, x and linear velocity patched."""
     from nav_msgs.msg import Odometry
     odom = Odometry()
-    odom.header.frame_id, odom.child_frame_id = 'odom', 'base_link'
+    odom.header.frame_id, odom.child_frame_id = frame_id, child_frame_id
     odom.pose.pose.orientation.w = 1.0
 
     def set_x(msg, value):

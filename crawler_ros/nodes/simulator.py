@@ -13,11 +13,12 @@ import json
 import math
 import time
 
+from crawler_ros.core import frames
 from crawler_ros.core import params as schema
 from crawler_ros.core.balance import solve_velocity
 from crawler_ros.core.integrate import integrate_interval
 from crawler_ros.core.schedule import NS, Schedule
-from crawler_ros.nodes import cdr, common
+from crawler_ros.nodes import cdr, common, odom_tf
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Point
 from nav_msgs.msg import Odometry
@@ -54,7 +55,7 @@ class Simulator(common.ParameterMixin, common.GracefulNode, Node):
     def __init__(self, **kwargs):
         super().__init__('simulator', namespace=kwargs.pop('namespace', 'crawler'),
                          **kwargs)
-        self.declare_crawler_parameters(('body', 'friction', 'sim'))
+        self.declare_crawler_parameters(('body', 'friction', 'sim', 'frames'))
         self.segments = self.get_parameter('body.segments').value
         self.fast = self.get_parameter('sim.fast').value
         # fast mode is throughput, not latency: take the setpoints in batches
@@ -77,7 +78,13 @@ class Simulator(common.ParameterMixin, common.GracefulNode, Node):
                                      'nonpositive', 'out_of_order', 'lost', 'resets',
                                      'duplicates', 'jumps'), 0)
         self.last_reason = ''
-        self._odom = cdr.odometry_template()
+        prefix = self.get_parameter('frames.tf_frame_prefix').value
+        self.odom_frame, self.base_frame = (
+            frames.prefixed(prefix, self.get_parameter(f'frames.{k}_frame_id').value)
+            for k in ('odom', 'base'))
+        self._odom = cdr.odometry_template(self.odom_frame, self.base_frame)
+        self.tf = (odom_tf.OdomTf(self, self.odom_frame, self.base_frame)
+                   if self.get_parameter('frames.publish_tf').value else None)
         self._joints = cdr.joint_state_template(self.segments)
         self._clock_bytes = cdr.ClockBytes()
         self.schedule = None
@@ -106,7 +113,7 @@ class Simulator(common.ParameterMixin, common.GracefulNode, Node):
 
     def _publish_config(self):
         values = {k: v for k, v in self.crawler_params().items()
-                  if k.split('.')[0] in ('body', 'friction', 'sim')}
+                  if k.split('.')[0] in ('body', 'friction', 'sim', 'frames')}
         self.config_pub.publish(String(data=common.to_json(values)))
 
     def _on_gait(self, msg: String):
@@ -206,6 +213,8 @@ class Simulator(common.ParameterMixin, common.GracefulNode, Node):
         self.joint_pub.publish(joints.data())
         if self.clock_pub is not None:
             self.clock_pub.publish(self._clock_bytes.data(self.stamp_ns))
+        if self.tf is not None:
+            self.tf.publish(self.x1, self.stamp_ns)
         if self.stamp_ns - self.last_marker_ns >= MARKER_PERIOD_NS:
             self.last_marker_ns = self.stamp_ns
             self.marker_pub.publish(self._markers(stamp, rates))
@@ -214,7 +223,7 @@ class Simulator(common.ParameterMixin, common.GracefulNode, Node):
         """Draw the body as a line list, each segment coloured by its strain."""
         marker = Marker()
         marker.header.stamp = stamp
-        marker.header.frame_id = 'odom'
+        marker.header.frame_id = self.odom_frame
         marker.ns, marker.id, marker.type = 'crawler', 0, Marker.LINE_LIST
         marker.scale.x = 0.02
         marker.pose.orientation.w = 1.0

@@ -1,0 +1,163 @@
+"""REP 105's odom -> base_link: the core's transform, the parameters, the simulator's hook."""
+
+import importlib.util
+import math
+import time
+
+from builtin_interfaces.msg import Time
+
+from crawler_ros.core import frames
+from crawler_ros.core import params as schema
+from crawler_ros.nodes import cdr
+from crawler_ros.nodes.odom_tf import OdomTf, TF_PERIOD_NS
+from crawler_ros.nodes.simulator import Simulator
+from nav_msgs.msg import Odometry
+import pytest
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.parameter import Parameter
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Header
+from visualization_msgs.msg import MarkerArray
+
+TF2_MSGS = importlib.util.find_spec('tf2_msgs') is not None
+
+
+def test_transform_is_x1_along_x_unrotated():
+    tf = frames.odom_to_base(-0.125, 3 * frames.NS + 7)
+    assert (tf.sec, tf.nanosec) == (3, 7)
+    assert (tf.frame_id, tf.child_frame_id) == ('odom', 'base_link')
+    assert tf.translation == (-0.125, 0.0, 0.0)
+    assert tf.rotation == (0.0, 0.0, 0.0, 1.0)
+    assert math.fsum(q * q for q in tf.rotation) == 1.0
+
+
+def test_series_matches_the_stamps_and_positions():
+    stamps = [0, 999_999_999, 1_000_000_000, 2_500_000_000]
+    series = frames.odom_to_base_series([0.0, 0.1, 0.2, 0.3], stamps, 'r1/odom', 'r1/base')
+    seconds = [(t.sec, t.nanosec) for t in series]
+    assert seconds == [(0, 0), (0, 999_999_999), (1, 0), (2, 500_000_000)]
+    assert [t.translation[0] for t in series] == [0.0, 0.1, 0.2, 0.3]
+    assert {t.frame_id for t in series} == {'r1/odom'}
+    with pytest.raises(ValueError, match='positions for'):
+        frames.odom_to_base_series([0.0], [0, 1])
+
+
+@pytest.mark.parametrize('x1, stamp, words', [(math.nan, 0, 'not finite'),
+                                              (math.inf, 0, 'not finite'),
+                                              (0.0, -1, 'before time 0')])
+def test_no_nan_and_no_negative_stamp(x1, stamp, words):
+    with pytest.raises(ValueError, match=words):
+        frames.odom_to_base(x1, stamp)
+
+
+@pytest.mark.parametrize('prefix, expected', [('', 'odom'), ('r1', 'r1/odom'),
+                                              ('r1/', 'r1/odom'), ('/r1', 'r1/odom'),
+                                              ('a/b', 'a/b/odom')])
+def test_prefix(prefix, expected):
+    assert frames.prefixed(prefix, 'odom') == expected
+
+
+@pytest.mark.parametrize('name, value, words', [
+    ('frames.odom_frame_id', '', 'must not be empty'),
+    ('frames.base_frame_id', '/base_link', 'must not start with "/"'),
+    ('frames.tf_frame_prefix', 'r 1', 'white space'),
+    ('frames.publish_tf', 1, 'type bool')])
+def test_bad_frame_parameters_are_refused_by_name(name, value, words):
+    with pytest.raises(schema.ParamError, match=words) as error:
+        schema.check_value(name, value)
+    assert name in str(error.value)
+
+
+def test_frame_defaults_are_those_of_diff_drive_controller():
+    assert schema.DEFAULTS['frames.odom_frame_id'] == 'odom'
+    assert schema.DEFAULTS['frames.base_frame_id'] == 'base_link'
+    assert schema.DEFAULTS['frames.tf_frame_prefix'] == ''
+    assert schema.DEFAULTS['frames.publish_tf'] is True
+
+
+def test_odometry_carries_the_frame_ids():
+    template = cdr.odometry_template('r1/odom', 'r1/base_link')
+    template.set_stamp(5)
+    template.set_double('x', 0.25)
+    msg = deserialize_message(template.data(), Odometry)
+    assert (msg.header.frame_id, msg.child_frame_id) == ('r1/odom', 'r1/base_link')
+    assert cdr.odometry_stamp_x(template.data()) == (5, 0.25)
+
+
+class FakeNode:
+    """What OdomTf uses of a node: a logger and a publisher factory."""
+
+    def __init__(self):
+        self.warnings, self.published = [], []
+
+    def get_logger(self):
+        return self
+
+    def warn(self, text):
+        self.warnings.append(text)
+
+    def create_publisher(self, msg_type, topic, qos):
+        assert topic == '/tf'
+        return self
+
+    def publish(self, msg):
+        self.published.append(msg)
+
+
+@pytest.mark.skipif(TF2_MSGS, reason='tf2_msgs is importable here: /tf is published')
+def test_without_tf2_msgs_the_simulator_says_so_once_and_goes_on():
+    node = FakeNode()
+    tf = OdomTf(node, 'odom', 'base_link')
+    for k in range(100):
+        tf.publish(0.001 * k, k * TF_PERIOD_NS)
+    assert len(node.warnings) == 1 and 'tf2_msgs' in node.warnings[0], node.warnings
+    assert node.published == []
+
+
+@pytest.mark.skipif(not TF2_MSGS, reason='tf2_msgs is not importable (no PyPI wheel)')
+def test_with_tf2_msgs_the_transform_goes_to_tf_at_most_every_period():
+    node = FakeNode()
+    tf = OdomTf(node, 'r1/odom', 'r1/base_link')
+    for k in range(10):
+        tf.publish(0.5 * k, k * TF_PERIOD_NS // 2)  # twice per period
+    assert node.warnings == [] and len(node.published) == 5
+    last = node.published[-1].transforms[0]
+    assert (last.header.frame_id, last.child_frame_id) == ('r1/odom', 'r1/base_link')
+    assert last.transform.translation.x == 4.0 and last.transform.rotation.w == 1.0
+
+
+def test_simulator_uses_the_frame_parameters():
+    context = rclpy.context.Context()
+    rclpy.init(context=context)
+    executor = SingleThreadedExecutor(context=context)
+    try:
+        sim = Simulator(context=context, parameter_overrides=[
+            Parameter('frames.tf_frame_prefix', value='r1'),
+            Parameter('frames.base_frame_id', value='tail')])
+        probe = rclpy.create_node('frames_probe', context=context)
+        inbox = {'odom': [], 'markers': []}
+        reliable = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+        probe.create_subscription(Odometry, '/crawler/odom', inbox['odom'].append, reliable)
+        probe.create_subscription(MarkerArray, '/crawler/markers', inbox['markers'].append, 10)
+        pub = probe.create_publisher(JointState, '/crawler/setpoints', reliable)
+        for node in (sim, probe):
+            executor.add_node(node)
+        deadline = time.monotonic() + 10.0
+        while pub.get_subscription_count() < 1 and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.02)
+        for k, length in enumerate((1.0, 1.05, 1.1)):
+            pub.publish(JointState(position=[length], header=Header(
+                stamp=Time(sec=0, nanosec=k * 100_000_000))))
+        while (len(inbox['odom']) < 3 or not inbox['markers']) and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.02)
+        assert len(inbox['odom']) == 3 and inbox['markers']
+        assert {(m.header.frame_id, m.child_frame_id) for m in inbox['odom']} == {
+            ('r1/odom', 'r1/tail')}
+        assert inbox['markers'][0].markers[0].header.frame_id == 'r1/odom'
+        assert sim.tf is not None and (sim.tf.publisher is not None) == TF2_MSGS
+    finally:
+        executor.shutdown()
+        rclpy.try_shutdown(context=context)
