@@ -12,7 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Per-cycle results as rows, a text table and the JSON of DESIGN.md (no ROS)."""
+"""Per-cycle results as rows, a text table and the JSON of docs/interfaces.md (no ROS)."""
 
 import math
 

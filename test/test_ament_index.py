@@ -93,3 +93,20 @@ def test_rviz_config_installed():
     # volatile readers: a transient-local one would be sent the 10 000 odometry of history
     assert {d['Topic']['Durability Policy'] for d in displays.values() if 'Topic' in d} == {
         'Volatile'}
+
+
+def test_rosbag2_qos_overrides_installed():
+    # `ros2 bag record --qos-profile-overrides-path` (docs/interfaces.md, "QoS and native tools")
+    from crawler_ros.nodes import common
+    path = os.path.join(get_package_share_directory(PACKAGE), 'rosbag2', 'qos_overrides.yaml')
+    with open(path) as stream:
+        overrides = yaml.safe_load(stream)
+    for name in ('setpoints', 'joint_states', 'odom', 'progress'):
+        qos = overrides[f'/crawler/{name}']
+        assert (qos['reliability'], qos['durability'], qos['history']) == (
+            'reliable', 'volatile', 'keep_last'), name
+    # as deep as what the streams' publishers hold: a burst fits
+    assert overrides['/crawler/odom']['depth'] >= common.STATE_QOS.depth
+    assert overrides['/crawler/progress']['depth'] >= common.PROGRESS_QOS.depth
+    # the latched descriptions keep rosbag2's adaptation (transient local)
+    assert '/crawler/gait' not in overrides and '/crawler/config' not in overrides

@@ -16,7 +16,7 @@
 The whole system as separate processes, started from the ament index executables.
 
 Each stroke family runs through `crawler run` in fast mode and in real time; the
-per-cycle displacements must equal `crawler simulate`'s (DESIGN.md: to 1e-12
+per-cycle displacements must equal `crawler simulate`'s (docs/interfaces.md: to 1e-12
 relative; here they are the same floating-point numbers).
 """
 

@@ -19,7 +19,7 @@ Setpoint k = c n + j (cycle c, sample j of n) is stamped start + c period + offs
 integer nanoseconds and carries the lengths of sample j, the same table every cycle.
 The integrator takes durations from stamp differences, so `crawler simulate`, the
 nodes in real time (any start stamp) and in fast mode (start 0) all integrate the same
-numbers and agree to the last bit (DESIGN.md, "Time and exactness").
+numbers and agree to the last bit (docs/interfaces.md, "Time and exactness").
 """
 
 import bisect

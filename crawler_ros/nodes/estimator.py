@@ -17,7 +17,7 @@ estimator: measured progress per cycle against the paper's predictions.
 
 Cycles come from the gait's schedule on /crawler/gait; x1 from /crawler/odom. The
 friction in force is the simulator's (/crawler/config), else this node's parameters.
-One DiagnosticArray per finished cycle goes to /crawler/progress (keys of DESIGN.md).
+One DiagnosticArray per finished cycle goes to /crawler/progress (keys: docs/interfaces.md).
 """
 
 import json
