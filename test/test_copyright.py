@@ -21,7 +21,7 @@ import pytest
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 # Explicit paths, as in test_flake8.py: '.' would also crawl build/ and install/.
 PATHS = ['crawler_ros', 'launch', 'scripts', 'test', 'setup.py', 'LICENSE']
-# A new file gets it with: ament_copyright --add-missing "crawler_ros maintainers" apache2 FILE
+# A new file gets it: python scripts/add_copyright.py (or ament_copyright --add-missing ...)
 HEADER = '# Copyright {year} crawler_ros maintainers'
 
 
