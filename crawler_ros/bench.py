@@ -32,9 +32,9 @@ import time
 from crawler_ros.core import params as schema
 from crawler_ros.core import theory
 from crawler_ros.core.balance import solve_velocity
-from crawler_ros.core.batch import batch_cycle_displacements, step
+from crawler_ros.core.batch import step
 from crawler_ros.core.friction import Friction
-from crawler_ros.core.schedule import interval_displacements, Schedule
+from crawler_ros.core.schedule import batch_cycle_displacements, interval_displacements, Schedule
 from crawler_ros.core.strokes import composite_stride, SquareWave
 import numpy as np
 

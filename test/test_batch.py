@@ -3,15 +3,16 @@ The batch API and the fast paths equal the general integrator to 1e-12 relative.
 
 batch.step against integrate_interval row by row (rigid segments, free-side laws, dry and
 Newtonian laws, rows with and without a change of state inside the interval); the
-constant-velocity shortcuts against the event-split integral; the plain-float, histogram
-and table engines of the balance against each other; whole cycles against the schedule.
+constant-velocity shortcuts against the event-split integral; one segment against the
+general balance of the same body in two halves; every balance against the stable
+`force_bounds`; an interval against its two halves; whole cycles against the schedule.
 """
 
-from crawler_ros.core import balance, batch
+from crawler_ros.core import batch
 from crawler_ros.core.balance import force_bounds, single_velocity, solve_velocity
 from crawler_ros.core.friction import Friction
 from crawler_ros.core.integrate import general_interval, integrate_interval
-from crawler_ros.core.schedule import run_cycles, Schedule
+from crawler_ros.core.schedule import batch_cycle_displacements, run_cycles, Schedule
 from crawler_ros.core.strokes import (Breathing, composite_stride, ConstantLength,
                                       PeristalticWave, SquareWave)
 import numpy as np
@@ -111,7 +112,7 @@ def test_cycles_equal_the_schedule():
     strokes = [Breathing(1.0, 0.1, 1.0, 1), Breathing(1.0, -0.2, 0.5, 4),
                ConstantLength(1.0, 0.1, 1.0), composite_stride(0.1, 0.2, 2.0, 1.0),
                SquareWave(1.0, 0.5, 0.25, 1.0, 20), PeristalticWave(1.0, 0.3, 0.7, 1.0, 5)]
-    got = batch.batch_cycle_displacements(strokes, law, 50.0)
+    got = batch_cycle_displacements(strokes, law, 50.0)
     for stroke, value in zip(strokes, got):
         schedule = Schedule.of(stroke, 50.0)
         want = run_cycles(schedule, law, 1)[-1]
@@ -150,18 +151,19 @@ def test_constant_velocity_shortcuts_equal_the_event_split(law):
         assert abs(fast - general) <= EXACT * scale, (segments, fast, general)
 
 
-def test_one_segment_is_table_1():
+def test_one_segment_is_the_general_balance():
+    # a segment in two halves at half the rate each is the same body, balanced in general
     for law in LAWS:
         friction = Friction(*law)
         for rate in (-3.0, -0.01, 0.0, 1e-9, 0.2, 7.0):
-            one = single_velocity(rate, balance.law_of(friction))
-            table = balance._solve_table(np.array([0.7]), np.array([rate]), friction)
-            assert abs(one - table) <= EXACT * max(abs(rate), 1e-300)
+            one = single_velocity(rate, friction.law)
+            halves = solve_velocity([0.35, 0.35], [0.5 * rate, 0.5 * rate], friction)
+            assert abs(one - halves) <= EXACT * max(abs(rate), 1e-300), (law, rate)
 
 
 @pytest.mark.parametrize('seed', range(3))
-def test_balance_engines_agree(seed, monkeypatch):
-    # plain floats (few elements), the histogram (many), the sorted table: one root
+def test_every_balance_holds(seed):
+    # few elements, many, tied breakpoints: 0 is in F(u) by the stable evaluation
     rng = np.random.default_rng(50 + seed)
     for _ in range(120):
         law = Friction(*random_laws(rng, 9)[int(rng.integers(9))])
@@ -170,23 +172,15 @@ def test_balance_engines_agree(seed, monkeypatch):
         rates = rng.normal(size=segments) * (rng.uniform(size=segments) < 0.7)
         if rng.uniform() < 0.3:
             rates = rng.choice([-1.0, 0.0, 0.5, 1.0], segments)     # tied breakpoints
-        table = balance._solve_table(lengths, rates, law)
-        small = balance._solve_small(balance._reduce_lists(lengths.tolist(), rates.tolist()),
-                                     balance.law_of(law)) if not balance.free_side(
-            balance.law_of(law)) else table
-        monkeypatch.setattr(balance, 'SMALL', 0)
-        binned = solve_velocity(lengths, rates, law)
-        monkeypatch.undo()
-        low, high = force_bounds(lengths, rates, law, binned)
+        u = solve_velocity(lengths, rates, law)
+        low, high = force_bounds(lengths, rates, law, u)
         scale = lengths.sum() * (law.tau_minus + law.tau_plus + (law.mu_minus + law.mu_plus)
-                                 * (abs(binned) + np.abs(rates).sum()))
+                                 * (abs(u) + np.abs(rates).sum()))
         assert low <= 1e-12 * scale and high >= -1e-12 * scale
-        for other in (small, table):
-            assert abs(other - binned) <= EXACT * max(abs(binned), np.abs(rates).max(), 1e-300)
 
 
-def test_integration_engines_agree(monkeypatch):
-    # a body reduced to a few elements, and the same body through the numpy table
+def test_an_interval_is_its_two_halves():
+    # the event split does not depend on where the interval is cut
     rng = np.random.default_rng(5)
     for _ in range(60):
         law = Friction(*random_laws(rng, 9)[int(rng.integers(9))])
@@ -194,11 +188,11 @@ def test_integration_engines_agree(monkeypatch):
         start = rng.uniform(0.1, 1.0, segments)
         end = start * np.exp(0.3 * rng.normal(size=segments) * (rng.uniform(size=segments) < 0.7))
         rates = (end - start) / 0.3
-        small = general_interval(start, rates, 0.3, law)
-        monkeypatch.setattr(balance, 'SMALL', 0)
-        table = general_interval(start, rates, 0.3, law)
-        monkeypatch.undo()
-        assert abs(small - table) <= EXACT * max(abs(table), 1e-3 * np.abs(end - start).sum())
+        whole = general_interval(start, rates, 0.3, law)
+        middle = start + 0.1 * rates
+        parts = (general_interval(start, rates, 0.1, law)
+                 + general_interval(middle, rates, 0.2, law))
+        assert abs(whole - parts) <= EXACT * max(abs(whole), 1e-3 * np.abs(end - start).sum())
 
 
 def test_integrate_interval_has_no_memory():

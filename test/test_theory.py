@@ -14,7 +14,7 @@ import math
 from crawler_ros.core import theory as th
 from crawler_ros.core.balance import force_bounds, solve_velocity
 from crawler_ros.core.friction import Friction
-from crawler_ros.core.simulate import cycle_displacements, sampled_run
+from crawler_ros.core.schedule import cycle_displacements, sampled_run, Schedule
 from crawler_ros.core.strokes import (Breathing, composite_stride, ConstantLength,
                                       PeristalticWave, Polygon, SquareWave)
 from hypothesis import given, HealthCheck, settings, strategies as st
@@ -40,7 +40,7 @@ def law_id(f: Friction) -> str:
 
 
 def simulate(stroke, friction, rate=10.0) -> float:
-    return float(cycle_displacements(stroke, friction, rate)[0])
+    return float(cycle_displacements(Schedule.of(stroke, rate), friction, 1)[0])
 
 
 def assert_close(got, want, scale, rel=EXACT, what=''):

@@ -2,8 +2,25 @@
 
 from dataclasses import dataclass
 import math
+from typing import NamedTuple
 
 import numpy as np
+
+
+class Law(NamedTuple):
+    """The four numbers of (2.1) as the kernel takes them: tau [N/m], mu [N s/m^2]."""
+
+    tau_minus: float
+    tau_plus: float
+    mu_minus: float
+    mu_plus: float
+
+    @property
+    def free_side(self) -> int:
+        """+1: no resistance to motion towards +x; -1: none towards -x; 0: both resist."""
+        if self.tau_plus == self.mu_plus == 0.0:
+            return 1
+        return -1 if self.tau_minus == self.mu_minus == 0.0 else 0
 
 
 @dataclass(frozen=True)
@@ -34,6 +51,10 @@ class Friction:
                              '(no interaction with the substrate, footnote 1)')
         for name, value in zip(names, values):
             object.__setattr__(self, name, float(value))
+
+    @property
+    def law(self) -> Law:
+        return Law(self.tau_minus, self.tau_plus, self.mu_minus, self.mu_plus)
 
     def force(self, v):
         """Single-valued part of f(v); at v = 0 returns nan (f is the whole [-tau_+, tau_-])."""

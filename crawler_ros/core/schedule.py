@@ -13,8 +13,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .batch import law_array, step
 from .friction import Friction
-from .integrate import integrate_interval
 
 NS = 1_000_000_000
 
@@ -66,19 +66,21 @@ class Schedule:
         return {'period_ns': self.period_ns, 'offsets_ns': list(self.offsets_ns)}
 
 
+def intervals(schedule: Schedule):
+    """Return a cycle's n intervals: start and end lengths (n, N) [m], durations (n,) [s]."""
+    following = np.roll(schedule.lengths, -1, axis=0)
+    stamps = np.array([schedule.stamp_ns(j) for j in range(schedule.samples + 1)],
+                      dtype=np.int64)
+    return schedule.lengths, following, np.diff(stamps) / NS
+
+
 def interval_displacements(schedule: Schedule, friction: Friction) -> np.ndarray:
-    """Displacement over each of the n setpoint intervals of a cycle (the same every cycle)."""
-    steps = np.empty(schedule.samples)
-    for j in range(schedule.samples):
-        previous, _ = schedule.sample(j)
-        current, _ = schedule.sample(j + 1)
-        duration = (schedule.stamp_ns(j + 1) - schedule.stamp_ns(j)) / NS
-        steps[j] = integrate_interval(previous, current, duration, friction)
-    return steps
+    """Displacement [m] over each of the n setpoint intervals of a cycle (the same every cycle)."""
+    return step(*intervals(schedule), friction)
 
 
 def run_cycles(schedule: Schedule, friction: Friction, cycles: int) -> np.ndarray:
-    """x1 after every setpoint over `cycles` cycles, accumulated as the simulator does."""
+    """x1 [m] after every setpoint over `cycles` cycles, accumulated as the simulator does."""
     steps = interval_displacements(schedule, friction)
     x = np.empty(cycles * schedule.samples + 1)
     x[0] = position = 0.0
@@ -89,6 +91,51 @@ def run_cycles(schedule: Schedule, friction: Friction, cycles: int) -> np.ndarra
 
 
 def cycle_displacements(schedule: Schedule, friction: Friction, cycles: int) -> np.ndarray:
-    """Per-cycle displacement of x1: differences of x1 at the cycle boundaries."""
+    """Per-cycle displacement [m] of x1: differences of x1 at the cycle boundaries."""
     x = run_cycles(schedule, friction, cycles)
     return np.diff(x[::schedule.samples])
+
+
+def batch_cycle_displacements(strokes, frictions, rate: float) -> np.ndarray:
+    """
+    Return the displacement [m] over one cycle of each stroke, as `crawler simulate` gives it.
+
+    strokes: a sequence of strokes (any mix of kinds and N); frictions: one Friction, one
+    per stroke, or an array (len(strokes), 4); rate: setpoints per second. All intervals
+    of the strokes of one N go through one batch.step call; each stroke's are then summed
+    in order, as the simulator accumulates x1 (run_cycles).
+    """
+    strokes = list(strokes)
+    laws = law_array(frictions, len(strokes))
+    out = np.empty(len(strokes))
+    groups = {}
+    for index, stroke in enumerate(strokes):
+        groups.setdefault(stroke.n_segments, []).append(index)
+    for members in groups.values():
+        parts = [intervals(Schedule.of(strokes[index], rate)) for index in members]
+        owners = np.concatenate([np.full(len(p[2]), index) for index, p in zip(members, parts)])
+        steps = step(np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts]),
+                     np.concatenate([p[2] for p in parts]), laws[owners])
+        offset = 0
+        for index, p in zip(members, parts):
+            n = len(p[2])
+            position = 0.0
+            for value in steps[offset:offset + n]:
+                position += value
+            out[index] = position
+            offset += n
+    return out
+
+
+def sampled_run(stroke, friction: Friction, rate: float, cycles: int = 1):
+    """
+    Stamps [s] (K,), lengths (K, N) [m] and x1 [m] (K,) at every setpoint of `cycles` cycles.
+
+    K = cycles n + 1: the setpoints a gait generator sends for `stroke` at `rate`
+    setpoints per second, integrated as the simulator integrates them (run_cycles).
+    """
+    schedule = Schedule.of(stroke, rate)
+    count = cycles * schedule.samples + 1
+    stamps = np.array([schedule.stamp_ns(k) for k in range(count)], dtype=np.int64)
+    lengths = schedule.lengths[np.arange(count) % schedule.samples]
+    return stamps / NS, lengths, run_cycles(schedule, friction, cycles)

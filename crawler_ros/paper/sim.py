@@ -1,21 +1,22 @@
 """
 Every simulation of `crawler paper` goes through this module.
 
-The sweeps hand over lists of jobs and get arrays back. Cycle displacements go through
-_first_cycles(), which has the signature of the core's batch API
-(crawler_ros.core.batch.batch_cycle_displacements), so that switching to it is one line.
-Square waves and polygons are piecewise linear, so their simulated cycles are exact for any
-sampling rate; breathers are sampled at `rate` setpoints per second plus their kinks.
+The sweeps hand over lists of jobs and get arrays back. Every cycle is sampled by the
+setpoint schedule the nodes send (schedule.Schedule, integer nanoseconds) and integrated
+by the batch kernel, CHUNK strokes per call. Square waves and polygons are piecewise
+linear, so their simulated cycles are exact for any sampling rate; breathers are sampled
+at `rate` setpoints per second plus their kinks.
 """
 
 from typing import NamedTuple, Optional
 
 from crawler_ros.core.balance import solve_velocity
 from crawler_ros.core.friction import Friction
-from crawler_ros.core.simulate import cycle_displacements, sampled_run
+from crawler_ros.core.schedule import batch_cycle_displacements, sampled_run
 import numpy as np
 
 RATE = 10.0     # setpoints per second besides the kinks, as in test/test_theory.py
+CHUNK = 64      # strokes per batch call (progress is reported between calls)
 
 
 class Job(NamedTuple):
@@ -54,21 +55,14 @@ def displacements(jobs, progress: Optional[Progress] = None) -> np.ndarray:
 
 
 def _first_cycles(strokes, frictions, rate: float, tick) -> np.ndarray:
-    """
-    Return the first-cycle displacement of every stroke on its law, all sampled at `rate`.
-
-    The signature of crawler_ros.core.batch.batch_cycle_displacements: switching to the
-    batch API is replacing the line below with `return batch_cycle_displacements(strokes,
-    frictions, rate)` (progress then comes per call, not per stroke).
-    """
-    return np.array([_one(stroke, friction, rate, tick, k)
-                     for k, (stroke, friction) in enumerate(zip(strokes, frictions))])
-
-
-def _one(stroke, friction: Friction, rate: float, tick, k: int) -> float:
-    value = cycle_displacements(stroke, friction, rate, 1)[0]
-    tick(k + 1)
-    return float(value)
+    """Return the first-cycle displacement [m] of every stroke on its law, all at `rate`."""
+    out = np.empty(len(strokes))
+    for start in range(0, len(strokes), CHUNK):
+        stop = min(start + CHUNK, len(strokes))
+        out[start:stop] = batch_cycle_displacements(strokes[start:stop],
+                                                    frictions[start:stop], rate)
+        tick(stop)
+    return out
 
 
 def runs(jobs, progress: Optional[Progress] = None) -> list:

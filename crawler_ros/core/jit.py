@@ -1,0 +1,67 @@
+"""
+The compiler of the kernel: numba's njit, with an on-disk cache where one can be written.
+
+`make setup` warms the cache (kernel.warm), so a node loads the compiled kernel instead of
+compiling it (about 0.15 s instead of several seconds). The cache sits in the installed
+package's __pycache__ (numba checks the source's time stamp and size, so an edited kernel
+is recompiled, never loaded stale); where that is read-only numba's user-wide cache
+(NUMBA_CACHE_DIR, else ~/.cache) is used, and where neither can be written the kernel is
+compiled in memory at the first call. NUMBA_DISABLE_JIT=1 runs the same code as Python
+(for a debugger; slow).
+
+numba itself (about 0.25 s to import) is imported at the first call of a kernel function,
+not at import: a node that never integrates (the gait generator) does not pay for it.
+"""
+
+import os
+import tempfile
+
+
+def _writable(directory: str) -> bool:
+    try:
+        os.makedirs(directory, exist_ok=True)
+        with tempfile.TemporaryFile(dir=directory):
+            pass
+        return True
+    except OSError:
+        return False
+
+
+def _cache_usable() -> bool:
+    here = os.path.join(os.path.dirname(os.path.abspath(__file__)), '__pycache__')
+    user = os.environ.get('NUMBA_CACHE_DIR') or os.path.join(
+        os.path.expanduser('~'), '.cache', 'numba')
+    return _writable(here) or _writable(user)
+
+
+_PENDING = []
+
+
+class _Lazy:
+    """A kernel function until its first call; then its module holds the compiled one."""
+
+    def __init__(self, function):
+        self.function = function
+        self.compiled = None
+        self.__doc__ = function.__doc__
+        self.__name__ = function.__name__
+        _PENDING.append(self)
+
+    def __call__(self, *args):
+        if self.compiled is None:
+            _compile_all()
+        return self.compiled(*args)
+
+
+def _compile_all():
+    """Wrap every kernel function with numba, and put the wrappers in their modules."""
+    import numba
+    cache = _cache_usable()
+    for lazy in _PENDING:
+        lazy.compiled = numba.njit(cache=cache, nogil=True, error_model='numpy')(lazy.function)
+        lazy.function.__globals__[lazy.function.__name__] = lazy.compiled
+
+
+def njit(function):
+    """Compile `function` in nopython mode at its first call, cached on disk where possible."""
+    return _Lazy(function)

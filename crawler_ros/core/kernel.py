@@ -1,0 +1,613 @@
+"""
+The one physics kernel: the force balance (2.6) and its exact integration, compiled.
+
+One body is one row of the batch: `integrate_rows` runs every interval, of one crawler or
+of B crawlers, through `_interval`, and `solve` runs a single balance through the same
+`_locate`. Units: lengths [m], rates [m/s], durations [s], velocities [m/s], laws
+(tau_minus, tau_plus, mu_minus, mu_plus) [N/m, N/m, N s/m^2, N s/m^2].
+
+The body. Segment i occupies arc-lengths [a_i, a_i + l_i]; with left-end velocity u its
+material velocity runs linearly from u + V_i to u + V_{i+1}, V_i = ldot_1 + ... +
+ldot_{i-1} (2.5). Its force is l_i phi_i(u), phi_i the mean of f (2.1) over [u + lo_i,
+u + hi_i]: on the negative branch (every velocity <= 0) phi = nc - mu_- u, on the
+positive one phi = pc - mu_+ u, and where the range straddles 0, phi = ma u^2 + mb u + mc,
+the divided difference of the antiderivative G of f (G(0) = 0). So
+
+    F(u, s) = sum_e (w0_e + s w1_e) phi_e(u)
+
+is non-increasing and piecewise quadratic in u, with breakpoints -hi_e, -lo_e, and a jump
+at a rigid element at rest (f is set-valued at v = 0). Within a setpoint interval the
+rates are fixed, s is the time from its start, and only the weights move. Runs of rigid
+segments on one V act as one element (their lengths add): a square wave's body of N
+segments is a few elements.
+
+The root. `_locate` brackets it by bisection on the breakpoints themselves (no sort): the
+pivot is a breakpoint of the middle element still active; F(p -) and F(p +) are the
+aggregates of the elements already off the bracket plus a direct sum over the active ones;
+elements that leave the bracket are added to the aggregates of their branch. That is O(N)
+expected work, and the root's piece is summed element by element, never by running sums
+across the body (which cancel).
+
+The integral. An interval is split where the state (a stick at a breakpoint, or a piece)
+changes: F at the stick's two sides, or at the piece's ends, is linear in s, so its zero
+crossings are the cuts. On a stick u is the breakpoint; on a piece u(s) is smooth and is
+integrated by Gauss-Legendre, 8 nodes against 4 and, if that misses 1e-14 relative,
+adaptively 16 against 8.
+"""
+
+import math
+
+import numpy as np
+
+from .jit import njit
+
+# Bodies of at most this many elements are checked for conditioning at the tighter
+# threshold (ILL_CONDITIONED); larger ones at ILL_CONDITIONED_LARGE.
+SMALL = 24
+
+# A moving rate this small against the largest velocity offset makes the polynomials
+# (written in absolute u) lose digits near its breakpoints: the balance is then checked
+# the stable way (`_bounds`) and bisected on it if it fails. Large random bodies hold
+# rates 1e-6 of the largest offset by chance alone, hence the second threshold.
+ILL_CONDITIONED = 1e-6
+ILL_CONDITIONED_LARGE = 1e-9
+
+RELATIVE = 1e-14        # the quadrature's target, relative to max(|integral|, scale * T)
+MAX_PARTS = 200         # the adaptive rule's budget of subdivisions per piece
+
+_X16, _W16 = np.polynomial.legendre.leggauss(16)
+_X8, _W8 = np.polynomial.legendre.leggauss(8)
+_X4, _W4 = np.polynomial.legendre.leggauss(4)
+
+
+# ----------------------------------------------------------------------------------------
+# The law and one element
+# ----------------------------------------------------------------------------------------
+
+
+@njit
+def free_side(tm, tp, mm, mp):
+    """+1: no resistance to motion towards +x; -1: none towards -x; 0: both resist."""
+    if tp == 0.0 and mp == 0.0:
+        return 1
+    if tm == 0.0 and mm == 0.0:
+        return -1
+    return 0
+
+
+@njit
+def coefficients(lo, hi, tm, tp, mm, mp):
+    """
+    Return phi's branches on velocities u + [lo, hi]: nc, pc, (ma, mb, mc).
+
+    Negative branch nc - mu_- u, positive pc - mu_+ u, straddling ma u^2 + mb u + mc =
+    [G+(u + hi) - G-(u + lo)] / (hi - lo) (0, 0, 0 on a rigid element, lo = hi).
+    """
+    middle = 0.5 * (lo + hi)
+    nc = tm - mm * middle
+    pc = -tp - mp * middle
+    if hi > lo:
+        inv = 1.0 / (hi - lo)
+        return (nc, pc, 0.5 * (mm - mp) * inv, (-tp - tm - mp * hi + mm * lo) * inv,
+                (-tp * hi - tm * lo - 0.5 * mp * hi * hi + 0.5 * mm * lo * lo) * inv)
+    return nc, pc, 0.0, 0.0, 0.0
+
+
+@njit
+def root(a, b, c, square, low, high, outer, ends):
+    """
+    Return the root of F = a u^2 + b u + c on [low, high], where F decreases.
+
+    square is the discriminant b^2 - 4ac (the caller may have a form that does not
+    cancel); outer: the piece is unbounded (F is linear there). With `ends`, if F
+    already has its sign at an end the end is returned (the root formula may cancel
+    there; a caller with a stable square passes False and the root is only clamped).
+    """
+    if outer:
+        if b < 0.0:
+            u = -c / b
+        else:
+            u = low if high == math.inf else high
+    else:
+        disc = math.sqrt(max(square, 0.0))
+        if b <= 0.0:
+            den = disc - b
+            u = 2.0 * c / den if den != 0.0 else math.nan
+        else:
+            u = (-b - disc) / (2.0 * a) if a != 0.0 else math.nan
+    if ends and high != math.inf and (a * high + b) * high + c >= 0.0:
+        u = high
+    if ends and low != -math.inf and (a * low + b) * low + c <= 0.0:
+        u = low
+    if u != u:
+        return low   # F has one sign on a degenerate piece: an end check above decides
+    return low if u < low else high if u > high else u
+
+
+@njit
+def single_velocity(rate, tm, tp, mm, mp):
+    """
+    Return u for one segment at length rate `rate` [m/s] (any length): the breather (3.2).
+
+    The material velocity runs over [u, u + rate]; unless a side of the law is free the
+    root lies on the straddling piece, F / l = (a u^2 + b u + c) / |rate|, whose
+    discriminant is expanded so that no term cancels (Table 1, (3.10)).
+    """
+    if rate == 0.0:
+        return 0.0
+    lo, hi = (0.0, rate) if rate > 0.0 else (rate, 0.0)
+    if tp == 0.0 and mp == 0.0:
+        return -lo
+    if tm == 0.0 and mm == 0.0:
+        return -hi
+    b = -tp - tm - mp * hi + mm * lo
+    c = -tp * hi - tm * lo + 0.5 * (mm * lo * lo - mp * hi * hi)
+    # b^2 - 2 (mu_- - mu_+) c with one of lo, hi zero: a sum of non-negative terms
+    if rate > 0.0:
+        square = (tp + tm) ** 2 + 2.0 * tm * mp * hi - 2.0 * mm * c
+    else:
+        square = (tp + tm) ** 2 - 2.0 * tp * mm * lo + 2.0 * mp * c
+    if math.sqrt(max(square, 0.0)) - b == 0.0:
+        return -0.5 * (lo + hi)  # the drag underflows at this rate: u is below resolution
+    return root(0.5 * (mm - mp), b, c, square, -hi, -lo, False, False)
+
+
+# ----------------------------------------------------------------------------------------
+# The body as elements
+# ----------------------------------------------------------------------------------------
+
+
+@njit
+def workspace(count):
+    """
+    Scratch for bodies of up to `count` segments: the element rows, each (count,).
+
+    w0, w1: weight [m] and its rate [m/s]; lo, hi: velocity offsets [m/s]; nc, pc, ma,
+    mb, mc: phi's branches (`coefficients`); active: indices still on the bracket.
+    """
+    size = max(count, 1)
+    return (np.empty(size), np.empty(size), np.empty(size), np.empty(size),
+            np.empty(size), np.empty(size), np.empty(size), np.empty(size),
+            np.empty(size), np.empty(size, dtype=np.intp))
+
+
+@njit
+def elements(lengths, rates, tm, tp, mm, mp, space):
+    """
+    Fill `space` with the body's elements and return how many there are.
+
+    A moving segment is one element; a run of rigid ones is one at the V it rests on,
+    its weight the run's length (lo = hi, w1 = 0). V accumulates left to right.
+    """
+    w0, w1, lo, hi, nc, pc, ma, mb, mc, _ = space
+    m = 0
+    v = 0.0
+    run = -1.0
+    for i in range(len(rates)):
+        rate = rates[i]
+        if rate == 0.0:
+            run = lengths[i] if run < 0.0 else run + lengths[i]
+            continue
+        if run >= 0.0:
+            w0[m], w1[m], lo[m], hi[m] = run, 0.0, v, v
+            m += 1
+            run = -1.0
+        after = v + rate
+        w0[m], w1[m] = lengths[i], rate
+        lo[m], hi[m] = min(v, after), max(v, after)
+        m += 1
+        v = after
+    if run >= 0.0:
+        w0[m], w1[m], lo[m], hi[m] = run, 0.0, v, v
+        m += 1
+    for e in range(m):
+        nc[e], pc[e], ma[e], mb[e], mc[e] = coefficients(lo[e], hi[e], tm, tp, mm, mp)
+    return m
+
+
+@njit
+def _extreme(m, lo, hi, side):
+    """Return the breakpoint where every velocity is on the free side (the least motion)."""
+    if side > 0:
+        lowest = 0.0
+        for e in range(m):
+            lowest = min(lowest, lo[e])
+        return -lowest + 0.0
+    highest = 0.0
+    for e in range(m):
+        highest = max(highest, hi[e])
+    return -highest + 0.0
+
+
+# ----------------------------------------------------------------------------------------
+# Where the root is
+# ----------------------------------------------------------------------------------------
+
+
+@njit
+def _locate(m, space, s, mm, mp):
+    """
+    Bracket the root of F(., s) and return its state.
+
+    Returns (stick, p, low, high, f): stick True: the root is the breakpoint p and f =
+    (F0(p -), F1(p -), F0(p +), F1(p +)); else the root lies on the piece (low, high) and
+    f = (a0, b0, c0, a1, b1, c1), F = (a0 + s a1) u^2 + (b0 + s b1) u + c0 + s c1 there.
+    """
+    w0, w1, lo, hi, nc, pc, ma, mb, mc, active = space
+    # aggregates per weight set: off the bracket on the negative branch (weight, c),
+    # on the positive one, and straddling it throughout (a, b, c)
+    nw0 = nc0 = pw0 = pc0 = sa0 = sb0 = sc0 = 0.0
+    nw1 = nc1 = pw1 = pc1 = sa1 = sb1 = sc1 = 0.0
+    low, high = -math.inf, math.inf
+    count = m
+    for j in range(m):
+        active[j] = j
+    while count > 0:
+        e = active[count // 2]
+        p = -hi[e] if low < -hi[e] < high else -lo[e]
+        pp = p * p
+        base0 = sa0 * pp + sb0 * p + sc0 + nc0 - mm * nw0 * p + pc0 - mp * pw0 * p
+        base1 = sa1 * pp + sb1 * p + sc1 + nc1 - mm * nw1 * p + pc1 - mp * pw1 * p
+        minus0 = plus0 = base0
+        minus1 = plus1 = base1
+        for j in range(count):
+            i = active[j]
+            if p + hi[i] < 0.0:
+                value = nc[i] - mm * p
+                minus0 += w0[i] * value
+                plus0 += w0[i] * value
+                minus1 += w1[i] * value
+                plus1 += w1[i] * value
+            elif p + lo[i] > 0.0:
+                value = pc[i] - mp * p
+                minus0 += w0[i] * value
+                plus0 += w0[i] * value
+                minus1 += w1[i] * value
+                plus1 += w1[i] * value
+            elif lo[i] == hi[i]:    # rigid, at rest at p: f jumps here
+                below = nc[i] - mm * p
+                above = pc[i] - mp * p
+                minus0 += w0[i] * below
+                plus0 += w0[i] * above
+                minus1 += w1[i] * below
+                plus1 += w1[i] * above
+            else:
+                value = (ma[i] * p + mb[i]) * p + mc[i]
+                minus0 += w0[i] * value
+                plus0 += w0[i] * value
+                minus1 += w1[i] * value
+                plus1 += w1[i] * value
+        f_minus = minus0 + s * minus1 if s != 0.0 else minus0
+        f_plus = plus0 + s * plus1 if s != 0.0 else plus0
+        if f_plus <= 0.0 and f_minus >= 0.0:
+            return True, p, p, p, (minus0, minus1, plus0, plus1, 0.0, 0.0)
+        if f_plus > 0.0:
+            low = p
+        else:
+            high = p
+        kept = 0
+        for j in range(count):
+            i = active[j]
+            if high <= -hi[i]:
+                nw0 += w0[i]
+                nc0 += w0[i] * nc[i]
+                nw1 += w1[i]
+                nc1 += w1[i] * nc[i]
+            elif low >= -lo[i]:
+                pw0 += w0[i]
+                pc0 += w0[i] * pc[i]
+                pw1 += w1[i]
+                pc1 += w1[i] * pc[i]
+            elif -hi[i] <= low and high <= -lo[i]:
+                sa0 += w0[i] * ma[i]
+                sb0 += w0[i] * mb[i]
+                sc0 += w0[i] * mc[i]
+                sa1 += w1[i] * ma[i]
+                sb1 += w1[i] * mb[i]
+                sc1 += w1[i] * mc[i]
+            else:
+                active[kept] = i
+                kept += 1
+        count = kept
+    return False, 0.0, low, high, (sa0, sb0 - mm * nw0 - mp * pw0, sc0 + nc0 + pc0,
+                                   sa1, sb1 - mm * nw1 - mp * pw1, sc1 + nc1 + pc1)
+
+
+@njit
+def _piece_root(f, s, low, high):
+    a = f[0] + s * f[3]
+    b = f[1] + s * f[4]
+    c = f[2] + s * f[5]
+    return root(a, b, c, b * b - 4.0 * a * c, low, high,
+                low == -math.inf or high == math.inf, True)
+
+
+# ----------------------------------------------------------------------------------------
+# One balance
+# ----------------------------------------------------------------------------------------
+
+
+@njit
+def _bounds(lengths, rates, tm, tp, mm, mp, u):
+    """(F(u+), F(u-)) summed segment by segment in the stable form (velocities v = u + V)."""
+    lower = upper = 0.0
+    v = 0.0
+    for i in range(len(rates)):
+        after = v + rates[i]
+        v_low = u + min(v, after)
+        v_high = u + max(v, after)
+        v = after
+        width = v_high - v_low
+        mean_neg = tm - mm * 0.5 * (min(v_low, 0.0) + min(v_high, 0.0))
+        mean_pos = -tp - mp * 0.5 * (max(v_low, 0.0) + max(v_high, 0.0))
+        if width > 0.0:
+            negative = min(max(-v_low / width, 0.0), 1.0)
+            phi = negative * mean_neg + (1.0 - negative) * mean_pos
+            lower += lengths[i] * phi
+            upper += lengths[i] * phi
+        elif v_low < 0.0:
+            lower += lengths[i] * mean_neg
+            upper += lengths[i] * mean_neg
+        elif v_low > 0.0:
+            lower += lengths[i] * mean_pos
+            upper += lengths[i] * mean_pos
+        else:
+            lower -= lengths[i] * tp
+            upper += lengths[i] * tm
+    return lower, upper
+
+
+@njit
+def _verified(lengths, rates, tm, tp, mm, mp, u):
+    """Return u if 0 is in F(u) by `_bounds`, else the root found by bisection on it."""
+    drag = mm + mp
+    fixed = moving = 0.0
+    v = 0.0
+    low = high = 0.0
+    for i in range(len(rates)):
+        after = v + rates[i]
+        # rounding tolerance: 1e-12 of the friction's size near v per length, summed
+        fixed += lengths[i] * (tm + tp + drag * (abs(v) + abs(after)))
+        moving += drag * lengths[i]
+        v = after
+        low = min(low, -v)
+        high = max(high, -v)
+    for _ in range(201):
+        lower, upper = _bounds(lengths, rates, tm, tp, mm, mp, u)
+        tolerance = 1e-12 * (fixed + moving * abs(u))
+        if upper < -tolerance:
+            high = u
+        elif lower > tolerance:
+            low = u
+        else:
+            return u
+        middle = 0.5 * (low + high)
+        if middle == low or middle == high:
+            break
+        u = middle
+    return 0.5 * (low + high)
+
+
+@njit
+def _ill_conditioned(m, space):
+    """Tell whether a moving rate is tiny against the largest velocity offset (no sort)."""
+    _, w1, lo, hi = space[0], space[1], space[2], space[3]
+    smallest = math.inf
+    largest = scale = 0.0
+    for e in range(m):
+        rate = abs(w1[e])
+        if rate > 0.0:
+            smallest = min(smallest, rate)
+            largest = max(largest, rate)
+        scale = max(scale, abs(lo[e]), abs(hi[e]))
+    if smallest == math.inf:
+        return False
+    if m <= SMALL:
+        return smallest < ILL_CONDITIONED * max(scale, largest)
+    return smallest < ILL_CONDITIONED_LARGE * scale
+
+
+@njit
+def solve(lengths, rates, law):
+    """
+    Return the left-end velocity u [m/s] with 0 in F(u) (2.6).
+
+    lengths, rates: (N,) [m], [m/s]; law: (4,) tau_minus, tau_plus, mu_minus, mu_plus.
+    Where a side of the law is frictionless the zero set of F is a half-line; the
+    velocity then is its finite end (the least motion that balances).
+    """
+    tm, tp, mm, mp = law[0], law[1], law[2], law[3]
+    if len(rates) == 1:
+        return single_velocity(rates[0], tm, tp, mm, mp)
+    space = workspace(len(rates))
+    m = elements(lengths, rates, tm, tp, mm, mp, space)
+    side = free_side(tm, tp, mm, mp)
+    if side != 0:
+        return _extreme(m, space[2], space[3], side)
+    stick, p, low, high, f = _locate(m, space, 0.0, mm, mp)
+    u = p if stick else _piece_root(f, 0.0, low, high)
+    if _ill_conditioned(m, space):
+        return _verified(lengths, rates, tm, tp, mm, mp, u)
+    return u
+
+
+# ----------------------------------------------------------------------------------------
+# One interval
+# ----------------------------------------------------------------------------------------
+
+
+@njit
+def _gauss(f, low, high, start, stop, nodes, weights):
+    half = 0.5 * (stop - start)
+    total = 0.0
+    for q in range(len(nodes)):
+        total += weights[q] * _piece_root(f, start + half * (nodes[q] + 1.0), low, high)
+    return half * total
+
+
+@njit
+def _smooth(f, low, high, start, stop, scale):
+    """
+    Integral of the piece's root over [start, stop]: Gauss 8 against 4, else adaptive.
+
+    The adaptive rule (16 against 8 nodes) refines the worst part first; u(s) is analytic
+    on a piece, so a few subdivisions reach RELATIVE, and the budget only guards against
+    a pathological piece (then the best estimate is returned).
+    """
+    g8 = _gauss(f, low, high, start, stop, _X8, _W8)
+    g4 = _gauss(f, low, high, start, stop, _X4, _W4)
+    if abs(g8 - g4) <= RELATIVE * max(abs(g8), scale * (stop - start)):
+        return g8
+    size = 2 * MAX_PARTS + 2
+    a = np.empty(size)
+    b = np.empty(size)
+    fine = np.empty(size)
+    error = np.empty(size)
+    a[0], b[0] = start, stop
+    fine[0] = _gauss(f, low, high, start, stop, _X16, _W16)
+    error[0] = abs(fine[0] - g8)
+    parts = 1
+    for _ in range(MAX_PARTS):
+        total = errors = 0.0
+        worst = 0
+        for k in range(parts):
+            total += fine[k]
+            errors += error[k]
+            if error[k] > error[worst]:
+                worst = k
+        if errors <= RELATIVE * max(abs(total), scale * (stop - start)):
+            return total
+        left, right = a[worst], b[worst]
+        middle = 0.5 * (left + right)
+        for k, (x, y) in enumerate(((left, middle), (middle, right))):
+            slot = worst if k == 0 else parts
+            a[slot], b[slot] = x, y
+            fine[slot] = _gauss(f, low, high, x, y, _X16, _W16)
+            error[slot] = abs(fine[slot] - _gauss(f, low, high, x, y, _X8, _W8))
+        parts += 1
+    total = 0.0
+    for k in range(parts):
+        total += fine[k]
+    return total
+
+
+@njit
+def _split(m, space, duration, scale, mm, mp):
+    """Integral of u over [0, duration], split where the state changes."""
+    stack = np.empty((64, 2))
+    stack[0, 0], stack[0, 1] = 0.0, duration
+    depth = 1
+    total = 0.0
+    while depth > 0:
+        depth -= 1
+        start, stop = stack[depth, 0], stack[depth, 1]
+        if not stop > start:
+            continue
+        mid = 0.5 * (start + stop)
+        stick, p, low, high, f = _locate(m, space, mid, mm, mp)
+        # F at the stick's two sides, or at the piece's ends: linear in s
+        if stick:
+            checks = ((f[0], f[1]), (f[2], f[3]))
+        else:
+            lo_end = low if low != -math.inf else 0.0
+            hi_end = high if high != math.inf else 0.0
+            checks = (((f[0] * lo_end + f[1]) * lo_end + f[2],
+                       ((f[3] * lo_end + f[4]) * lo_end + f[5]) if low != -math.inf else 0.0),
+                      ((f[0] * hi_end + f[1]) * hi_end + f[2],
+                       ((f[3] * hi_end + f[4]) * hi_end + f[5]) if high != math.inf else 0.0))
+        before, after = start, stop
+        for f0, f1 in checks:
+            if f1 != 0.0:
+                t = -f0 / f1
+                if start < t < stop:
+                    if t <= mid:
+                        before = max(before, t)
+                    else:
+                        after = min(after, t)
+        if stick:
+            total += p * (after - before)
+        elif f[3] == 0.0 and f[4] == 0.0 and f[5] == 0.0:
+            total += _piece_root(f, mid, low, high) * (after - before)   # F does not move
+        else:
+            total += _smooth(f, low, high, before, after, scale)
+        if depth + 2 > len(stack):
+            bigger = np.empty((2 * len(stack), 2))
+            bigger[:depth] = stack[:depth]
+            stack = bigger
+        stack[depth, 0], stack[depth, 1] = start, before
+        stack[depth + 1, 0], stack[depth + 1, 1] = after, stop
+        depth += 2
+    return total
+
+
+@njit
+def _interval(start, end, duration, tm, tp, mm, mp, rates, space):
+    """Displacement [m] of x1 while the lengths move linearly from start to end (N,)."""
+    count = len(start)
+    for i in range(count):
+        rates[i] = (end[i] - start[i]) / duration
+    if count == 1:
+        # one segment: F(u, s) = l(s) phi(u), u constant (3.2)
+        return single_velocity(rates[0], tm, tp, mm, mp) * duration
+    side = free_side(tm, tp, mm, mp)
+    m = elements(start, rates, tm, tp, mm, mp, space)
+    if side != 0:
+        # u is the extreme breakpoint, fixed while the rates are
+        return _extreme(m, space[2], space[3], side) * duration
+    ratio = end[0] / start[0]
+    breather = True
+    total = 0.0
+    for i in range(count):
+        breather = breather and end[i] / start[i] == ratio
+        total += rates[i]
+    if breather:
+        # one scale factor: the velocity is linear along the whole body, which balances
+        # as one segment of the total length and rate
+        return single_velocity(total, tm, tp, mm, mp) * duration
+    scale = 0.0
+    for i in range(count):
+        scale += abs(rates[i])
+    return _split(m, space, duration, scale + 1e-300, mm, mp)
+
+
+@njit
+def split(lengths, rates, duration, law):
+    """Return the event-split integral [m] alone, without the constant-velocity shortcuts."""
+    tm, tp, mm, mp = law[0], law[1], law[2], law[3]
+    space = workspace(len(rates))
+    m = elements(lengths, rates, tm, tp, mm, mp, space)
+    scale = 0.0
+    for i in range(len(rates)):
+        scale += abs(rates[i])
+    return _split(m, space, duration, scale + 1e-300, mm, mp)
+
+
+@njit
+def integrate_rows(start, end, durations, laws, out):
+    """
+    Fill out (B,) with the displacement [m] of x1 of each row over its interval.
+
+    start, end: (B, N) lengths [m]; durations: (B,) [s] > 0; laws: (B, 4).
+    """
+    rows, count = start.shape
+    space = workspace(count)
+    rates = np.empty(count)
+    for r in range(rows):
+        out[r] = _interval(start[r], end[r], durations[r], laws[r, 0], laws[r, 1],
+                           laws[r, 2], laws[r, 3], rates, space)
+
+
+def warm():
+    """Compile (or load from the cache) every entry on the types the wrappers pass."""
+    law = np.array([1.0, 0.5, 2.0, 0.7])
+    lengths = np.array([0.5, 0.3, 0.2])
+    solve(lengths, np.array([0.1, 0.0, -0.2]), law)
+    out = np.empty(2)
+    split(lengths, np.array([0.1, 0.0, -0.2]), 0.01, law)
+    integrate_rows(np.array([[0.5, 0.3, 0.2], [0.5, 0.3, 0.2]]),
+                   np.array([[0.6, 0.3, 0.1], [0.5, 0.4, 0.2]]), np.array([0.01, 0.02]),
+                   np.array([law, law]), out)
+
+
+if __name__ == '__main__':
+    warm()
