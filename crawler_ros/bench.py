@@ -6,9 +6,10 @@ Every figure is a median over repeats, on fixed pseudo-random inputs (seed 0):
 - balance: one force balance (solve_velocity) at N = 1 .. 10^4, random lengths and rates,
   30 % rigid segments, a Bingham law (every branch of the law in play) [us];
 - cycles: one full cycle of each stroke family at the default 200 setpoints/s, through the
-  path `crawler simulate` and the simulator node take (Schedule, then integrate_interval
-  per setpoint interval) and through the batch API, with the error against the paper's
-  closed form (theory.predict) beside the time;
+  path `crawler simulate` takes (Schedule, then its intervals in one batch.step call; the
+  simulator node calls integrate_interval, the same kernel, per setpoint) and through
+  batch_cycle_displacements, with the error against the paper's closed form
+  (theory.predict) beside the time;
 - batch: B crawlers of N = 10 (peristaltic waves at random phases, random laws) stepped
   one 5 ms interval in one call of batch.step [segment-steps/s];
 - system (skipped by --quick): the four nodes in fast mode end to end (setpoints/s and the
@@ -16,6 +17,9 @@ Every figure is a median over repeats, on fixed pseudo-random inputs (seed 0):
   receive at 200 Hz and 1 kHz (p50, p99);
 - recorder: BagWriter fed directly, and (not --quick) the recorder node fed by a
   publisher: sustained messages/s and bytes/s, and the messages that did not reach the bag.
+
+speed_up: each core figure against the numpy code the compiled kernel replaced (its
+figures recorded in NUMPY_BASELINE before it was deleted).
 
 --json prints the same figures under stable keys; docs/benchmarks.md keeps a full run.
 """
@@ -42,10 +46,32 @@ BINGHAM = Friction(1.0, 0.5, 2.0, 0.7)
 # sliding square wave of Table 2 (tau_+ = 0, (4.22)): its N = 1000 body is within 0.1 %
 WAVE_LAW = Friction(0.5, 0.0, 1.0, 2.0)
 WAVE = {'epsilon': 0.5, 'width': 0.25, 'speed': 1.0}
-TARGETS = {'balance_10_us': 50.0, 'balance_10000_us': 200.0, 'breathing_ms': 1.0,
-           'breathing_error': 1e-9, 'square_wave_1000_ms': 1000.0,
-           'square_wave_1000_error': 1e-3, 'batch_10000_segment_steps_per_s': 1e7,
+TARGETS = {'balance_10_us': 2.0, 'balance_10000_us': 100.0, 'breathing_ms': 0.05,
+           'breathing_error': 1e-9, 'square_wave_1000_ms': 20.0,
+           'square_wave_1000_error': 1e-3, 'batch_10000_segment_steps_per_s': 5e7,
            'fast_setpoints_per_s': 5000.0, 'fast_lost_in_bag': 0, 'latency_1000_p99_ms': 5.0}
+
+
+# The numpy core that kernel.py replaced (commit a6cbcd5), measured by `crawler bench --json`
+# on this machine on 2026-12-14, under the same kind of load, just before it was deleted.
+NUMPY_BASELINE = {
+    'balance_us': {'1': 0.92, '10': 15.73, '100': 75.1, '1000': 109.77, '10000': 393.56},
+    'cycles_ms': {'breathing_1': 0.378, 'constant_length': 6.843, 'composite_stride': 5.544,
+                  'square_wave_100': 15.938, 'square_wave_1000': 89.915},
+    'batch_segment_steps_per_s': {'1': 25323, '100': 1593175, '10000': 3893794},
+}
+
+
+def baseline_ratios(figures: dict) -> dict:
+    """Speed-up of every core figure over the numpy code it replaced (> 1: faster now)."""
+    old = NUMPY_BASELINE
+    balance = {n: round(old['balance_us'][n] / us, 2)
+               for n, us in figures['balance']['us'].items()}
+    cycles = {key: round(old['cycles_ms'][key] / row['ms'], 2)
+              for key, row in figures['cycles'].items()}
+    batch = {b: round(rate / old['batch_segment_steps_per_s'][b], 2)
+             for b, rate in figures['batch']['segment_steps_per_s'].items()}
+    return {'numpy_figures': old, 'balance': balance, 'cycles': cycles, 'batch': batch}
 
 
 def add_parser(verbs):
@@ -81,6 +107,7 @@ def run(quick: bool = False) -> dict:
                            'node': ({'skipped': 'quick'} if quick
                                     else _guarded(bench_recorder_node))}
     figures['targets'] = targets(figures)
+    figures['speed_up'] = baseline_ratios(figures)
     return figures
 
 
@@ -602,6 +629,11 @@ def format_figures(figures: dict) -> str:
             f"{row['messages_per_s']:.3g} msg/s, {row['bytes_per_s']:.3g} B/s, "
             f"dropped {row['dropped']} of {row['published']}")
         lines.append(f'  recorder node at {rate} Hz: ' + text)
+    ratios = figures['speed_up']
+    lines += ['', 'speed-up over the numpy core it replaced (NUMPY_BASELINE)']
+    lines.append('  balance: ' + ', '.join(f'N = {n} {v}x' for n, v in ratios['balance'].items()))
+    lines.append('  cycles: ' + ', '.join(f'{k} {v}x' for k, v in ratios['cycles'].items()))
+    lines.append('  batch: ' + ', '.join(f'B = {b} {v}x' for b, v in ratios['batch'].items()))
     lines += ['', 'targets']
     for key, row in figures['targets'].items():
         lines.append(f"  {key:<32} {_g(row['value']):>10} {row['sense']} {_g(row['target'])}"

@@ -18,7 +18,7 @@ def test_quick_bench_has_the_figures():
     assert time.monotonic() - start < 60.0
     figures = json.loads(result.stdout)
     assert set(figures) == {'machine', 'quick', 'balance', 'cycles', 'batch', 'system',
-                            'recorder', 'targets'}
+                            'recorder', 'targets', 'speed_up'}
     assert figures['quick'] is True
     assert set(figures['machine']) == {'cpu', 'cores', 'python', 'numpy', 'system',
                                        'load_average'}
@@ -45,3 +45,6 @@ def test_quick_bench_has_the_figures():
         'square_wave_1000_ms', 'square_wave_1000_error', 'batch_10000_segment_steps_per_s'}
     for row in figures['targets'].values():
         assert set(row) == {'value', 'target', 'sense', 'met'}
+    assert set(figures['speed_up']) == {'numpy_figures', 'balance', 'cycles', 'batch'}
+    assert set(figures['speed_up']['cycles']) == set(figures['cycles'])
+    assert all(v > 0.0 for v in figures['speed_up']['balance'].values())

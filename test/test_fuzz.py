@@ -5,11 +5,12 @@ import os
 import tempfile
 
 from builtin_interfaces.msg import Time as StampMsg
-from crawler_ros.core import params as schema
+from crawler_ros.core import batch, params as schema
 from crawler_ros.core.balance import force_bounds, solve_velocity
 from crawler_ros.core.friction import Friction
 from crawler_ros.core.integrate import integrate_interval
-from crawler_ros.core.schedule import interval_displacements, NS, Schedule
+from crawler_ros.core.schedule import (batch_cycle_displacements, interval_displacements, NS,
+                                       run_cycles, Schedule)
 from crawler_ros.core.strokes import Polygon, SquareWave
 from crawler_ros.nodes.simulator import check_setpoint, Simulator
 from hypothesis import given, reject, settings, strategies as st
@@ -344,6 +345,89 @@ def test_interval_symmetries(friction, interval, factor):
         # dry friction is rate independent: a slower interval moves the same
         slower = integrate_interval(start, end, duration * factor, friction)
         assert slower == pytest.approx(step, abs=tol)
+
+
+# ----------------------------------------------------------------------------------------
+# 2b. The batch: B bodies in one call are B single bodies, to the last bit
+# ----------------------------------------------------------------------------------------
+
+
+@st.composite
+def batches(draw):
+    """Draw B rows of one N: start and end lengths (B, N), durations (B,), laws (B,)."""
+    n = draw(st.integers(1, 60))
+    rows = draw(st.integers(1, 12))
+    rng = np.random.default_rng(draw(st.integers(0, 2 ** 32 - 1)))
+    start = 10.0 * (1.0 - rng.random((rows, n)))
+    moving = rng.random((rows, n)) < draw(st.floats(0.0, 1.0))
+    end = start * np.exp(rng.normal(size=(rows, n)) * draw(st.floats(1e-6, 1.0)) * moving)
+    if draw(st.booleans()):
+        end[0] = start[0] * 1.3     # a breather row
+    durations = 10.0 ** rng.uniform(-9.0, 6.0, rows)
+    laws = draw(st.lists(LAWS, min_size=rows, max_size=rows))
+    return start, end, durations, laws
+
+
+@settings(FUZZ, max_examples=100)
+@given(batches())
+def test_batch_step_is_integrate_interval_row_by_row(drawn):
+    start, end, durations, laws = drawn
+    steps = batch.step(start, end, durations, laws)
+    for row, law in enumerate(laws):
+        want = integrate_interval(start[row], end[row], float(durations[row]), law)
+        assert steps[row] == want or (math.isnan(want) and math.isnan(steps[row]))
+        assert_bounded_step(steps[row], start[row], end[row])
+
+
+@settings(FUZZ, max_examples=100)
+@given(st.lists(LAWS, min_size=1, max_size=6), st.lists(bodies(), min_size=1, max_size=6))
+def test_batch_velocities_balance_and_equal_solve_velocity(laws, drawn):
+    n = len(drawn[0][0])
+    rows = [(lengths, rates) for lengths, rates in drawn if len(lengths) == n]
+    lengths = np.array([r[0] for r in rows])
+    rates = np.array([r[1] for r in rows])
+    laws = (laws * len(rows))[:len(rows)]
+    got = batch.velocities(lengths, rates, laws)
+    for row, law in enumerate(laws):
+        assert got[row] == solve_velocity(lengths[row], rates[row], law)
+        assert_balances(lengths[row], rates[row], law, got[row])
+
+
+@FUZZ
+@given(MODERATE_LAWS, batches(), st.floats(1e-3, 1e3))
+def test_batch_step_symmetries(friction, drawn, factor):
+    # one call holds each row, its mirror, its scaled law and (dry) its slower twin
+    start, end, durations, _ = drawn
+    rows = len(durations)
+    laws = ([friction] * rows + [friction.mirrored()] * rows
+            + [friction.scaled(factor)] * rows + [friction] * rows)
+    steps = batch.step(np.concatenate([start, start[:, ::-1], start, start]),
+                       np.concatenate([end, end[:, ::-1], end, end]),
+                       np.concatenate([durations] * 3 + [durations * factor]), laws)
+    direct, mirrored, scaled, slower = steps.reshape(4, rows)
+    for row in range(rows):
+        # (and the rounding of the growth: a difference of two sums of the lengths)
+        tol = 1e-9 * math.fsum(np.abs(end[row] - start[row])) + 4.0 * EPS * math.fsum(end[row])
+        growth = math.fsum(end[row]) - math.fsum(start[row])
+        assert -(mirrored[row] + growth) == pytest.approx(direct[row], abs=tol)
+        assert scaled[row] == pytest.approx(direct[row], abs=tol)
+        if friction.is_dry:
+            assert slower[row] == pytest.approx(direct[row], abs=tol)
+
+
+@settings(FUZZ, max_examples=60)
+@given(st.lists(st.one_of(polygons(), square_waves()), min_size=1, max_size=4), LAWS,
+       st.integers(1, 40))
+def test_batch_cycles_are_the_schedule_cycles(strokes, friction, per_cycle):
+    # strokes of different N and periods in one call, each sampled by its own schedule
+    rate = per_cycle / strokes[0].period
+    got = batch_cycle_displacements(strokes, friction, rate)
+    for stroke, value in zip(strokes, got):
+        schedule = Schedule.of(stroke, rate)
+        assert value == run_cycles(schedule, friction, 1)[-1]
+        following = np.roll(schedule.lengths, -1, axis=0)
+        change = math.fsum(np.abs(following - schedule.lengths).ravel())
+        assert_bounded_step(value, [0.0], [change])
 
 
 # ----------------------------------------------------------------------------------------

@@ -6,6 +6,8 @@ adapts arguments and keeps `force_bounds`, an independent, slow, stable evaluati
 that the tests use as the oracle of every balance.
 """
 
+import threading
+
 import numpy as np
 
 from . import kernel
@@ -28,7 +30,27 @@ def solve_velocity(lengths, rates, friction: Friction) -> float:
     """
     lengths = np.ascontiguousarray(lengths, dtype=float)
     rates = np.ascontiguousarray(rates, dtype=float)
-    return kernel.solve(lengths, rates, np.array(friction.law))
+    return kernel.solve(lengths, rates, np.array(friction.law), _workspace(len(rates)))
+
+
+def _workspace(count: int):
+    """
+    Return a kernel workspace for `count` segments, kept per thread between calls.
+
+    Fresh arrays of 10^4 elements come from pages the allocator has just given back, and
+    faulting them in costs as much as the balance; the kernel writes every row it reads.
+    """
+    space = getattr(_LOCAL, 'space', None)
+    if space is not None and len(space[0]) >= count:
+        return space
+    space = kernel.workspace(count)
+    if count <= _KEEP:
+        _LOCAL.space = space
+    return space
+
+
+_LOCAL = threading.local()
+_KEEP = 1 << 17     # larger bodies allocate afresh rather than pin ten rows of them
 
 
 def force_bounds(lengths, rates, friction: Friction, u: float):

@@ -36,6 +36,24 @@ def law_array(frictions, rows: int) -> np.ndarray:
     return laws
 
 
+def _rows(values) -> np.ndarray:
+    return np.ascontiguousarray(np.atleast_2d(np.asarray(values, dtype=float)))
+
+
+def velocities(lengths, rates, frictions) -> np.ndarray:
+    """
+    Return the balanced left-end velocity [m/s] of each row, shape (B,) (solve_velocity).
+
+    lengths: (B, N) [m] > 0; rates: (B, N) [m/s]; frictions: see law_array.
+    """
+    lengths, rates = _rows(lengths), _rows(rates)
+    if rates.shape != lengths.shape:
+        raise ValueError(f'rates has shape {rates.shape}, lengths {lengths.shape}')
+    out = np.empty(lengths.shape[0])
+    kernel.solve_rows(lengths, rates, law_array(frictions, lengths.shape[0]), out)
+    return out
+
+
 def step(lengths_start, lengths_end, durations, frictions) -> np.ndarray:
     """
     Return the displacement [m] of x1 of each row over its interval, shape (B,).
@@ -43,8 +61,7 @@ def step(lengths_start, lengths_end, durations, frictions) -> np.ndarray:
     lengths_start, lengths_end: (B, N) lengths [m] at the ends of the interval; durations:
     (B,) [s], > 0; frictions: see law_array. Equal to integrate_interval row by row.
     """
-    start = np.ascontiguousarray(np.atleast_2d(np.asarray(lengths_start, dtype=float)))
-    end = np.ascontiguousarray(np.atleast_2d(np.asarray(lengths_end, dtype=float)))
+    start, end = _rows(lengths_start), _rows(lengths_end)
     rows = start.shape[0]
     if end.shape != start.shape:
         raise ValueError(f'lengths_end has shape {end.shape}, lengths_start {start.shape}')

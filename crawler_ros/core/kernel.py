@@ -163,12 +163,13 @@ def workspace(count):
     Scratch for bodies of up to `count` segments: the element rows, each (count,).
 
     w0, w1: weight [m] and its rate [m/s]; lo, hi: velocity offsets [m/s]; nc, pc, ma,
-    mb, mc: phi's branches (`coefficients`); active: indices still on the bracket.
+    mb, mc: phi's branches (`coefficients`); active, aside: indices of the elements
+    still on the bracket, and of those set aside while a pivot is evaluated.
     """
     size = max(count, 1)
     return (np.empty(size), np.empty(size), np.empty(size), np.empty(size),
             np.empty(size), np.empty(size), np.empty(size), np.empty(size),
-            np.empty(size), np.empty(size, dtype=np.intp))
+            np.empty(size), np.empty(size, dtype=np.intp), np.empty(size, dtype=np.intp))
 
 
 @njit
@@ -179,7 +180,7 @@ def elements(lengths, rates, tm, tp, mm, mp, space):
     A moving segment is one element; a run of rigid ones is one at the V it rests on,
     its weight the run's length (lo = hi, w1 = 0). V accumulates left to right.
     """
-    w0, w1, lo, hi, nc, pc, ma, mb, mc, _ = space
+    w0, w1, lo, hi, nc, pc, ma, mb, mc = space[:9]
     m = 0
     v = 0.0
     run = -1.0
@@ -225,6 +226,24 @@ def _extreme(m, lo, hi, side):
 
 
 @njit
+def _pivot(count, active, lo, hi, low, high):
+    """Return a breakpoint inside (low, high) of an active element: near their median."""
+    if count < 32:
+        e = active[count // 2]
+        return -hi[e] if low < -hi[e] < high else -lo[e]
+    picks = np.empty(9)
+    for k in range(9):
+        e = active[(2 * k + 1) * count // 18]
+        value = -hi[e] if low < -hi[e] < high else -lo[e]
+        q = k
+        while q > 0 and picks[q - 1] > value:    # insertion sort of nine
+            picks[q] = picks[q - 1]
+            q -= 1
+        picks[q] = value
+    return picks[4]
+
+
+@njit
 def _locate(m, space, s, mm, mp):
     """
     Bracket the root of F(., s) and return its state.
@@ -232,8 +251,14 @@ def _locate(m, space, s, mm, mp):
     Returns (stick, p, low, high, f): stick True: the root is the breakpoint p and f =
     (F0(p -), F1(p -), F0(p +), F1(p +)); else the root lies on the piece (low, high) and
     f = (a0, b0, c0, a1, b1, c1), F = (a0 + s a1) u^2 + (b0 + s b1) u + c0 + s c1 there.
+
+    Each pivot p takes one pass over the active elements: those on the negative branch
+    at p (both breakpoints above p) are set aside at the front of `aside`, those on the
+    positive branch at the back, with their sums; the rest (at p or straddling it) stay
+    in `active`. Once F(p -) and F(p +) say on which side of p the root is, the group on
+    the other side joins its aggregate as a whole.
     """
-    w0, w1, lo, hi, nc, pc, ma, mb, mc, active = space
+    w0, w1, lo, hi, nc, pc, ma, mb, mc, active, aside = space
     # aggregates per weight set: off the bracket on the negative branch (weight, c),
     # on the positive one, and straddling it throughout (a, b, c)
     nw0 = nc0 = pw0 = pc0 = sa0 = sb0 = sc0 = 0.0
@@ -242,51 +267,75 @@ def _locate(m, space, s, mm, mp):
     count = m
     for j in range(m):
         active[j] = j
+    rounds = 0
     while count > 0:
-        e = active[count // 2]
-        p = -hi[e] if low < -hi[e] < high else -lo[e]
-        pp = p * p
-        base0 = sa0 * pp + sb0 * p + sc0 + nc0 - mm * nw0 * p + pc0 - mp * pw0 * p
-        base1 = sa1 * pp + sb1 * p + sc1 + nc1 - mm * nw1 * p + pc1 - mp * pw1 * p
-        minus0 = plus0 = base0
-        minus1 = plus1 = base1
+        rounds += 1
+        if rounds > 2 * m + 2:    # only a NaN stops the bracket from shrinking
+            nan = math.nan
+            return False, nan, nan, nan, (nan, nan, nan, nan, nan, nan)
+        p = _pivot(count, active, lo, hi, low, high)
+        # the groups' sums: weight and weighted c on each side, per weight set
+        gnw0 = gnc0 = gnw1 = gnc1 = gpw0 = gpc0 = gpw1 = gpc1 = 0.0
+        minus0 = plus0 = minus1 = plus1 = 0.0
+        below = above = rest = 0
         for j in range(count):
             i = active[j]
             if p + hi[i] < 0.0:
-                value = nc[i] - mm * p
-                minus0 += w0[i] * value
-                plus0 += w0[i] * value
-                minus1 += w1[i] * value
-                plus1 += w1[i] * value
+                gnw0 += w0[i]
+                gnc0 += w0[i] * nc[i]
+                gnw1 += w1[i]
+                gnc1 += w1[i] * nc[i]
+                aside[below] = i
+                below += 1
             elif p + lo[i] > 0.0:
-                value = pc[i] - mp * p
-                minus0 += w0[i] * value
-                plus0 += w0[i] * value
-                minus1 += w1[i] * value
-                plus1 += w1[i] * value
-            elif lo[i] == hi[i]:    # rigid, at rest at p: f jumps here
-                below = nc[i] - mm * p
-                above = pc[i] - mp * p
-                minus0 += w0[i] * below
-                plus0 += w0[i] * above
-                minus1 += w1[i] * below
-                plus1 += w1[i] * above
+                gpw0 += w0[i]
+                gpc0 += w0[i] * pc[i]
+                gpw1 += w1[i]
+                gpc1 += w1[i] * pc[i]
+                above += 1
+                aside[m - above] = i
             else:
-                value = (ma[i] * p + mb[i]) * p + mc[i]
-                minus0 += w0[i] * value
-                plus0 += w0[i] * value
-                minus1 += w1[i] * value
-                plus1 += w1[i] * value
+                if lo[i] == hi[i]:    # rigid, at rest at p: f jumps here
+                    minus0 += w0[i] * (nc[i] - mm * p)
+                    plus0 += w0[i] * (pc[i] - mp * p)
+                    minus1 += w1[i] * (nc[i] - mm * p)
+                    plus1 += w1[i] * (pc[i] - mp * p)
+                else:
+                    value = (ma[i] * p + mb[i]) * p + mc[i]
+                    minus0 += w0[i] * value
+                    plus0 += w0[i] * value
+                    minus1 += w1[i] * value
+                    plus1 += w1[i] * value
+                active[rest] = i
+                rest += 1
+        pp = p * p
+        base0 = (sa0 * pp + sb0 * p + sc0 + (nc0 + gnc0) - mm * (nw0 + gnw0) * p
+                 + (pc0 + gpc0) - mp * (pw0 + gpw0) * p)
+        base1 = (sa1 * pp + sb1 * p + sc1 + (nc1 + gnc1) - mm * (nw1 + gnw1) * p
+                 + (pc1 + gpc1) - mp * (pw1 + gpw1) * p)
+        minus0 += base0
+        plus0 += base0
+        minus1 += base1
+        plus1 += base1
         f_minus = minus0 + s * minus1 if s != 0.0 else minus0
         f_plus = plus0 + s * plus1 if s != 0.0 else plus0
         if f_plus <= 0.0 and f_minus >= 0.0:
             return True, p, p, p, (minus0, minus1, plus0, plus1, 0.0, 0.0)
         if f_plus > 0.0:
+            # the root is above p: the group below p is on the positive branch for good
             low = p
+            pw0 += gpw0
+            pc0 += gpc0
+            pw1 += gpw1
+            pc1 += gpc1
         else:
             high = p
+            nw0 += gnw0
+            nc0 += gnc0
+            nw1 += gnw1
+            nc1 += gnc1
         kept = 0
-        for j in range(count):
+        for j in range(rest):    # the elements at p or straddling it
             i = active[j]
             if high <= -hi[i]:
                 nw0 += w0[i]
@@ -307,6 +356,15 @@ def _locate(m, space, s, mm, mp):
                 sc1 += w1[i] * mc[i]
             else:
                 active[kept] = i
+                kept += 1
+        # the group on the root's side of p stays on the bracket
+        if low == p:
+            for j in range(below):
+                active[kept] = aside[j]
+                kept += 1
+        else:
+            for j in range(above):
+                active[kept] = aside[m - 1 - j]
                 kept += 1
         count = kept
     return False, 0.0, low, high, (sa0, sb0 - mm * nw0 - mp * pw0, sc0 + nc0 + pc0,
@@ -408,18 +466,18 @@ def _ill_conditioned(m, space):
 
 
 @njit
-def solve(lengths, rates, law):
+def solve(lengths, rates, law, space):
     """
     Return the left-end velocity u [m/s] with 0 in F(u) (2.6).
 
-    lengths, rates: (N,) [m], [m/s]; law: (4,) tau_minus, tau_plus, mu_minus, mu_plus.
-    Where a side of the law is frictionless the zero set of F is a half-line; the
-    velocity then is its finite end (the least motion that balances).
+    lengths, rates: (N,) [m], [m/s]; law: (4,) tau_minus, tau_plus, mu_minus, mu_plus;
+    space: a `workspace` of at least N. Where a side of the law is frictionless the zero
+    set of F is a half-line; the velocity then is its finite end (the least motion that
+    balances).
     """
     tm, tp, mm, mp = law[0], law[1], law[2], law[3]
     if len(rates) == 1:
         return single_velocity(rates[0], tm, tp, mm, mp)
-    space = workspace(len(rates))
     m = elements(lengths, rates, tm, tp, mm, mp, space)
     side = free_side(tm, tp, mm, mp)
     if side != 0:
@@ -597,13 +655,22 @@ def integrate_rows(start, end, durations, laws, out):
                            laws[r, 2], laws[r, 3], rates, space)
 
 
+@njit
+def solve_rows(lengths, rates, laws, out):
+    """Fill out (B,) with the balanced velocity [m/s] of each row (B, N) on its law (B, 4)."""
+    space = workspace(lengths.shape[1])
+    for r in range(lengths.shape[0]):
+        out[r] = solve(lengths[r], rates[r], laws[r], space)
+
+
 def warm():
     """Compile (or load from the cache) every entry on the types the wrappers pass."""
     law = np.array([1.0, 0.5, 2.0, 0.7])
     lengths = np.array([0.5, 0.3, 0.2])
-    solve(lengths, np.array([0.1, 0.0, -0.2]), law)
+    solve(lengths, np.array([0.1, 0.0, -0.2]), law, workspace(3))
     out = np.empty(2)
     split(lengths, np.array([0.1, 0.0, -0.2]), 0.01, law)
+    solve_rows(np.array([lengths]), np.array([[0.1, 0.0, -0.2]]), np.array([law]), np.empty(1))
     integrate_rows(np.array([[0.5, 0.3, 0.2], [0.5, 0.3, 0.2]]),
                    np.array([[0.6, 0.3, 0.1], [0.5, 0.4, 0.2]]), np.array([0.01, 0.02]),
                    np.array([law, law]), out)
