@@ -14,8 +14,9 @@ setup: $(STAMP)
 	@# `crawler` belongs on PATH, so env.sh adds a bin/ that holds just it.
 	mkdir -p install/crawler_ros/bin
 	ln -sfn ../lib/crawler_ros/crawler install/crawler_ros/bin/crawler
-	@# Compile the kernel into its numba cache now, so no node compiles it at start-up.
-	. ./env.sh && python -m crawler_ros.core.kernel
+	@# Compile the kernel into the installed package's numba cache now, so that no node
+	@# compiles it at start-up (from install/: `-m` would put the source tree first).
+	. ./env.sh && cd install && python -m crawler_ros.core.kernel
 
 $(STAMP): requirements.txt
 	test -x $(VENV)/bin/python || $(PYTHON) -m venv $(VENV)

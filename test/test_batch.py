@@ -8,7 +8,7 @@ general balance of the same body in two halves; every balance against the stable
 `force_bounds`; an interval against its two halves; whole cycles against the schedule.
 """
 
-from crawler_ros.core import batch
+from crawler_ros.core import batch, jit
 from crawler_ros.core.balance import force_bounds, single_velocity, solve_velocity
 from crawler_ros.core.friction import Friction
 from crawler_ros.core.integrate import general_interval, integrate_interval
@@ -208,3 +208,11 @@ def test_integrate_interval_has_no_memory():
     rows = np.array([np.resize(a, 10) for a, _ in cases])
     ends = np.array([np.resize(b, 10) for _, b in cases])
     assert np.array_equal(batch.step(rows, ends, 0.01, law), batch.step(rows, ends, 0.01, law))
+
+
+def test_the_kernel_cache_is_only_used_where_it_can_be_written(tmp_path):
+    # a directory that cannot be made (under a file) is not writable: no cache, still correct
+    blocker = tmp_path / 'file'
+    blocker.write_text('')
+    assert not jit._writable(str(blocker / 'cache'))
+    assert jit._writable(str(tmp_path / 'cache'))

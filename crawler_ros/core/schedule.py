@@ -101,9 +101,9 @@ def batch_cycle_displacements(strokes, frictions, rate: float) -> np.ndarray:
     Return the displacement [m] over one cycle of each stroke, as `crawler simulate` gives it.
 
     strokes: a sequence of strokes (any mix of kinds and N); frictions: one Friction, one
-    per stroke, or an array (len(strokes), 4); rate: setpoints per second. All intervals
-    of the strokes of one N go through one batch.step call; each stroke's are then summed
-    in order, as the simulator accumulates x1 (run_cycles).
+    per stroke, or an array (len(strokes), 4); rate: setpoints per second. The intervals
+    of the strokes of one N go through batch.step together (up to _BLOCK lengths a call);
+    each stroke's are then summed in order, as the simulator accumulates x1 (run_cycles).
     """
     strokes = list(strokes)
     laws = law_array(frictions, len(strokes))
@@ -112,19 +112,37 @@ def batch_cycle_displacements(strokes, frictions, rate: float) -> np.ndarray:
     for index, stroke in enumerate(strokes):
         groups.setdefault(stroke.n_segments, []).append(index)
     for members in groups.values():
-        parts = [intervals(Schedule.of(strokes[index], rate)) for index in members]
-        owners = np.concatenate([np.full(len(p[2]), index) for index, p in zip(members, parts)])
-        steps = step(np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts]),
-                     np.concatenate([p[2] for p in parts]), laws[owners])
-        offset = 0
-        for index, p in zip(members, parts):
-            n = len(p[2])
-            position = 0.0
-            for value in steps[offset:offset + n]:
-                position += value
-            out[index] = position
-            offset += n
+        pending, size = [], 0
+        for index in members:
+            part = intervals(Schedule.of(strokes[index], rate))
+            pending.append((index, part))
+            size += part[0].size
+            if size >= _BLOCK:    # large bodies: a few strokes a call, not gigabyte arrays
+                _block_cycles(pending, laws, out)
+                pending, size = [], 0
+        if pending:
+            _block_cycles(pending, laws, out)
     return out
+
+
+def _block_cycles(pending, laws, out) -> None:
+    """Integrate the (stroke index, intervals) pending in one step call; sum each in order."""
+    members = [index for index, _ in pending]
+    parts = [part for _, part in pending]
+    owners = np.concatenate([np.full(len(p[2]), index) for index, p in zip(members, parts)])
+    steps = step(np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts]),
+                 np.concatenate([p[2] for p in parts]), laws[owners])
+    offset = 0
+    for index, p in zip(members, parts):
+        n = len(p[2])
+        position = 0.0
+        for value in steps[offset:offset + n]:
+            position += value
+        out[index] = position
+        offset += n
+
+
+_BLOCK = 1 << 20    # lengths (8 MB) per batch call, at least one stroke
 
 
 def sampled_run(stroke, friction: Friction, rate: float, cycles: int = 1):

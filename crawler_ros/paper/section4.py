@@ -290,7 +290,7 @@ REGIME_LAWS = [Friction(1.0, 0.5), Friction(0.5, 0.0, 1.0, 2.0), Friction(0.0, 0
                Friction(1.0, 0.5, 0.5, 0.5), Friction(0.0, 0.0, 4.0, 1.0),
                Friction(1.0, 0.0, 0.0, 1.0)]
 REGIMES = ('stick-slip', 'sliding', 'none')
-REST = 1e-9         # |velocity| <= REST |eps| c counts as at rest
+REST = 1e-6         # |velocity| <= REST |eps| c counts as at rest (stamps are whole ns)
 SHARE = 1e-3        # fraction of the period
 
 
