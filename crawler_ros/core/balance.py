@@ -30,20 +30,23 @@ def solve_velocity(lengths, rates, friction: Friction) -> float:
     """
     lengths = np.ascontiguousarray(lengths, dtype=float)
     rates = np.ascontiguousarray(rates, dtype=float)
-    return kernel.solve(lengths, rates, np.array(friction.law), _workspace(len(rates)))
+    floats, ints = _scratch(len(rates))
+    return kernel.solve(lengths, rates, friction.tau_minus, friction.tau_plus,
+                        friction.mu_minus, friction.mu_plus, floats, ints)
 
 
-def _workspace(count: int):
+def _scratch(count: int):
     """
-    Return a kernel workspace for `count` segments, kept per thread between calls.
+    Return the kernel's scratch for `count` segments, kept per thread between calls.
 
     Fresh arrays of 10^4 elements come from pages the allocator has just given back, and
     faulting them in costs as much as the balance; the kernel writes every row it reads.
+    Two arrays, not the workspace's eleven rows: each argument costs numba a type check.
     """
     space = getattr(_LOCAL, 'space', None)
-    if space is not None and len(space[0]) >= count:
+    if space is not None and space[0].shape[1] >= count:
         return space
-    space = kernel.workspace(count)
+    space = (np.empty((9, max(count, 1))), np.empty((2, max(count, 1)), dtype=np.intp))
     if count <= _KEEP:
         _LOCAL.space = space
     return space

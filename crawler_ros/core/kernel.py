@@ -160,16 +160,20 @@ def single_velocity(rate, tm, tp, mm, mp):
 @njit
 def workspace(count):
     """
-    Scratch for bodies of up to `count` segments: the element rows, each (count,).
+    Scratch for bodies of up to `count` segments: floats (9, count), ints (2, count).
 
-    w0, w1: weight [m] and its rate [m/s]; lo, hi: velocity offsets [m/s]; nc, pc, ma,
-    mb, mc: phi's branches (`coefficients`); active, aside: indices of the elements
-    still on the bracket, and of those set aside while a pivot is evaluated.
+    Float rows W0, W1: weight [m] and its rate [m/s]; LO, HI: velocity offsets [m/s]; NC,
+    PC, MA, MB, MC: phi's branches (`coefficients`). Int rows ACTIVE, ASIDE: indices of
+    the elements still on the bracket, and of those set aside while a pivot is evaluated.
     """
     size = max(count, 1)
-    return (np.empty(size), np.empty(size), np.empty(size), np.empty(size),
-            np.empty(size), np.empty(size), np.empty(size), np.empty(size),
-            np.empty(size), np.empty(size, dtype=np.intp), np.empty(size, dtype=np.intp))
+    return np.empty((9, size)), np.empty((2, size), dtype=np.intp)
+
+
+# The workspace's rows: (floats, ints); two arrays, not eleven, because every array that
+# a call passes costs a reference count on the way in and out.
+W0, W1, LO, HI, NC, PC, MA, MB, MC = range(9)
+ACTIVE, ASIDE = 0, 1
 
 
 @njit
@@ -180,7 +184,7 @@ def elements(lengths, rates, tm, tp, mm, mp, space):
     A moving segment is one element; a run of rigid ones is one at the V it rests on,
     its weight the run's length (lo = hi, w1 = 0). V accumulates left to right.
     """
-    w0, w1, lo, hi, nc, pc, ma, mb, mc = space[:9]
+    f, _ = space
     m = 0
     v = 0.0
     run = -1.0
@@ -190,33 +194,34 @@ def elements(lengths, rates, tm, tp, mm, mp, space):
             run = lengths[i] if run < 0.0 else run + lengths[i]
             continue
         if run >= 0.0:
-            w0[m], w1[m], lo[m], hi[m] = run, 0.0, v, v
+            f[W0, m], f[W1, m], f[LO, m], f[HI, m] = run, 0.0, v, v
             m += 1
             run = -1.0
         after = v + rate
-        w0[m], w1[m] = lengths[i], rate
-        lo[m], hi[m] = min(v, after), max(v, after)
+        f[W0, m], f[W1, m] = lengths[i], rate
+        f[LO, m], f[HI, m] = min(v, after), max(v, after)
         m += 1
         v = after
     if run >= 0.0:
-        w0[m], w1[m], lo[m], hi[m] = run, 0.0, v, v
+        f[W0, m], f[W1, m], f[LO, m], f[HI, m] = run, 0.0, v, v
         m += 1
     for e in range(m):
-        nc[e], pc[e], ma[e], mb[e], mc[e] = coefficients(lo[e], hi[e], tm, tp, mm, mp)
+        nc, pc, ma, mb, mc = coefficients(f[LO, e], f[HI, e], tm, tp, mm, mp)
+        f[NC, e], f[PC, e], f[MA, e], f[MB, e], f[MC, e] = nc, pc, ma, mb, mc
     return m
 
 
 @njit
-def _extreme(m, lo, hi, side):
+def _extreme(m, f, side):
     """Return the breakpoint where every velocity is on the free side (the least motion)."""
     if side > 0:
         lowest = 0.0
         for e in range(m):
-            lowest = min(lowest, lo[e])
+            lowest = min(lowest, f[LO, e])
         return -lowest + 0.0
     highest = 0.0
     for e in range(m):
-        highest = max(highest, hi[e])
+        highest = max(highest, f[HI, e])
     return -highest + 0.0
 
 
@@ -226,15 +231,15 @@ def _extreme(m, lo, hi, side):
 
 
 @njit
-def _pivot(count, active, lo, hi, low, high):
+def _pivot(count, f, ix, low, high):
     """Return a breakpoint inside (low, high) of an active element: near their median."""
     if count < 32:
-        e = active[count // 2]
-        return -hi[e] if low < -hi[e] < high else -lo[e]
+        e = ix[ACTIVE, count // 2]
+        return -f[HI, e] if low < -f[HI, e] < high else -f[LO, e]
     picks = np.empty(9)
     for k in range(9):
-        e = active[(2 * k + 1) * count // 18]
-        value = -hi[e] if low < -hi[e] < high else -lo[e]
+        e = ix[ACTIVE, (2 * k + 1) * count // 18]
+        value = -f[HI, e] if low < -f[HI, e] < high else -f[LO, e]
         q = k
         while q > 0 and picks[q - 1] > value:    # insertion sort of nine
             picks[q] = picks[q - 1]
@@ -258,7 +263,7 @@ def _locate(m, space, s, mm, mp):
     in `active`. Once F(p -) and F(p +) say on which side of p the root is, the group on
     the other side joins its aggregate as a whole.
     """
-    w0, w1, lo, hi, nc, pc, ma, mb, mc, active, aside = space
+    f, ix = space
     # aggregates per weight set: off the bracket on the negative branch (weight, c),
     # on the positive one, and straddling it throughout (a, b, c)
     nw0 = nc0 = pw0 = pc0 = sa0 = sb0 = sc0 = 0.0
@@ -266,47 +271,47 @@ def _locate(m, space, s, mm, mp):
     low, high = -math.inf, math.inf
     count = m
     for j in range(m):
-        active[j] = j
+        ix[ACTIVE, j] = j
     rounds = 0
     while count > 0:
         rounds += 1
         if rounds > 2 * m + 2:    # only a NaN stops the bracket from shrinking
             nan = math.nan
             return False, nan, nan, nan, (nan, nan, nan, nan, nan, nan)
-        p = _pivot(count, active, lo, hi, low, high)
+        p = _pivot(count, f, ix, low, high)
         # the groups' sums: weight and weighted c on each side, per weight set
         gnw0 = gnc0 = gnw1 = gnc1 = gpw0 = gpc0 = gpw1 = gpc1 = 0.0
         minus0 = plus0 = minus1 = plus1 = 0.0
         below = above = rest = 0
         for j in range(count):
-            i = active[j]
-            if p + hi[i] < 0.0:
-                gnw0 += w0[i]
-                gnc0 += w0[i] * nc[i]
-                gnw1 += w1[i]
-                gnc1 += w1[i] * nc[i]
-                aside[below] = i
+            i = ix[ACTIVE, j]
+            if p + f[HI, i] < 0.0:
+                gnw0 += f[W0, i]
+                gnc0 += f[W0, i] * f[NC, i]
+                gnw1 += f[W1, i]
+                gnc1 += f[W1, i] * f[NC, i]
+                ix[ASIDE, below] = i
                 below += 1
-            elif p + lo[i] > 0.0:
-                gpw0 += w0[i]
-                gpc0 += w0[i] * pc[i]
-                gpw1 += w1[i]
-                gpc1 += w1[i] * pc[i]
+            elif p + f[LO, i] > 0.0:
+                gpw0 += f[W0, i]
+                gpc0 += f[W0, i] * f[PC, i]
+                gpw1 += f[W1, i]
+                gpc1 += f[W1, i] * f[PC, i]
                 above += 1
-                aside[m - above] = i
+                ix[ASIDE, m - above] = i
             else:
-                if lo[i] == hi[i]:    # rigid, at rest at p: f jumps here
-                    minus0 += w0[i] * (nc[i] - mm * p)
-                    plus0 += w0[i] * (pc[i] - mp * p)
-                    minus1 += w1[i] * (nc[i] - mm * p)
-                    plus1 += w1[i] * (pc[i] - mp * p)
+                if f[LO, i] == f[HI, i]:    # rigid, at rest at p: f jumps here
+                    minus0 += f[W0, i] * (f[NC, i] - mm * p)
+                    plus0 += f[W0, i] * (f[PC, i] - mp * p)
+                    minus1 += f[W1, i] * (f[NC, i] - mm * p)
+                    plus1 += f[W1, i] * (f[PC, i] - mp * p)
                 else:
-                    value = (ma[i] * p + mb[i]) * p + mc[i]
-                    minus0 += w0[i] * value
-                    plus0 += w0[i] * value
-                    minus1 += w1[i] * value
-                    plus1 += w1[i] * value
-                active[rest] = i
+                    value = (f[MA, i] * p + f[MB, i]) * p + f[MC, i]
+                    minus0 += f[W0, i] * value
+                    plus0 += f[W0, i] * value
+                    minus1 += f[W1, i] * value
+                    plus1 += f[W1, i] * value
+                ix[ACTIVE, rest] = i
                 rest += 1
         pp = p * p
         base0 = (sa0 * pp + sb0 * p + sc0 + (nc0 + gnc0) - mm * (nw0 + gnw0) * p
@@ -336,35 +341,35 @@ def _locate(m, space, s, mm, mp):
             nc1 += gnc1
         kept = 0
         for j in range(rest):    # the elements at p or straddling it
-            i = active[j]
-            if high <= -hi[i]:
-                nw0 += w0[i]
-                nc0 += w0[i] * nc[i]
-                nw1 += w1[i]
-                nc1 += w1[i] * nc[i]
-            elif low >= -lo[i]:
-                pw0 += w0[i]
-                pc0 += w0[i] * pc[i]
-                pw1 += w1[i]
-                pc1 += w1[i] * pc[i]
-            elif -hi[i] <= low and high <= -lo[i]:
-                sa0 += w0[i] * ma[i]
-                sb0 += w0[i] * mb[i]
-                sc0 += w0[i] * mc[i]
-                sa1 += w1[i] * ma[i]
-                sb1 += w1[i] * mb[i]
-                sc1 += w1[i] * mc[i]
+            i = ix[ACTIVE, j]
+            if high <= -f[HI, i]:
+                nw0 += f[W0, i]
+                nc0 += f[W0, i] * f[NC, i]
+                nw1 += f[W1, i]
+                nc1 += f[W1, i] * f[NC, i]
+            elif low >= -f[LO, i]:
+                pw0 += f[W0, i]
+                pc0 += f[W0, i] * f[PC, i]
+                pw1 += f[W1, i]
+                pc1 += f[W1, i] * f[PC, i]
+            elif -f[HI, i] <= low and high <= -f[LO, i]:
+                sa0 += f[W0, i] * f[MA, i]
+                sb0 += f[W0, i] * f[MB, i]
+                sc0 += f[W0, i] * f[MC, i]
+                sa1 += f[W1, i] * f[MA, i]
+                sb1 += f[W1, i] * f[MB, i]
+                sc1 += f[W1, i] * f[MC, i]
             else:
-                active[kept] = i
+                ix[ACTIVE, kept] = i
                 kept += 1
         # the group on the root's side of p stays on the bracket
         if low == p:
             for j in range(below):
-                active[kept] = aside[j]
+                ix[ACTIVE, kept] = ix[ASIDE, j]
                 kept += 1
         else:
             for j in range(above):
-                active[kept] = aside[m - 1 - j]
+                ix[ACTIVE, kept] = ix[ASIDE, m - 1 - j]
                 kept += 1
         count = kept
     return False, 0.0, low, high, (sa0, sb0 - mm * nw0 - mp * pw0, sc0 + nc0 + pc0,
@@ -449,15 +454,15 @@ def _verified(lengths, rates, tm, tp, mm, mp, u):
 @njit
 def _ill_conditioned(m, space):
     """Tell whether a moving rate is tiny against the largest velocity offset (no sort)."""
-    _, w1, lo, hi = space[0], space[1], space[2], space[3]
+    f = space[0]
     smallest = math.inf
     largest = scale = 0.0
     for e in range(m):
-        rate = abs(w1[e])
+        rate = abs(f[W1, e])
         if rate > 0.0:
             smallest = min(smallest, rate)
             largest = max(largest, rate)
-        scale = max(scale, abs(lo[e]), abs(hi[e]))
+        scale = max(scale, abs(f[LO, e]), abs(f[HI, e]))
     if smallest == math.inf:
         return False
     if m <= SMALL:
@@ -466,22 +471,26 @@ def _ill_conditioned(m, space):
 
 
 @njit
-def solve(lengths, rates, law, space):
+def solve(lengths, rates, tm, tp, mm, mp, floats, ints):
     """
     Return the left-end velocity u [m/s] with 0 in F(u) (2.6).
 
-    lengths, rates: (N,) [m], [m/s]; law: (4,) tau_minus, tau_plus, mu_minus, mu_plus;
-    space: a `workspace` of at least N. Where a side of the law is frictionless the zero
-    set of F is a half-line; the velocity then is its finite end (the least motion that
-    balances).
+    lengths, rates: (N,) [m], [m/s]; tm, tp, mm, mp: the law; floats (9, >= N) and
+    ints (2, >= N): scratch (its rows become the `workspace`). Where a side of the law is
+    frictionless the zero set of F is a half-line; the velocity then is its finite end
+    (the least motion that balances).
     """
-    tm, tp, mm, mp = law[0], law[1], law[2], law[3]
+    return _solve(lengths, rates, tm, tp, mm, mp, (floats, ints))
+
+
+@njit
+def _solve(lengths, rates, tm, tp, mm, mp, space):
     if len(rates) == 1:
         return single_velocity(rates[0], tm, tp, mm, mp)
     m = elements(lengths, rates, tm, tp, mm, mp, space)
     side = free_side(tm, tp, mm, mp)
     if side != 0:
-        return _extreme(m, space[2], space[3], side)
+        return _extreme(m, space[0], side)
     stick, p, low, high, f = _locate(m, space, 0.0, mm, mp)
     u = p if stick else _piece_root(f, 0.0, low, high)
     if _ill_conditioned(m, space):
@@ -611,7 +620,7 @@ def _interval(start, end, duration, tm, tp, mm, mp, rates, space):
     m = elements(start, rates, tm, tp, mm, mp, space)
     if side != 0:
         # u is the extreme breakpoint, fixed while the rates are
-        return _extreme(m, space[2], space[3], side) * duration
+        return _extreme(m, space[0], side) * duration
     ratio = end[0] / start[0]
     breather = True
     total = 0.0
@@ -660,14 +669,16 @@ def solve_rows(lengths, rates, laws, out):
     """Fill out (B,) with the balanced velocity [m/s] of each row (B, N) on its law (B, 4)."""
     space = workspace(lengths.shape[1])
     for r in range(lengths.shape[0]):
-        out[r] = solve(lengths[r], rates[r], laws[r], space)
+        out[r] = _solve(lengths[r], rates[r], laws[r, 0], laws[r, 1], laws[r, 2], laws[r, 3],
+                        space)
 
 
 def warm():
     """Compile (or load from the cache) every entry on the types the wrappers pass."""
     law = np.array([1.0, 0.5, 2.0, 0.7])
     lengths = np.array([0.5, 0.3, 0.2])
-    solve(lengths, np.array([0.1, 0.0, -0.2]), law, workspace(3))
+    solve(lengths, np.array([0.1, 0.0, -0.2]), 1.0, 0.5, 2.0, 0.7, np.empty((9, 3)),
+          np.empty((2, 3), dtype=np.intp))
     out = np.empty(2)
     split(lengths, np.array([0.1, 0.0, -0.2]), 0.01, law)
     solve_rows(np.array([lengths]), np.array([[0.1, 0.0, -0.2]]), np.array([law]), np.empty(1))

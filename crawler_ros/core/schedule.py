@@ -69,7 +69,8 @@ class Schedule:
 def intervals(schedule: Schedule):
     """Return a cycle's n intervals: start and end lengths (n, N) [m], durations (n,) [s]."""
     following = np.roll(schedule.lengths, -1, axis=0)
-    stamps = np.array([schedule.stamp_ns(j) for j in range(schedule.samples + 1)],
+    # stamp_ns(j) for j = 0 .. n: the offsets, then the next cycle's first
+    stamps = np.array(schedule.offsets_ns + (schedule.period_ns + schedule.offsets_ns[0],),
                       dtype=np.int64)
     return schedule.lengths, following, np.diff(stamps) / NS
 
