@@ -22,7 +22,10 @@ def law_array(frictions, rows: int) -> np.ndarray:
     or (rows, 4); every row is checked as Friction checks one law.
     """
     if isinstance(frictions, Friction):
-        frictions = [frictions]
+        # checked when it was made: one row, repeated
+        laws = np.empty((rows, 4))
+        laws[:] = frictions.law
+        return laws
     if len(frictions) and isinstance(frictions[0], Friction):
         laws = np.array([f.law for f in frictions], dtype=float)
     else:
