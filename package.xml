@@ -37,6 +37,7 @@
   <exec_depend>rviz2</exec_depend>
   <!-- Python libraries -->
   <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-numba</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <!-- no Ubuntu package: rosdep installs it with pip -->
