@@ -33,11 +33,12 @@ PYTHON_KEYS = {
     'rosbags': 'python3-rosbags-pip',  # no Ubuntu package: rosdep runs pip
     'pytest': 'python3-pytest',
     'hypothesis': 'python3-hypothesis',
+    'numba': 'python3-numba',
 }
 # The PyPI name each Python key installs here (requirements.txt pins it).
 PYPI = {'python3-numpy': 'numpy', 'python3-yaml': 'PyYAML', 'python3-matplotlib': 'matplotlib',
         'python3-rosbags-pip': 'rosbags', 'python3-pytest': 'pytest',
-        'python3-hypothesis': 'hypothesis'}
+        'python3-hypothesis': 'hypothesis', 'python3-numba': 'numba'}
 # Declared although no module imports them, and why.
 NOT_IMPORTED = {
     'rviz2': 'the launch file starts it (rviz:=true) with share/crawler_ros/rviz/crawler.rviz',
