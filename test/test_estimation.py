@@ -90,3 +90,74 @@ def test_a_restarted_generator_numbers_its_cycles_on():
     numbers = [r['cycle'] for k in range(10, 13)
                for r in tracker.add(k * period, 0.05 * k, friction)]
     assert numbers == [3, 4]
+
+
+def measured(rate, noise, cycles=3, seed=0, point=0.0, drop=0.0):
+    from crawler_ros.core.sensor import measured_run, SensorModel
+    params = dict(schema.DEFAULTS, **{'gait.rate': 50.0})
+    schedule, description = gait(params)
+    sensor = SensorModel(rate=rate, noise=noise, drop=drop, point=point)
+    stamps, x = measured_run(schedule, LAW, cycles, sensor, seed)
+    tracker = CycleTracker()
+    tracker.set_gait(description, LAW)
+    results = []
+    for stamp, value in zip(stamps, x):
+        results += tracker.add(int(stamp), float(value), LAW)
+    return tracker, results
+
+
+def test_jittered_noisy_odometry_closes_every_cycle_within_its_uncertainty():
+    exact = 0.05  # (3.15): (2 alpha - 1) delta
+    errors, bounds = [], []
+    for seed in range(6):
+        tracker, results = measured(87.0, 1e-4, seed=seed, drop=0.02)
+        assert [r['cycle'] for r in results] == [1, 2, 3]
+        errors += [r['measured'] - exact for r in results]
+        bounds += [r['uncertainty'] for r in results]
+    assert all(0.0 < u < 1e-3 for u in bounds)
+    # at the noise level: 1e-4 per sample, interpolated at both ends
+    assert max(abs(e) for e in errors) < 6e-4
+    assert sum(abs(e) <= 2.0 * u for e, u in zip(errors, bounds)) >= 0.8 * len(errors)
+    summary = tracker.summary(0.01)
+    assert summary['n'] == 3 and summary['agrees']
+    assert summary['mean'] == pytest.approx(exact, abs=5e-4)
+
+
+def test_any_material_point_gives_the_same_displacement_per_cycle():
+    _, left = measured(200.0, 0.0)
+    _, middle = measured(200.0, 0.0, point=0.5)
+    _, right = measured(200.0, 0.0, point=1.0)
+    assert len(left) == len(middle) == len(right) == 3
+    for a, b, c in zip(left, middle, right):
+        for other in (b, c):  # the same within the interpolation's stated uncertainty
+            bound = 3.0 * (a['uncertainty'] + other['uncertainty'])
+            assert abs(other['measured'] - a['measured']) <= bound < 3e-4
+
+
+def test_what_stops_cycles_from_closing_is_named():
+    params = dict(schema.DEFAULTS, **{'gait.rate': 20.0})
+    schedule, description = gait(params)
+    tracker = CycleTracker()
+    tracker.add(1, 0.0, LAW)
+    assert tracker.obstacle == 'no gait known'
+    tracker.set_gait(dict(description, start_ns=10 * schedule.period_ns), LAW)
+    tracker.add(2, 0.0, LAW)
+    assert tracker.obstacle.startswith('stamps outside the schedule')
+    tracker.add(1, 0.0, LAW)
+    assert tracker.obstacle == 'time going back'
+    period = schedule.period_ns
+    for k in range(9, 14):  # one sample per period: no boundary is bracketed closely
+        tracker.add(k * period + period // 2, 0.0, LAW)
+    assert tracker.obstacle.startswith('too few samples')
+    assert tracker.reported == set()
+
+
+def test_a_finished_gait_is_not_a_schedule_to_close_cycles_on():
+    params = dict(schema.DEFAULTS, **{'gait.rate': 20.0, 'gait.cycles': 2})
+    schedule, description = gait(params)
+    x = run_cycles(schedule, LAW, 4)
+    tracker = CycleTracker()
+    tracker.set_gait(description, LAW)
+    results = feed(tracker, schedule, x)
+    assert [r['cycle'] for r in results] == [1, 2]
+    assert tracker.obstacle.startswith('stamps outside the schedule (after')

@@ -5,6 +5,12 @@ The estimator node and `crawler bag replay` share this: odometry samples (stamp,
 in, one result per finished cycle out, compared with the paper's closed form for the
 stroke and friction in force, or with the core's exact simulation where the paper has
 none (or its formula is not admissible for these parameters).
+
+Samples may come at any rate and stamps (a real sensor): a cycle closes at its boundary
+time, with x there interpolated linearly between the two samples that bracket it (a
+sample stamped on the boundary is taken as it is, so the simulator's odometry on the
+setpoint grid gives the exact value). Any material point will do: over a whole cycle the
+shape returns (2.2), so every point moves by the same displacement as x1.
 """
 
 from collections import deque
@@ -12,12 +18,21 @@ import dataclasses
 from dataclasses import dataclass
 import math
 
+import numpy as np
+
 from . import params as schema
 from .friction import Friction
 from .schedule import cycle_displacements, NS, Schedule
 from .theory import predict
 
 BUFFER = 100000  # odometry kept while the gait is not known yet
+# A boundary whose bracketing samples are further apart than this fraction of the period
+# is not judged: too few samples to say where the body was.
+MAX_GAP = 0.25
+# Samples (up to and including the closing one) whose scatter about a local quadratic in
+# time gives a boundary's noise.
+WINDOW = 8
+Z95 = 1.959963984540054  # two-sided 95 % of the normal law
 
 
 @dataclass(frozen=True)
@@ -72,15 +87,57 @@ def errors(measured: float, predicted: float):
     return absolute, (0.0 if absolute == 0.0 else math.inf)
 
 
+def boundary_value(window, boundary_ns: int):
+    """
+    Return x at `boundary_ns` and its standard uncertainty from samples `window`.
+
+    `window` is a list of (stamp_ns, x), increasing, whose last two bracket the boundary
+    (the last may be on it). x is the linear interpolation between those two (order 1:
+    its error is at most h^2 max|x''| / 8 for samples h apart), exact on a sample. The
+    uncertainty combines the samples' scatter about a local quadratic in time (residual
+    variance s^2, weighted like the interpolation) with the quadratic's estimate of the
+    interpolation error |c2| a (h - a) at a distance a from the earlier sample (c2 the
+    larger of the quadratic's and the last three samples' second divided difference).
+    """
+    t1, x1 = window[-1]
+    if t1 == boundary_ns or len(window) < 2:
+        a, h, x, weights = 0, 1, x1, (0.0, 1.0)
+    else:
+        t0, x0 = window[-2]
+        a, h = boundary_ns - t0, t1 - t0
+        w = a / h
+        x, weights = x0 + w * (x1 - x0), (1.0 - w, w)
+    if len(window) < 4:
+        return x, math.nan
+    t = (np.array([s for s, _ in window], dtype=float) - boundary_ns) / NS
+    y = np.array([v for _, v in window], dtype=float)
+    y = y - y[-1]
+    scale = max(abs(t[0]), abs(t[-1]), 1e-9)
+    coefficients, residuals, *_ = np.polyfit(t / scale, y, 2, full=True)
+    dof = len(window) - 3
+    variance = float(residuals[0]) / dof if dof > 0 and len(residuals) else 0.0
+    # the interpolation's error from the curvature: the fit's, or the last three samples'
+    # (a fit over a long window at a low rate averages a boundary's kink away)
+    (ta, ya), (tb, yb), (tc, yc) = zip(t[-3:], y[-3:])
+    second = ((yc - yb) / (tc - tb) - (yb - ya) / (tb - ta)) / (tc - ta)
+    c2 = max(abs(coefficients[0]) / scale ** 2, abs(second))
+    bias = c2 * (a / NS) * ((h - a) / NS)
+    noise = variance * (weights[0] ** 2 + weights[1] ** 2)
+    return x, math.sqrt(noise + bias * bias)
+
+
 class CycleTracker:
     """
     Finds cycle boundaries in odometry and yields one result per finished cycle.
 
     The gait comes in epochs: a change takes effect at a cycle boundary, which closes
     the last cycle of the old epoch and opens the first of the new one. Each epoch
-    owns the stamps from its start to the next epoch's start; every global cycle is
+    owns the boundaries from its start to the next epoch's start; every global cycle is
     reported once. A restarted gait generator is a new `run` (its epochs and cycles
     count from 0 again): its cycles are numbered on from the last one reported.
+
+    `obstacle` says why the last sample closed nothing when it could not (no gait known,
+    stamps outside the schedule, time going back, too few samples), '' otherwise.
     """
 
     def __init__(self):
@@ -89,9 +146,18 @@ class CycleTracker:
         self.buffer = deque(maxlen=BUFFER)
         self.references = {}
         self.reported = set()
-        self.missed = 0
+        self.missed_cycles = set()
         self.resyncs = 0
         self.runs = {}
+        self.obstacle = ''
+        self.closed = []  # (predicted, measured, uncertainty) of the cycles reported
+        self._open_samples = {}
+        self.last_cycle = {}
+        self.spans = []
+
+    @property
+    def missed(self) -> int:
+        return len(self.missed_cycles)
 
     @property
     def gait(self):
@@ -108,65 +174,153 @@ class CycleTracker:
         if known is not None and known.epoch >= gait.epoch:
             return []
         self.epochs[gait.start_ns] = gait
+        cycles = int(gait.params.get('gait.cycles') or 0)
+        self.last_cycle[gait.start_ns] = cycles + self.runs[run] if cycles else None
+        self.spans = self._epoch_spans()
+        samples = list(self.buffer)
         results = []
-        for stamp, x1 in list(self.buffer):
-            if stamp >= gait.start_ns:
-                results += self.add(stamp, x1, friction, buffer=False)
+        for k in range(len(samples)):
+            if samples[k][0] >= gait.start_ns:
+                window = samples[max(0, k - WINDOW + 1):k + 1]
+                previous = window[-2][0] if k else None
+                results += self._scan(window[-1][0], previous, lambda w=window: w, friction)
         return results
 
-    def _owners(self, stamp_ns: int):
-        """Return the epoch a stamp belongs to, and the previous one if the stamp ends it."""
-        starts = sorted(s for s in self.epochs if s <= stamp_ns)
-        if not starts:
-            return []
-        owners = [self.epochs[starts[-1]]]
-        if stamp_ns == starts[-1] and len(starts) > 1:
-            owners.insert(0, self.epochs[starts[-2]])
-        return owners
+    def _epoch_spans(self):
+        """(epoch, its start, the next epoch's start or None) in time order."""
+        starts = sorted(self.epochs)
+        return [(self.epochs[s], s, starts[i + 1] if i + 1 < len(starts) else None)
+                for i, s in enumerate(starts)]
 
-    def add(self, stamp_ns: int, x1: float, friction: Friction, buffer: bool = True):
+    def add(self, stamp_ns: int, x1: float, friction: Friction):
         """
         Feed one odometry sample; returns the results of cycles it finishes.
 
         A result holds the keys of /crawler/progress plus `stamp_ns`, the exact stamp
-        of the closing sample.
+        of the cycle's boundary.
         """
-        if buffer:
-            if self.buffer and stamp_ns < self.buffer[-1][0]:
-                # time went back: a restarted simulator replaying the setpoints' history;
-                # its x1 has a new origin, so no open cycle may be closed across it
-                self.boundaries.clear()
-                self.resyncs += 1
-            self.buffer.append((stamp_ns, x1))
-        results = []
-        for gait in self._owners(stamp_ns):
-            cycle, rest = divmod(stamp_ns - gait.start_ns, gait.period_ns)
-            if rest:
-                continue
-            self.boundaries[(gait.start_ns, cycle)] = (stamp_ns, x1)
-            # only the previous boundary opens a cycle: older ones would pile up for ever
-            opening = self.boundaries.pop((gait.start_ns, cycle - 1), None)
-            number = gait.first_cycle + cycle
-            if cycle == 0 or number in self.reported:
-                continue
-            if opening is None:
-                self.missed += 1
-                continue
-            self.reported.add(number)
-            results.append(self._result(gait, number, opening, (stamp_ns, x1), friction))
+        buffer = self.buffer
+        if buffer and stamp_ns <= buffer[-1][0]:
+            if stamp_ns == buffer[-1][0]:
+                return []  # the same sample again (two readers)
+            # time went back: a restarted source replaying the history, or a clock jump;
+            # its x1 may have a new origin, so no open cycle may be closed across it
+            self.boundaries.clear()
+            self._open_samples.clear()
+            buffer.clear()
+            self.resyncs += 1
+            went_back = True
+        else:
+            went_back = False
+        previous = buffer[-1][0] if buffer else None
+        buffer.append((stamp_ns, x1))
+
+        def window():
+            count = min(WINDOW, len(buffer))
+            return [buffer[-k] for k in range(count, 0, -1)]
+        results = self._scan(stamp_ns, previous, window, friction)
+        if went_back and not results:
+            self.obstacle = 'time going back'
         return results
 
-    def _result(self, gait: Gait, number: int, opening, closing, friction: Friction) -> dict:
+    def _scan(self, stamp_ns: int, previous, window, friction: Friction):
+        """Close every boundary in (previous sample, this sample] of every epoch."""
+        for key in self._open_samples:
+            self._open_samples[key] += 1
+        if not self.epochs:
+            self.obstacle = 'no gait known'
+            return []
+        low = stamp_ns - 1 if previous is None else previous
+        results = []
+        spans = self.spans
+        if stamp_ns < spans[0][1]:
+            self.obstacle = 'stamps outside the schedule (before the gait starts)'
+        for gait, start, stop in spans:
+            if stamp_ns < start or (stop is not None and low >= stop):
+                continue
+            period = gait.period_ns
+            first = max(0, -(-(low + 1 - start) // period))
+            last = (min(stamp_ns, stop) if stop is not None else stamp_ns) - start
+            for cycle in range(first, last // period + 1):
+                results += self._boundary(gait, cycle, start + cycle * period, window(),
+                                          friction)
+        return results
+
+    def _boundary(self, gait: Gait, cycle: int, boundary: int, window, friction):
+        number = gait.first_cycle + cycle
+        end = self.last_cycle.get(gait.start_ns)
+        if end is not None and number > end:
+            self.obstacle = 'stamps outside the schedule (after the last cycle)'
+            return []
+        gap = window[-1][0] - window[-2][0] if len(window) > 1 else 0
+        if window[-1][0] != boundary and (len(window) < 2 or gap > MAX_GAP * gait.period_ns):
+            self.obstacle = (f'too few samples (a gap of {gap / NS:.3g} s at a boundary, '
+                             f'period {gait.period_ns / NS:.3g} s)')
+            self.boundaries.pop((gait.start_ns, cycle - 1), None)
+            return []
+        x, uncertainty = boundary_value(window, boundary)
+        self.boundaries[(gait.start_ns, cycle)] = (boundary, x, uncertainty)
+        self._open_samples[(gait.start_ns, cycle)] = 0
+        # only the previous boundary opens a cycle: older ones would pile up for ever
+        opening = self.boundaries.pop((gait.start_ns, cycle - 1), None)
+        samples = self._open_samples.pop((gait.start_ns, cycle - 1), 0)
+        if cycle == 0 or number in self.reported:
+            return []
+        if opening is None:
+            self.missed_cycles.add(number)
+            return []
+        self.reported.add(number)
+        self.missed_cycles.discard(number)
+        self.obstacle = ''
+        return [self._result(gait, number, opening, (boundary, x, uncertainty), samples,
+                             friction)]
+
+    def _result(self, gait: Gait, number: int, opening, closing, samples: int,
+                friction: Friction) -> dict:
         key = (gait.epoch, gait.start_ns, friction)
         if key not in self.references:
             self.references[key] = reference(gait, friction)
         ref = self.references[key]
-        (t0, x0), (t1, x1) = opening, closing
+        (t0, x0, u0), (t1, x1, u1) = opening, closing
         measured = x1 - x0
+        uncertainty = math.hypot(u0, u1)
         absolute, relative = errors(measured, ref['predicted'])
         result = {'cycle': number, 't_start': t0 / NS, 't_end': t1 / NS,
                   'measured': measured, 'predicted': ref['predicted'],
                   'abs_error': absolute, 'rel_error': relative, 'regime': ref['regime'],
-                  'equation': ref['equation'], 'stamp_ns': t1}
+                  'equation': ref['equation'],
+                  'uncertainty': uncertainty if math.isfinite(uncertainty) else -1.0,
+                  'samples': samples, 'stamp_ns': t1}
         result.update(identify(gait, friction, measured))
+        self.closed.append((ref['predicted'], measured, result['uncertainty']))
         return result
+
+    def summary(self, tolerance: float) -> dict:
+        """
+        Return the running summary of the cycles with the latest prediction.
+
+        n, mean, std (sample standard deviation), standard_error: the larger of std/sqrt(n)
+        and the propagated per-cycle uncertainty sqrt(sum u^2)/n; `agrees`: |mean -
+        predicted| <= tolerance |predicted| + 1.96 standard_error.
+        """
+        if not self.closed:
+            return {}
+        predicted = self.closed[-1][0]
+        same = [(m, u) for p, m, u in self.closed if p == predicted]
+        values = np.array([m for m, _ in same])
+        n = len(values)
+        mean = float(values.mean())
+        std = float(values.std(ddof=1)) if n > 1 else 0.0
+        known = [u for _, u in same if u >= 0.0]
+        propagated = math.sqrt(sum(u * u for u in known)) / len(known) if known else 0.0
+        standard_error = max(std / math.sqrt(n), propagated)
+        margin = tolerance * abs(predicted) + Z95 * standard_error
+        return {'n': n, 'mean': mean, 'std': std, 'standard_error': standard_error,
+                'predicted': predicted, 'mean_error': mean - predicted,
+                'agrees': abs(mean - predicted) <= margin}
+
+
+def within(result: dict, tolerance: float) -> bool:
+    """Tell whether a cycle agrees: |error| <= tolerance |predicted| + 1.96 u."""
+    u = max(result.get('uncertainty', 0.0), 0.0)
+    return result['abs_error'] <= tolerance * abs(result['predicted']) + Z95 * u

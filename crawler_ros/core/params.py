@@ -71,6 +71,36 @@ SPECS = {s.name: s for s in (
        read_only=True),
     _d('estimator.tolerance', 0.01, 'relative error above which a cycle is a WARN',
        0.0, None),
+    # a real robot in the loop (docs/real-robot.md)
+    _d('estimator.clock_offset', 0.0, 'seconds added to an odometry stamp to put it on the '
+       'ROS clock (robot clock behind: positive)'),
+    _d('estimator.use_receive_time', False, 'stamp odometry with its receive time, not its '
+       'header stamp'),
+    _d('commands.joints', '', 'joint names of the actuators, one per segment, comma '
+       'separated (empty: segment_0, segment_1, ...)'),
+    _d('commands.zero_offset', 0.0, "segment length [m] at an actuator's zero: command = "
+       'length - offset'),
+    _d('commands.min_length', 0.0, 'shortest segment length the hardware reaches [m]', 0.0,
+       None),
+    _d('commands.max_length', 1.0e9, 'longest segment length the hardware reaches [m]', 0.0,
+       None),
+    _d('commands.max_rate', 1.0e9, 'fastest segment length rate the hardware reaches [m/s]',
+       0.0, None),
+    _d('emulator.rate', 87.0, 'emulated sensor: samples per second', 0.0, 1.0e4),
+    _d('emulator.jitter', 0.3, 'emulated sensor: +- fraction of the sample interval', 0.0,
+       0.99),
+    _d('emulator.noise', 1.0e-4, 'emulated sensor: Gaussian noise, 1 sigma [m]', 0.0, None),
+    _d('emulator.latency_min', 0.005, 'emulated sensor: shortest latency [s]', 0.0, None),
+    _d('emulator.latency_max', 0.020, 'emulated sensor: longest latency [s]', 0.0, None),
+    _d('emulator.drop', 0.02, 'emulated sensor: fraction of samples lost', 0.0, 0.99),
+    _d('emulator.clock_offset', 0.0, 'emulated sensor: its clock minus the ROS clock [s]'),
+    _d('emulator.point', 0.0, 'emulated sensor: the material point measured, X / L', 0.0,
+       1.0),
+    _d('emulator.seed', 0, 'emulated sensor: random seed', 0, 1000000000),
+    _d('emulator.tau_minus', 3.0, "emulated robot's substrate: tau_- [N/m]", 0.0, None),
+    _d('emulator.tau_plus', 1.0, "emulated robot's substrate: tau_+ [N/m]", 0.0, None),
+    _d('emulator.mu_minus', 0.0, "emulated robot's substrate: mu_- [N s/m^2]", 0.0, None),
+    _d('emulator.mu_plus', 0.0, "emulated robot's substrate: mu_+ [N s/m^2]", 0.0, None),
     _d('recorder.output', '', 'bag directory; empty = bags/<time>'),
     _d('recorder.storage', 'mcap', 'bag storage: mcap or sqlite3', choices=STORAGES),
 )}

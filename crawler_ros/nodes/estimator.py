@@ -1,22 +1,39 @@
 """
 estimator: measured progress per cycle against the paper's predictions.
 
-Cycles come from the gait's schedule on /crawler/gait; x1 from /crawler/odom. The
-friction in force is the simulator's (/crawler/config), else this node's parameters.
-One DiagnosticArray per finished cycle goes to /crawler/progress (keys of DESIGN.md).
+Cycles come from the gait's schedule on /crawler/gait; x from /crawler/odom (the
+simulator's, or a robot's: any rate, stamps, QoS). The friction in force is the
+simulator's (/crawler/config), else this node's parameters. One DiagnosticArray per
+finished cycle goes to /crawler/progress (keys of DESIGN.md, plus `uncertainty` and
+`samples`), with a second status, `crawler/summary`, the running summary. With a twin
+(/crawler/twin/odom), a `crawler/twin` status per cycle gives the RMS deviation of the
+measured trajectory from the twin's.
 """
 
+from collections import deque
 import json
+import math
 import time
 
 from crawler_ros.core import params as schema
-from crawler_ros.core.estimation import CycleTracker
+from crawler_ros.core.estimation import CycleTracker, within
+from crawler_ros.core.schedule import NS
 from crawler_ros.nodes import cdr, common
 from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Odometry
+import numpy as np
 from rclpy.node import Node
+from rclpy.qos import qos_profile_sensor_data, QoSProfile, ReliabilityPolicy
 from rclpy.time import Time
 from std_msgs.msg import String
+
+# A best-effort reader (sensor data QoS, volatile) matches reliable and best-effort
+# writers alike; it is added when a best-effort odometry publisher appears (rclpy 7.1.6
+# has BEST_AVAILABLE too, but it is fixed when the reader is created).
+SENSOR_QOS = QoSProfile(history=qos_profile_sensor_data.history, depth=1000,
+                        reliability=ReliabilityPolicy.BEST_EFFORT,
+                        durability=qos_profile_sensor_data.durability)
+TRAJECTORY = 20000  # measured and twin samples kept for the twin's comparison
 
 
 class Estimator(common.ParameterMixin, common.GracefulNode, Node):
@@ -40,10 +57,18 @@ class Estimator(common.ParameterMixin, common.GracefulNode, Node):
         # history: the opening sample of cycle 1 cannot be missed (duplicates are harmless)
         self.odom_reader = common.HistoryReader(self, Odometry, 'odom', self._on_odom,
                                                 raw=True)
+        self.best_effort = None
+        self.create_timer(0.5, self._match_best_effort)
+        self.create_subscription(Odometry, 'twin/odom', self._on_twin, common.LIVE_QOS,
+                                 raw=True)
+        self.measured = deque(maxlen=TRAJECTORY)
+        self.twin = deque(maxlen=TRAJECTORY)
+        self.twin_pending = deque()
         self.create_timer(1.0, self._publish_diagnostics)
         self.peers = common.PeerWatch(self, ('simulator', 'gait_generator'))
         self.gait_end_ns = None
         self.last_odom_at = self.last_stamp_ns = None
+        self.first_odom_at = self.last_closed_at = None
 
     def check_params(self, params: dict):
         schema.build_friction(params)
@@ -69,45 +94,146 @@ class Estimator(common.ParameterMixin, common.GracefulNode, Node):
             return
         self._publish(results)
 
+    def _match_best_effort(self):
+        """Add a best-effort reader once a best-effort odometry publisher is on the graph."""
+        if self.best_effort is not None:
+            return
+        topic = self.odom_reader.readers[0].topic_name
+        offers = self.get_publishers_info_by_topic(topic)
+        if any(o.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT for o in offers):
+            self.best_effort = self.create_subscription(Odometry, topic, self._on_odom,
+                                                        SENSOR_QOS, raw=True)
+            self.get_logger().info(f'best-effort odometry publisher on {topic}: reading it '
+                                   'with sensor data QoS')
+
+    def _stamp(self, header_ns: int) -> int:
+        """Return the sample's time on the ROS clock: header stamp (or receive time) + offset."""
+        if self.get_parameter('estimator.use_receive_time').value:
+            header_ns = self.get_clock().now().nanoseconds
+        offset = self.get_parameter('estimator.clock_offset').value
+        return header_ns + int(round(offset * NS))
+
     def _on_odom(self, data: bytes):
         stamp, x1 = cdr.odometry_stamp_x(data)
-        self.last_odom_at, self.last_stamp_ns = time.monotonic(), stamp
-        self._publish(self.tracker.add(stamp, x1, self.friction))
+        stamp = self._stamp(stamp)
+        now = time.monotonic()
+        if self.first_odom_at is None:
+            self.first_odom_at = now
+        self.last_odom_at, self.last_stamp_ns = now, stamp
+        if math.isfinite(x1):
+            self.measured.append((stamp, x1))
+            self._publish(self.tracker.add(stamp, x1, self.friction))
+
+    def _on_twin(self, data: bytes):
+        stamp, x1 = cdr.odometry_stamp_x(data)
+        if not self.twin or stamp > self.twin[-1][0]:
+            self.twin.append((stamp, x1))
+        self._compare_twin()
+
+    def _compare_twin(self):
+        """For each closed cycle the twin has covered: RMS of measured minus twin."""
+        while self.twin_pending and self.twin and self.twin[-1][0] >= self.twin_pending[0][2]:
+            cycle, start, end = self.twin_pending.popleft()
+            values = twin_deviation(self.measured, self.twin, start, end)
+            if values is None:
+                continue
+            self.progress_pub.publish(common.diagnostic_array(
+                Time(nanoseconds=end).to_msg(),
+                [common.status('crawler/twin', common.OK, f'cycle {cycle}: RMS deviation '
+                               f'from the twin {values["twin_rms"]!r} m',
+                               dict(twin_cycle=cycle, **values))]))
 
     def _publish(self, results):
         tolerance = self.get_parameter('estimator.tolerance').value
         for result in results:
-            within = result['rel_error'] <= tolerance
-            level = common.OK if within else common.WARN
+            agrees = within(result, tolerance)
+            level = common.OK if agrees else common.WARN
             message = (f'cycle {result["cycle"]}: measured {result["measured"]!r} m, '
                        f'predicted {result["predicted"]!r} m, {result["equation"]}')
-            if not within:
+            if not agrees:
                 self.warned += 1
                 self.get_logger().warn(f'{message}: relative error {result["rel_error"]!r} '
                                        f'above tolerance {tolerance!r}')
             else:
                 self.get_logger().info(message)
             result = dict(result)
-            stamp = Time(nanoseconds=result.pop('stamp_ns')).to_msg()
+            stamp_ns = result.pop('stamp_ns')
+            summary = self.tracker.summary(tolerance)
+            summary_level = common.OK if summary['agrees'] else common.WARN
+            summary_text = (f'{summary["n"]} cycle(s): mean {summary["mean"]!r} m, std '
+                            f'{summary["std"]!r} m, predicted {summary["predicted"]!r} m: '
+                            + ('agrees' if summary['agrees'] else 'does not agree'))
             self.progress_pub.publish(common.diagnostic_array(
-                stamp, [common.status('crawler/progress', level, message, result)]))
+                Time(nanoseconds=stamp_ns).to_msg(),
+                [common.status('crawler/progress', level, message, result),
+                 common.status('crawler/summary', summary_level, summary_text, summary)]))
             self.published += 1
+            self.last_closed_at = time.monotonic()
+            self.twin_pending.append((result['cycle'], round(result['t_start'] * NS),
+                                      stamp_ns))
+        if results:
+            self._compare_twin()
+
+    def _stuck(self) -> float:
+        """Seconds odometry has flowed without closing a cycle (beyond two periods), or 0."""
+        if self.last_odom_at is None or time.monotonic() - self.last_odom_at > common.SILENCE:
+            return 0.0
+        if self.gait_end_ns is not None and self.last_stamp_ns >= self.gait_end_ns:
+            return 0.0  # the gait is done: nothing more to close
+        gait = self.tracker.gait
+        period = gait.period_ns / NS if gait is not None else 1.0
+        since = max(self.first_odom_at, self.last_closed_at or self.first_odom_at)
+        stuck = time.monotonic() - since
+        return stuck if stuck > 2.0 * period else 0.0
+
+    def _waiting(self) -> bool:
+        """Odometry flows, the gait is not done, and nothing has closed since it started."""
+        return (self.last_odom_at is not None and self.last_closed_at is None
+                and not (self.gait_end_ns is not None
+                         and self.last_stamp_ns >= self.gait_end_ns))
 
     def _publish_diagnostics(self):
         silent = common.silence(self.last_odom_at, self.last_stamp_ns, self.gait_end_ns)
+        stuck = self._stuck()
         gone = self.peers.gone()
         missed = self.tracker.missed
-        level = common.WARN if missed or silent or gone else common.OK
+        level = common.WARN if missed or silent or gone or stuck else common.OK
+        reason = self.tracker.obstacle or 'no boundary bracketed yet'
         message = (f'no odometry for {silent:.1f} s' if silent else
+                   f'odometry arrives but no cycle closed for {stuck:.1f} s: {reason}'
+                   if stuck else
                    f'lost {", ".join(gone)}' if gone else
-                   f'{missed} cycle(s) missed' if missed else 'ok')
+                   f'{missed} cycle(s) missed' if missed else
+                   f'waiting for a cycle to close: {reason}' if self._waiting() else 'ok')
         values = {'cycles': self.published, 'warnings': self.warned, 'missed_cycles': missed,
                   'resyncs': self.tracker.resyncs, 'runs': len(self.tracker.runs),
-                  'friction_source': self.friction_source, 'peers_gone': ' '.join(gone)}
+                  'friction_source': self.friction_source, 'peers_gone': ' '.join(gone),
+                  'obstacle': self.tracker.obstacle,
+                  'best_effort_reader': self.best_effort is not None}
         self.diag_pub.publish(common.diagnostic_array(
             self.get_clock().now().to_msg(),
             [common.status(f'{self.get_fully_qualified_name()}: progress', level, message,
                            values)]))
+
+
+def twin_deviation(measured, twin, start_ns: int, end_ns: int):
+    """
+    RMS of measured x minus the twin's over [start_ns, end_ns], their origins aligned.
+
+    The twin's x is interpolated linearly to the measured stamps; the mean difference
+    (the two origins, and a material point other than x1) is removed. None without data.
+    """
+    samples = [(t, x) for t, x in measured if start_ns <= t <= end_ns]
+    reference = [(t, x) for t, x in twin if start_ns - NS <= t <= end_ns + NS]
+    if len(samples) < 2 or len(reference) < 2:
+        return None
+    t = np.array([s for s, _ in samples], dtype=float)
+    x = np.array([v for _, v in samples])
+    tt = np.array([s for s, _ in reference], dtype=float)
+    xt = np.array([v for _, v in reference])
+    difference = x - np.interp(t, tt, xt)
+    difference -= difference.mean()
+    return {'twin_rms': float(np.sqrt(np.mean(difference ** 2))), 'twin_samples': len(t)}
 
 
 def main(args=None):

@@ -1,0 +1,143 @@
+"""
+A position sensor on a crawler, as a real one measures it (no ROS).
+
+The robot emulator node and the tests share this: the body moves exactly (the core's
+integrator between setpoints, lengths linear in time between them), and a sensor
+samples one material point at its own jittered rate, with Gaussian noise, latency,
+dropped samples and a clock offset.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .friction import Friction
+from .integrate import integrate_interval
+from .schedule import NS, Schedule
+
+
+@dataclass(frozen=True)
+class SensorModel:
+    """rate [Hz] with +-jitter (fraction), noise [m] (1 sigma), latency [s], drop, offset [s]."""
+
+    rate: float = 87.0
+    jitter: float = 0.3
+    noise: float = 1e-4
+    latency_min: float = 0.005
+    latency_max: float = 0.020
+    drop: float = 0.02
+    clock_offset: float = 0.0
+    point: float = 0.0  # the material point X / L (0: the left end x1)
+
+    def __post_init__(self):
+        checks = (('rate', self.rate > 0.0), ('jitter', 0.0 <= self.jitter < 1.0),
+                  ('noise', self.noise >= 0.0), ('drop', 0.0 <= self.drop < 1.0),
+                  ('latency', 0.0 <= self.latency_min <= self.latency_max),
+                  ('point', 0.0 <= self.point <= 1.0))
+        for name, ok in checks:
+            if not ok:
+                raise ValueError(f'sensor: invalid {name} in {self!r}')
+
+    def next_interval(self, rng) -> float:
+        """Seconds to the next measurement: 1/rate, jittered uniformly by +-jitter."""
+        return (1.0 + self.jitter * rng.uniform(-1.0, 1.0)) / self.rate
+
+    def times(self, start_ns: int, stop_ns: int, rng) -> np.ndarray:
+        """Measurement times [ns] (true time) in [start_ns, stop_ns)."""
+        out, t = [], float(start_ns) + rng.uniform(0.0, 1.0) * NS / self.rate
+        while t < stop_ns:
+            out.append(int(t))
+            t += self.next_interval(rng) * NS
+        return np.array(out, dtype=np.int64)
+
+    def observe(self, times_ns, positions, rng):
+        """Return (header stamps [ns], measured x, latencies [s]) of the samples not dropped."""
+        times_ns = np.asarray(times_ns, dtype=np.int64)
+        keep = rng.uniform(size=len(times_ns)) >= self.drop
+        measured = np.asarray(positions, dtype=float) + rng.normal(0.0, self.noise,
+                                                                   len(times_ns))
+        latency = rng.uniform(self.latency_min, self.latency_max, len(times_ns))
+        stamps = times_ns + int(round(self.clock_offset * NS))
+        return stamps[keep], measured[keep], latency[keep]
+
+
+def point_position(x1: float, lengths, point: float) -> float:
+    """Return x of the material point X = point L: x1 plus the body's length before it."""
+    lengths = np.asarray(lengths, dtype=float)
+    covered = point * len(lengths)  # reference segments are equal: X in segment units
+    whole = int(min(covered, len(lengths)))
+    partial = lengths[whole] * (covered - whole) if whole < len(lengths) else 0.0
+    return float(x1 + lengths[:whole].sum() + partial)
+
+
+class Body:
+    """The body driven through setpoints: x1 at any time between the last two."""
+
+    def __init__(self, friction: Friction):
+        self.friction = friction
+        self.stamp_ns = None
+        self.lengths = None
+        self.x1 = 0.0
+        self.previous = None  # (stamp_ns, lengths, x1) before the last setpoint
+
+    def command(self, stamp_ns: int, lengths):
+        """Move to `lengths` at `stamp_ns` (linearly from the last setpoint)."""
+        lengths = np.asarray(lengths, dtype=float)
+        if self.stamp_ns is not None and stamp_ns > self.stamp_ns:
+            duration = (stamp_ns - self.stamp_ns) / NS
+            self.previous = (self.stamp_ns, self.lengths, self.x1)
+            self.x1 += integrate_interval(self.lengths, lengths, duration, self.friction)
+        elif self.stamp_ns is not None:
+            return  # not later than the last: ignored
+        self.stamp_ns, self.lengths = stamp_ns, lengths
+
+    def at(self, t_ns: int, point: float = 0.0):
+        """Return x of the material point at t_ns within the last interval, else None."""
+        if self.stamp_ns is None:
+            return None
+        if t_ns == self.stamp_ns or self.previous is None:
+            return point_position(self.x1, self.lengths, point) if t_ns == self.stamp_ns \
+                else None
+        t0, l0, x0 = self.previous
+        if not t0 <= t_ns <= self.stamp_ns:
+            return None
+        fraction = (t_ns - t0) / (self.stamp_ns - t0)
+        lengths = l0 + fraction * (self.lengths - l0)
+        x1 = x0 + (integrate_interval(l0, lengths, (t_ns - t0) / NS, self.friction)
+                   if t_ns > t0 else 0.0)
+        return point_position(x1, lengths, point)
+
+
+def positions(schedule: Schedule, friction: Friction, cycles: int, times_ns,
+              point: float = 0.0) -> np.ndarray:
+    """Exact x of a material point at times [ns] (increasing) of a run starting at 0."""
+    body = Body(friction)
+    times_ns = np.asarray(times_ns, dtype=np.int64)
+    out = np.empty(len(times_ns))
+    index, total = 0, cycles * schedule.samples
+    body.command(schedule.stamp_ns(0), schedule.sample(0)[0])
+    for k, t in enumerate(times_ns):
+        if t < schedule.stamp_ns(0):  # at rest before the first setpoint
+            out[k] = point_position(0.0, schedule.sample(0)[0], point)
+            continue
+        while index < total and schedule.stamp_ns(index) < t:
+            index += 1
+            body.command(schedule.stamp_ns(index), schedule.sample(index)[0])
+        out[k] = body.at(int(t), point)
+    return out
+
+
+def measured_run(schedule: Schedule, friction: Friction, cycles: int, sensor: SensorModel,
+                 seed: int = 0):
+    """
+    Odometry a sensor would give of `cycles` cycles from 0: (stamps [ns], x).
+
+    The sensor runs from an eighth of a period before the first cycle (the body at rest)
+    to an eighth after the last, so that every boundary is bracketed.
+    """
+    rng = np.random.default_rng(seed)
+    margin = schedule.period_ns // 8
+    times = sensor.times(-margin, cycles * schedule.period_ns + margin, rng)
+    stamps, x, _ = sensor.observe(times, positions(schedule, friction, cycles + 1, times,
+                                                   sensor.point), rng)
+    return stamps, x

@@ -1,0 +1,126 @@
+"""A real robot in the loop: the estimator on measured odometry (in-process nodes)."""
+
+import json
+import time
+
+from crawler_ros.core import params as schema
+from crawler_ros.core.friction import Friction
+from crawler_ros.core.schedule import NS, Schedule
+from crawler_ros.core.sensor import measured_run, SensorModel
+from crawler_ros.nodes.common import PROGRESS_QOS
+from crawler_ros.nodes.estimator import Estimator
+from diagnostic_msgs.msg import DiagnosticArray
+from nav_msgs.msg import Odometry
+import pytest
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.parameter import Parameter
+from rclpy.qos import (DurabilityPolicy, qos_profile_sensor_data, QoSProfile,
+                       ReliabilityPolicy)
+from rclpy.time import Time
+from std_msgs.msg import String
+
+LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+LAW = Friction(3.0, 1.0)
+
+
+@pytest.fixture
+def ros():
+    context = rclpy.context.Context()
+    rclpy.init(context=context)
+    executor = SingleThreadedExecutor(context=context)
+    nodes = []
+
+    def add(node):
+        nodes.append(node)
+        executor.add_node(node)
+        return node
+
+    def spin_until(condition, timeout=10.0):
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline and not condition():
+            executor.spin_once(timeout_sec=0.02)
+        return condition()
+
+    yield context, add, spin_until
+    for node in nodes:
+        node.destroy_node()
+    executor.shutdown()
+    rclpy.try_shutdown(context=context)
+
+
+def probe(context, add):
+    node = add(rclpy.create_node('probe', context=context))
+    inbox = {'progress': [], 'diagnostics': []}
+    node.create_subscription(DiagnosticArray, '/crawler/progress', inbox['progress'].append,
+                             PROGRESS_QOS)
+    node.create_subscription(DiagnosticArray, '/diagnostics', inbox['diagnostics'].append, 10)
+    return node, inbox
+
+
+def gait_message(params, schedule, start_ns=0):
+    return String(data=json.dumps({
+        'params': {k: v for k, v in params.items() if k.split('.')[0] in ('gait', 'body')},
+        'start_ns': start_ns, 'first_cycle': 0, 'epoch': 0, 'cycles': 0,
+        'schedule': schedule.describe()}))
+
+
+def odometry(stamp_ns, x):
+    msg = Odometry()
+    msg.header.stamp = Time(nanoseconds=int(stamp_ns)).to_msg()
+    msg.header.frame_id, msg.child_frame_id = 'odom', 'base_link'
+    msg.pose.pose.position.x = float(x)
+    return msg
+
+
+def test_best_effort_jittered_noisy_odometry_with_a_clock_offset_closes_each_cycle(ros):
+    context, add, spin_until = ros
+    offset = 1000.0  # the robot's clock is 1000 s behind the ROS graph's
+    add(Estimator(context=context, parameter_overrides=[
+        Parameter('estimator.clock_offset', value=offset)]))
+    node, inbox = probe(context, add)
+    params = dict(schema.DEFAULTS, **{'gait.rate': 50.0})
+    schedule = Schedule.of(schema.build_stroke(params), params['gait.rate'])
+    start = int(2000 * NS)
+    node.create_publisher(String, '/crawler/gait', LATCHED).publish(
+        gait_message(params, schedule, start))
+    odom_pub = node.create_publisher(Odometry, '/crawler/odom', qos_profile_sensor_data)
+    assert spin_until(lambda: odom_pub.get_subscription_count() >= 1)
+    sensor = SensorModel(noise=1e-4)
+    stamps, x = measured_run(schedule, LAW, 3, sensor, seed=3)
+    for k, (stamp, value) in enumerate(zip(stamps, x)):
+        odom_pub.publish(odometry(stamp + start - int(offset * NS), value))
+        if k % 5 == 0:  # best effort: do not outrun the reader
+            spin_until(lambda: False, timeout=0.005)
+    assert spin_until(lambda: len(inbox['progress']) >= 3)
+    rows = [{kv.key: kv.value for kv in m.status[0].values} for m in inbox['progress']]
+    assert [int(r['cycle']) for r in rows] == [1, 2, 3]
+    for row in rows:
+        error, u = abs(float(row['measured']) - 0.05), float(row['uncertainty'])
+        assert 0.0 < u < 5e-4 and error < 3.0 * u + 1e-4
+        assert float(row['t_start']) == pytest.approx(2000.0 + (int(row['cycle']) - 1))
+    summary = {kv.key: kv.value for kv in inbox['progress'][-1].status[1].values}
+    assert inbox['progress'][-1].status[1].name == 'crawler/summary'
+    assert summary['n'] == '3' and summary['agrees'] == 'True'
+
+
+def test_odometry_without_a_gait_is_a_warning_with_its_reason(ros):
+    context, add, spin_until = ros
+    add(Estimator(context=context))
+    node, inbox = probe(context, add)
+    odom_pub = node.create_publisher(Odometry, '/crawler/odom', qos_profile_sensor_data)
+    assert spin_until(lambda: odom_pub.get_subscription_count() >= 1)
+    deadline = time.monotonic() + 6.0
+
+    def stuck():
+        return any('no gait known' in s.message and s.level == b'\x01'
+                   for m in inbox['diagnostics'] for s in m.status)
+    k = 0
+    while time.monotonic() < deadline and not stuck():
+        odom_pub.publish(odometry(k * 20_000_000, 0.0))
+        k += 1
+        spin_until(lambda: False, timeout=0.02)
+    assert stuck()
+    assert not any(s.message == 'ok' for m in inbox['diagnostics'] for s in m.status
+                   if 'estimator' in s.name)
