@@ -84,7 +84,7 @@ def _stamp_ns(stamp) -> int:
     return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
 
 
-def replay(path) -> Replay:
+def replay(path, odom_topic: str = ODOM_TOPIC, clock_offset: float = 0.0) -> Replay:
     """
     Re-run the estimator on a bag and compare with its /crawler/progress.
 
@@ -99,13 +99,16 @@ def replay(path) -> Replay:
 
     info = summary(path)
     bag = info.path
-    present = {topic: expect_type(info, topic, msgtype) for topic, msgtype in TYPES.items()}
-    missing = [t for t in (ODOM_TOPIC, GAIT_TOPIC, PROGRESS_TOPIC) if not present[t]]
+    types = dict(TYPES)
+    types[odom_topic] = types.pop(ODOM_TOPIC)  # a robot's odometry: `--odom TOPIC`
+    present = {topic: expect_type(info, topic, msgtype) for topic, msgtype in types.items()}
+    missing = [t for t in (odom_topic, GAIT_TOPIC, PROGRESS_TOPIC) if not present[t]]
     if missing:
         raise BagError(f'bag {bag} cannot be replayed: no {", ".join(missing)}')
     if not info.topic(GAIT_TOPIC).count:
         raise BagError(f'bag {bag} cannot be replayed: {GAIT_TOPIC} has no message')
-    topics = [t for t in TYPES if present[t]]
+    topics = [t for t in types if present[t]]
+    offset = round(clock_offset * 1_000_000_000)  # estimator.clock_offset
     outcome = Replay(bag)
 
     def friction_of(config: dict):
@@ -124,9 +127,9 @@ def replay(path) -> Replay:
     tracker = CycleTracker()
     results = []
     for topic, _, timestamp, msg in read_messages(bag, topics):
-        if topic == ODOM_TOPIC:
+        if topic == odom_topic:
             outcome.odometry += 1
-            results += tracker.add(_stamp_ns(msg.header.stamp),
+            results += tracker.add(_stamp_ns(msg.header.stamp) + offset,
                                    float(msg.pose.pose.position.x), friction)
         elif topic == CONFIG_TOPIC:
             try:
@@ -221,7 +224,7 @@ def format_replay(outcome: Replay) -> str:
 def cmd_replay(args) -> int:
     """Run `crawler bag replay BAG`: exit 0 if identical, 1 if not, 2 on a bad bag."""
     try:
-        outcome = replay(args.bag)
+        outcome = replay(args.bag, args.odom, args.clock_offset)
     except BagError as error:
         print(f'crawler bag replay: error: {error}', file=sys.stderr)
         return 2
@@ -240,4 +243,8 @@ def add_parser(bag_verbs) -> None:
         'that cannot be replayed.')
     verb.add_argument('bag', metavar='BAG', help='bag directory')
     verb.add_argument('--json', action='store_true', help='print JSON instead of text')
+    verb.add_argument('--odom', default=ODOM_TOPIC, metavar='TOPIC',
+                      help=f'the odometry the estimator read (default {ODOM_TOPIC})')
+    verb.add_argument('--clock-offset', type=float, default=0.0, metavar='S',
+                      help='the estimator.clock_offset of the run [s]')
     verb.set_defaults(func=cmd_replay)

@@ -1,0 +1,289 @@
+"""
+Substrate identification: fit the friction law (2.1) to measured cycles (no ROS).
+
+Quasi-static motion does not change when the whole law is scaled (section 3.1), so only
+ratios are identifiable; the law is reported normalised, tau_minus + tau_plus = 1 when
+it has a yield part, else mu_minus + mu_plus = 1. A dry law (alpha) needs one breather
+(3.15), a Newtonian law (beta) one breather (3.17); both are rate independent, so a
+breather cannot tell them apart. A Bingham law needs strokes at more than one rate:
+tau / mu sets a velocity scale (Table 1).
+
+The fit is weighted least squares (weights 1 / u^2 from each cycle's uncertainty, equal
+weights if unknown) by projected Levenberg-Marquardt; 95 % intervals come from the
+linearised covariance scaled by the residual variance, with Student's t quantile.
+"""
+
+from dataclasses import dataclass
+import math
+
+import numpy as np
+
+from . import params as schema
+from .batch import batch_cycle_displacements
+from .friction import Friction
+from .theory import predict
+
+MODELS = ('dry', 'newtonian', 'bingham')
+NAMES = {'dry': ('tau_minus',), 'newtonian': ('mu_minus',),
+         'bingham': ('tau_minus', 'mu_minus', 'mu_plus')}
+BOUNDS = {'tau_minus': (0.0, 1.0), 'mu_minus': (0.0, math.inf), 'mu_plus': (0.0, math.inf)}
+# Student's t, two-sided 95 %, for 1..30 degrees of freedom
+_T975 = (12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201,
+         2.179, 2.160, 2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074,
+         2.069, 2.064, 2.060, 2.056, 2.052, 2.048, 2.045, 2.042)
+GAIT_KEYS = ('gait.type', 'body.length', 'body.segments', 'gait.period', 'gait.amplitude',
+             'gait.segment_fraction', 'gait.stride_delta', 'gait.stride_lambda',
+             'gait.stride_h', 'gait.wave_epsilon', 'gait.wave_width', 'gait.wave_speed',
+             'gait.vertices', 'gait.rate')
+
+
+def t975(dof: int) -> float:
+    """Two-sided 95 % quantile of Student's t (Cornish-Fisher beyond the table)."""
+    if dof <= 0:
+        return math.inf
+    if dof <= len(_T975):
+        return _T975[dof - 1]
+    z = 1.959963984540054
+    return z + (z ** 3 + z) / (4 * dof) + (5 * z ** 5 + 16 * z ** 3 + 3 * z) / (96 * dof ** 2)
+
+
+def law_of(model: str, theta) -> Friction:
+    """Return the normalised law of a model's free coefficients."""
+    if model == 'dry':
+        return Friction(theta[0], 1.0 - theta[0])
+    if model == 'newtonian':
+        return Friction(0.0, 0.0, theta[0], 1.0 - theta[0])
+    return Friction(theta[0], 1.0 - theta[0], theta[1], theta[2])
+
+
+def normalised(friction: Friction) -> dict:
+    """Return the law scaled: tau_- + tau_+ = 1 (a yield part), else mu_- + mu_+ = 1."""
+    total = friction.tau_minus + friction.tau_plus
+    if total <= 0.0:
+        total = friction.mu_minus + friction.mu_plus
+    return {k: v / total for k, v in friction.as_dict().items()}
+
+
+def stroke_key(params: dict) -> tuple:
+    return tuple((k, tuple(params[k]) if isinstance(params[k], list) else params[k])
+                 for k in GAIT_KEYS if k in params)
+
+
+class Predictor:
+    """One cycle's displacement of a stroke on a law: the paper's closed form, else the core."""
+
+    def __init__(self):
+        self.strokes = {}
+
+    def stroke(self, params: dict):
+        key = stroke_key(params)
+        if key not in self.strokes:
+            self.strokes[key] = (schema.build_stroke(dict(schema.DEFAULTS, **params)),
+                                 params.get('gait.rate', schema.DEFAULTS['gait.rate']))
+        return self.strokes[key]
+
+    def displacements(self, keys, friction: Friction) -> np.ndarray:
+        values = {}
+        for key in keys:
+            if key in values:
+                continue  # cycles of one stroke: one prediction
+            stroke, rate = self.strokes[key]
+            paper = predict(stroke, friction)
+            if paper.displacement is not None and paper.admissible:
+                values[key] = paper.displacement
+            else:
+                values[key] = batch_cycle_displacements([stroke], [friction], rate)[0]
+        return np.array([values[key] for key in keys], dtype=float)
+
+
+@dataclass
+class Fit:
+    """The outcome: coefficients with 95 % intervals, residuals, the next experiment."""
+
+    model: str
+    law: dict
+    cycles: int
+    residuals: list
+    residual_rms: float
+    covariance: np.ndarray
+    next_experiment: dict
+
+    def to_json(self) -> dict:
+        return {'model': self.model, 'law': self.law, 'cycles': self.cycles,
+                'residual_rms': self.residual_rms, 'residuals': self.residuals,
+                'next_experiment': self.next_experiment}
+
+
+def _clip(names, theta):
+    return np.array([min(max(v, BOUNDS[n][0]), BOUNDS[n][1]) for n, v in zip(names, theta)])
+
+
+def _start(model, evaluate, names):
+    """Start the local fit at the best point of a coarse grid (the problem is not convex)."""
+    if model == 'bingham':
+        grid = [(a, m, p) for a in (0.2, 0.5, 0.8)
+                for m in (0.0, 0.1, 1.0, 10.0) for p in (0.0, 0.1, 1.0, 10.0)]
+    else:
+        grid = [(v,) for v in np.linspace(0.02, 0.98, 25)]
+    costs = [evaluate(np.array(g)) for g in grid]
+    return np.array(grid[int(np.argmin(costs))], dtype=float)
+
+
+def _jacobian(f, theta, names, base):
+    columns = []
+    for i, name in enumerate(names):
+        step = 1e-6 * max(1.0, abs(theta[i]))
+        low, high = BOUNDS[name]
+        up, down = theta.copy(), theta.copy()
+        up[i] = min(theta[i] + step, high)
+        down[i] = max(theta[i] - step, low)
+        if up[i] == down[i]:
+            columns.append(np.zeros_like(base))
+            continue
+        columns.append((f(up) - f(down)) / (up[i] - down[i]))
+    return np.column_stack(columns)
+
+
+def fit(observations, model: str, predictor: Predictor = None, design: bool = True) -> Fit:
+    """
+    Fit `model` to observations [{'params': gait params, 'measured', 'uncertainty'}].
+
+    Raises ValueError naming what is missing if the model is not identifiable from them.
+    `design`: also find the next experiment (next_experiment).
+    """
+    if model not in MODELS:
+        raise ValueError(f'model must be one of {", ".join(MODELS)}, got {model!r}')
+    predictor = predictor or Predictor()
+    names = NAMES[model]
+    keys = [stroke_key(o['params']) for o in observations]
+    for o in observations:
+        predictor.stroke(o['params'])
+    y = np.array([o['measured'] for o in observations], dtype=float)
+    u = np.array([o.get('uncertainty', -1.0) for o in observations], dtype=float)
+    if len(y) <= len(names):
+        raise ValueError(f'{model}: {len(y)} cycle(s) cannot fit {len(names)} coefficient(s)')
+    distinct = {(dict(k)['gait.period'], dict(k).get('gait.amplitude')) for k in keys}
+    if model == 'bingham' and len({dict(k)['gait.period'] for k in keys}) < 2:
+        raise ValueError('bingham: strokes at more than one rate (gait.period) are needed; '
+                         'tau/mu sets a velocity scale')
+    if model == 'bingham' and len(distinct) < 3:
+        raise ValueError('bingham: at least 3 distinct strokes (period, amplitude) are '
+                         f'needed for 3 ratios, got {len(distinct)}')
+    known = u > 0.0
+    weights = np.where(known, 1.0 / np.where(known, u, 1.0) ** 2,
+                       1.0 / np.mean(u[known]) ** 2 if known.any() else 1.0)
+    sqrt_w = np.sqrt(weights / weights.max())
+
+    def model_values(theta):
+        return predictor.displacements(keys, law_of(model, theta))
+
+    def cost(theta):
+        r = (y - model_values(theta)) * sqrt_w
+        return float(r @ r)
+
+    theta = _start(model, cost, names)
+    damping, current = 1e-3, cost(theta)
+    for _ in range(100):
+        values = model_values(theta)
+        jac = _jacobian(model_values, theta, names, values) * sqrt_w[:, None]
+        residual = (y - values) * sqrt_w
+        normal = jac.T @ jac
+        gradient = jac.T @ residual
+        improved = False
+        for _ in range(12):
+            step = np.linalg.solve(normal + damping * np.diag(np.diag(normal) + 1e-18),
+                                   gradient)
+            trial = _clip(names, theta + step)
+            trial_cost = cost(trial)
+            if trial_cost < current:
+                improved = True
+                converged = current - trial_cost <= 1e-14 * max(current, 1e-300)
+                theta, current, damping = trial, trial_cost, max(damping / 3.0, 1e-9)
+                break
+            damping *= 4.0
+        if not improved or converged:
+            break
+    values = model_values(theta)
+    jac = _jacobian(model_values, theta, names, values) * sqrt_w[:, None]
+    dof = len(y) - len(names)
+    residual = y - values
+    variance = float(((residual * sqrt_w) ** 2).sum()) / dof
+    # the variance of a weight-1 observation: the scatter, but never below what the cycles'
+    # own uncertainties say (a few cycles can scatter less than their noise by chance)
+    if known.all():
+        variance = max(variance, 1.0 / float(weights.max()))
+    covariance = variance * np.linalg.pinv(jac.T @ jac)
+    law = _intervals(model, theta, covariance, t975(dof))
+    rms = float(np.sqrt(np.mean(residual ** 2)))
+    result = Fit(model, law, len(y), [float(r) for r in residual], rms, covariance, {})
+    if design:
+        result.next_experiment = next_experiment(
+            result, observations, theta, predictor,
+            variance / float(np.mean(weights / weights.max())))
+    return result
+
+
+def _intervals(model, theta, covariance, quantile) -> dict:
+    """Each normalised coefficient: value, low, high (95 %); dependent ones propagated."""
+    names = NAMES[model]
+    sd = np.sqrt(np.maximum(np.diag(covariance), 0.0))
+
+    def entry(value, half, low=0.0, high=math.inf):
+        return {'value': float(value), 'low': float(max(value - half, low)),
+                'high': float(min(value + half, high))}
+    law = {}
+    for i, name in enumerate(names):
+        law[name] = entry(theta[i], quantile * sd[i], *BOUNDS[name])
+    if model in ('dry', 'bingham'):
+        law['tau_plus'] = entry(1.0 - theta[0], quantile * sd[0], 0.0, 1.0)
+    if model == 'newtonian':
+        law['mu_plus'] = entry(1.0 - theta[0], quantile * sd[0], 0.0, 1.0)
+    return law
+
+
+def next_experiment(result: Fit, observations, theta, predictor: Predictor,
+                    variance: float) -> dict:
+    """
+    Return the stroke whose cycles would shrink the widest interval most.
+
+    Candidates: each stroke seen, with its amplitude halved or doubled and its period
+    quartered to quadrupled; each adds as many cycles as the data have per stroke, of
+    the data's typical variance. Linearised (the Fisher information of the fit).
+    """
+    names = NAMES[result.model]
+    widths = [result.law[n]['high'] - result.law[n]['low'] for n in names]
+    widest = int(np.argmax(widths))
+    seen = {stroke_key(o['params']): o['params'] for o in observations}
+    per_stroke = max(1, round(len(observations) / len(seen)))
+    information = np.linalg.pinv(result.covariance)
+    best = None
+    for params in seen.values():
+        for amplitude in (0.5, 1.0, 2.0):
+            for period in (0.25, 0.5, 1.0, 2.0, 4.0):
+                candidate = dict(params)
+                candidate['gait.amplitude'] = params.get('gait.amplitude', 0.1) * amplitude
+                candidate['gait.period'] = params.get('gait.period', 1.0) * period
+                try:
+                    key = stroke_key(candidate)
+                    predictor.stroke(candidate)
+                except (schema.ParamError, ValueError):
+                    continue
+
+                def f(t, key=key):
+                    return predictor.displacements([key], law_of(result.model, t))
+                row = _jacobian(f, np.array(theta, dtype=float), names, f(theta))
+                after = np.linalg.pinv(information + per_stroke * row.T @ row / variance)
+                sd = math.sqrt(max(after[widest, widest], 0.0))
+                if best is None or sd < best[0]:
+                    best = (sd, candidate)
+    if best is None:
+        return {}
+    now = math.sqrt(max(result.covariance[widest, widest], 0.0))
+    return {'coefficient': names[widest], 'cycles': per_stroke,
+            'gait.type': best[1].get('gait.type'), 'gait.amplitude': best[1]['gait.amplitude'],
+            'gait.period': best[1]['gait.period'], 'sd_now': now, 'sd_after': best[0]}
+
+
+def default_model(friction: Friction) -> str:
+    """Return the model of a law: dry without mu, Newtonian without tau, else Bingham."""
+    return 'dry' if friction.is_dry else 'newtonian' if friction.is_newtonian else 'bingham'

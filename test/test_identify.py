@@ -1,0 +1,65 @@
+"""Substrate identification (core only): coverage of the 95 % intervals, identifiability."""
+
+from crawler_ros.core import params as schema
+from crawler_ros.core.friction import Friction
+from crawler_ros.core.identify import fit, normalised, Predictor, stroke_key
+import numpy as np
+import pytest
+
+CASES = {
+    'dry': (Friction(3.0, 1.0), [{'gait.amplitude': 0.1}]),
+    'newtonian': (Friction(0.0, 0.0, 4.0, 1.0), [{'gait.amplitude': 0.1}]),
+    'bingham': (Friction(1.5, 0.5, 1.0, 0.2),
+                [{'gait.period': p, 'gait.amplitude': a}
+                 for p, a in ((0.1, 0.1), (0.4, 0.1), (1.6, 0.1), (0.4, 0.2))]),
+}
+RUNS, CYCLES, SIGMA = 50, 3, 2e-4
+
+
+def noisy_run(law, strokes, seed, predictor):
+    """Cycles of known strokes: exact displacement + Gaussian noise, u within +-30 %."""
+    rng = np.random.default_rng(seed)
+    cycles = []
+    for stroke in strokes:
+        params = dict(schema.DEFAULTS, **stroke)
+        predictor.stroke(params)
+        exact = predictor.displacements([stroke_key(params)], law)[0]
+        cycles += [{'params': params, 'measured': exact + rng.normal(0.0, SIGMA),
+                    'uncertainty': SIGMA * rng.uniform(0.7, 1.3)} for _ in range(CYCLES)]
+    return cycles
+
+
+@pytest.mark.parametrize('model', sorted(CASES))
+def test_the_95_percent_intervals_cover_the_true_law_in_90_percent_of_runs(model):
+    law, strokes = CASES[model]
+    truth, predictor = normalised(law), Predictor()
+    inside = {}
+    for seed in range(RUNS):
+        result = fit(noisy_run(law, strokes, seed, predictor), model, predictor,
+                     design=False)
+        for name, entry in result.law.items():
+            inside[name] = inside.get(name, 0) + (entry['low'] <= truth[name] <= entry['high'])
+    print(model, {k: v / RUNS for k, v in inside.items()})
+    assert set(inside) == {k for k, v in truth.items() if v > 0.0 or model == 'bingham'}
+    assert all(count >= 0.9 * RUNS for count in inside.values()), inside
+
+
+def test_the_fit_recovers_the_ratio_not_the_scale():
+    law, strokes = CASES['dry']
+    predictor = Predictor()
+    cycles = noisy_run(law.scaled(7.0), strokes, 1, predictor)
+    result = fit(cycles, 'dry', predictor)
+    assert result.law['tau_minus']['value'] == pytest.approx(0.75, abs=0.01)
+    assert result.law['tau_minus']['value'] + result.law['tau_plus']['value'] == 1.0
+    assert result.next_experiment['coefficient'] == 'tau_minus'
+    # the larger stroke carries more information on alpha (3.15)
+    assert result.next_experiment['gait.amplitude'] == pytest.approx(0.2)
+    assert result.next_experiment['sd_after'] < result.next_experiment['sd_now']
+
+
+def test_bingham_needs_more_than_one_rate():
+    law = CASES['bingham'][0]
+    predictor = Predictor()
+    cycles = noisy_run(law, [{'gait.amplitude': 0.1}, {'gait.amplitude': 0.2}], 0, predictor)
+    with pytest.raises(ValueError, match='more than one rate'):
+        fit(cycles, 'bingham', predictor)
