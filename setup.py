@@ -10,7 +10,7 @@ here = os.path.dirname(os.path.abspath(__file__))
 
 # The nodes are added one by one as their modules appear, so that the package builds (and
 # `ros2 run` finds what exists) before every node is written.
-nodes = ['gait_generator', 'simulator', 'estimator', 'recorder']
+nodes = ['gait_generator', 'simulator', 'estimator', 'recorder', 'emulator']
 console_scripts = ['crawler = crawler_ros.cli:main'] + [
     f'{node} = crawler_ros.nodes.{node}:main'
     for node in nodes

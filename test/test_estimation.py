@@ -3,7 +3,7 @@
 from crawler_ros.core import params as schema
 from crawler_ros.core.estimation import CycleTracker
 from crawler_ros.core.friction import Friction
-from crawler_ros.core.schedule import run_cycles, Schedule
+from crawler_ros.core.schedule import NS, run_cycles, Schedule
 import pytest
 
 LAW = Friction(3.0, 1.0)
@@ -141,8 +141,10 @@ def test_what_stops_cycles_from_closing_is_named():
     tracker.add(1, 0.0, LAW)
     assert tracker.obstacle == 'no gait known'
     tracker.set_gait(dict(description, start_ns=10 * schedule.period_ns), LAW)
-    tracker.add(2, 0.0, LAW)
+    tracker.add(NS, 0.0, LAW)
     assert tracker.obstacle.startswith('stamps outside the schedule')
+    tracker.add(NS - 1000, 0.0, LAW)  # overtaken on the way: dropped, not a restart
+    assert tracker.reordered == 1 and tracker.resyncs == 0
     tracker.add(1, 0.0, LAW)
     assert tracker.obstacle == 'time going back'
     period = schedule.period_ns

@@ -63,3 +63,28 @@ def test_bingham_needs_more_than_one_rate():
     cycles = noisy_run(law, [{'gait.amplitude': 0.1}, {'gait.amplitude': 0.2}], 0, predictor)
     with pytest.raises(ValueError, match='more than one rate'):
         fit(cycles, 'bingham', predictor)
+
+
+def test_identification_recovers_an_emulated_robots_law_from_its_odometry():
+    """The emulator's sensor model (87 Hz +-30 %, noise, drops) through the estimator's tracker."""
+    from crawler_ros.core.estimation import CycleTracker
+    from crawler_ros.core.schedule import Schedule
+    from crawler_ros.core.sensor import measured_run, SensorModel
+    law = Friction(2.0, 1.0)  # alpha = 2/3
+    cycles = []
+    for seed, amplitude in enumerate((0.1, 0.2)):
+        params = dict(schema.DEFAULTS, **{'gait.amplitude': amplitude, 'gait.rate': 100.0})
+        schedule = Schedule.of(schema.build_stroke(params), params['gait.rate'])
+        tracker = CycleTracker()
+        tracker.set_gait({'params': params, 'start_ns': 0, 'first_cycle': 0, 'epoch': 0,
+                          'schedule': schedule.describe()}, law)
+        stamps, x = measured_run(schedule, law, 4, SensorModel(), seed)
+        for stamp, value in zip(stamps, x):
+            for result in tracker.add(int(stamp), float(value), law):
+                cycles.append({'params': params, 'measured': result['measured'],
+                               'uncertainty': result['uncertainty']})
+    assert len(cycles) == 8
+    result = fit(cycles, 'dry')
+    entry = result.law['tau_minus']
+    assert entry['low'] <= 2.0 / 3.0 <= entry['high'] and entry['high'] - entry['low'] < 0.02
+    assert result.residual_rms < 5e-4

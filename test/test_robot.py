@@ -124,3 +124,43 @@ def test_odometry_without_a_gait_is_a_warning_with_its_reason(ros):
     assert stuck()
     assert not any(s.message == 'ok' for m in inbox['diagnostics'] for s in m.status
                    if 'estimator' in s.name)
+
+
+def robot_run(ros, emulated, cycles=3):
+    """Gait generator (real time), emulator and estimator on /robot/odom; the progress."""
+    from crawler_ros.nodes.emulator import Emulator
+    from crawler_ros.nodes.gait_generator import GaitGenerator
+    context, add, spin_until = ros
+    gait = [Parameter('gait.period', value=0.5), Parameter('gait.rate', value=100.0),
+            Parameter('gait.cycles', value=cycles)]
+    remap = ['--ros-args', '-r', 'odom:=/robot/odom']
+    estimator = add(Estimator(context=context, cli_args=remap))
+    add(Emulator(context=context, cli_args=remap, parameter_overrides=[
+        Parameter(f'emulator.{k}', value=v) for k, v in emulated.items()]))
+    node, inbox = probe(context, add)
+    # a robot streams before the gait starts: the first boundary is bracketed
+    assert spin_until(lambda: estimator.best_effort is not None
+                      and len(estimator.measured) > 10)
+    add(GaitGenerator(context=context, parameter_overrides=gait))
+    assert spin_until(lambda: len(inbox['progress']) >= cycles, timeout=20.0)
+    rows = [{kv.key: kv.value for kv in m.status[0].values} for m in inbox['progress']]
+    summary = {kv.key: kv.value for kv in inbox['progress'][-1].status[1].values}
+    return rows, [m.status[0].level for m in inbox['progress']], summary
+
+
+def test_the_estimator_on_the_emulated_robot_is_within_the_noise(ros):
+    rows, levels, summary = robot_run(ros, {'noise': 1e-4, 'clock_offset': 0.0})
+    assert [int(r['cycle']) for r in rows] == [1, 2, 3]
+    for row in rows:
+        error = float(row['measured']) - float(row['predicted'])
+        print('per-cycle error', error, 'uncertainty', row['uncertainty'])
+        assert abs(error) <= 3.0 * float(row['uncertainty']) + 2e-4
+    assert set(levels) == {b'\x00'} and summary['agrees'] == 'True'
+
+
+def test_a_substrate_other_than_the_configured_one_is_reported(ros):
+    # alpha = 2/3 on the robot: (3.15) gives 0.033 m, the configured alpha = 3/4 0.05 m
+    rows, levels, summary = robot_run(ros, {'tau_minus': 2.0, 'tau_plus': 1.0})
+    assert all(float(r['measured']) == pytest.approx(0.1 / 3.0, abs=1e-3) for r in rows)
+    assert set(levels) == {b'\x01'} and summary['agrees'] == 'False'
+    assert float(rows[-1]['identified_alpha']) == pytest.approx(2.0 / 3.0, abs=0.01)

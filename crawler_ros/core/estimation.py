@@ -32,6 +32,9 @@ MAX_GAP = 0.25
 # Samples (up to and including the closing one) whose scatter about a local quadratic in
 # time gives a boundary's noise.
 WINDOW = 8
+# A sample at most this much [ns] older than the last one was overtaken on its way and
+# is dropped; a larger step back is time going back (a restarted source): a resync.
+REORDERED = 50_000_000
 Z95 = 1.959963984540054  # two-sided 95 % of the normal law
 
 
@@ -152,6 +155,7 @@ class CycleTracker:
         self.obstacle = ''
         self.closed = []  # (predicted, measured, uncertainty) of the cycles reported
         self._open_samples = {}
+        self.reordered = 0
         self.last_cycle = {}
         self.spans = []
 
@@ -203,6 +207,9 @@ class CycleTracker:
         if buffer and stamp_ns <= buffer[-1][0]:
             if stamp_ns == buffer[-1][0]:
                 return []  # the same sample again (two readers)
+            if buffer[-1][0] - stamp_ns < REORDERED:
+                self.reordered += 1  # overtaken on the way (best effort): dropped
+                return []
             # time went back: a restarted source replaying the history, or a clock jump;
             # its x1 may have a new origin, so no open cycle may be closed across it
             self.boundaries.clear()

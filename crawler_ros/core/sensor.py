@@ -7,6 +7,7 @@ samples one material point at its own jittered rate, with Gaussian noise, latenc
 dropped samples and a clock offset.
 """
 
+from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
@@ -71,40 +72,50 @@ def point_position(x1: float, lengths, point: float) -> float:
 
 
 class Body:
-    """The body driven through setpoints: x1 at any time between the last two."""
+    """The body driven through setpoints: x at any time of its recent history."""
 
-    def __init__(self, friction: Friction):
+    def __init__(self, friction: Friction, lengths=None, stamp_ns: int = None,
+                 history: int = 4096):
         self.friction = friction
-        self.stamp_ns = None
-        self.lengths = None
-        self.x1 = 0.0
-        self.previous = None  # (stamp_ns, lengths, x1) before the last setpoint
+        self.history = deque(maxlen=history)  # (stamp_ns, lengths, x1) at each setpoint
+        if lengths is not None:
+            self.history.append((stamp_ns, np.asarray(lengths, dtype=float), 0.0))
+
+    @property
+    def stamp_ns(self):
+        return self.history[-1][0] if self.history else None
 
     def command(self, stamp_ns: int, lengths):
-        """Move to `lengths` at `stamp_ns` (linearly from the last setpoint)."""
+        """Move to `lengths` at `stamp_ns`, linearly from the last setpoint (later only)."""
         lengths = np.asarray(lengths, dtype=float)
-        if self.stamp_ns is not None and stamp_ns > self.stamp_ns:
-            duration = (stamp_ns - self.stamp_ns) / NS
-            self.previous = (self.stamp_ns, self.lengths, self.x1)
-            self.x1 += integrate_interval(self.lengths, lengths, duration, self.friction)
-        elif self.stamp_ns is not None:
-            return  # not later than the last: ignored
-        self.stamp_ns, self.lengths = stamp_ns, lengths
+        if not self.history:
+            self.history.append((stamp_ns, lengths, 0.0))
+            return True
+        last, previous, x1 = self.history[-1]
+        if stamp_ns <= last:
+            return False
+        x1 += integrate_interval(previous, lengths, (stamp_ns - last) / NS, self.friction)
+        self.history.append((stamp_ns, lengths, x1))
+        return True
 
     def at(self, t_ns: int, point: float = 0.0):
-        """Return x of the material point at t_ns within the last interval, else None."""
-        if self.stamp_ns is None:
+        """
+        Return x of the material point at t_ns, None if outside the history.
+
+        After the last setpoint the body holds still (`hold`: the caller decides).
+        """
+        if not self.history or t_ns < self.history[0][0]:
             return None
-        if t_ns == self.stamp_ns or self.previous is None:
-            return point_position(self.x1, self.lengths, point) if t_ns == self.stamp_ns \
-                else None
-        t0, l0, x0 = self.previous
-        if not t0 <= t_ns <= self.stamp_ns:
-            return None
-        fraction = (t_ns - t0) / (self.stamp_ns - t0)
-        lengths = l0 + fraction * (self.lengths - l0)
-        x1 = x0 + (integrate_interval(l0, lengths, (t_ns - t0) / NS, self.friction)
-                   if t_ns > t0 else 0.0)
+        k = len(self.history) - 1  # from the end: the sensor reads the recent past
+        while k > 0 and self.history[k][0] > t_ns:
+            k -= 1
+        t0, l0, x0 = self.history[k]
+        if t0 == t_ns or k == len(self.history) - 1:
+            return point_position(x0, l0, point)
+        t1, l1, _ = self.history[k + 1]
+        fraction = (t_ns - t0) / (t1 - t0)
+        lengths = l0 + fraction * (l1 - l0)
+        x1 = x0 + integrate_interval(l0, lengths, (t_ns - t0) / NS, self.friction)
         return point_position(x1, lengths, point)
 
 

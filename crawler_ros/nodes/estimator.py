@@ -22,6 +22,7 @@ from crawler_ros.nodes import cdr, common
 from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Odometry
 import numpy as np
+from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data, QoSProfile, ReliabilityPolicy
 from rclpy.time import Time
@@ -34,6 +35,17 @@ SENSOR_QOS = QoSProfile(history=qos_profile_sensor_data.history, depth=1000,
                         reliability=ReliabilityPolicy.BEST_EFFORT,
                         durability=qos_profile_sensor_data.durability)
 TRAJECTORY = 20000  # measured and twin samples kept for the twin's comparison
+
+
+class QuietHistoryReader(common.HistoryReader):
+    """The history reader, without rclpy's warning when a best-effort source appears."""
+
+    def _subscribe(self, topic: str, qos):
+        index = len(self.readers)
+        self.readers.append(self.node.create_subscription(
+            self.msg_type, topic, lambda msg: self._on_message(index, msg), qos,
+            raw=self.raw, event_callbacks=SubscriptionEventCallbacks(
+                incompatible_qos=lambda event: None)))
 
 
 class Estimator(common.ParameterMixin, common.GracefulNode, Node):
@@ -55,10 +67,11 @@ class Estimator(common.ParameterMixin, common.GracefulNode, Node):
         self.create_subscription(String, 'config', self._on_config, common.LATCHED_QOS)
         self.create_subscription(String, 'gait', self._on_gait, common.LATCHED_QOS)
         # history: the opening sample of cycle 1 cannot be missed (duplicates are harmless)
-        self.odom_reader = common.HistoryReader(self, Odometry, 'odom', self._on_odom,
-                                                raw=True)
+        self.odom_reader = QuietHistoryReader(self, Odometry, 'odom', self._on_odom,
+                                              raw=True)
         self.best_effort = None
-        self.create_timer(0.5, self._match_best_effort)
+        self._match_best_effort()
+        self.create_timer(0.1, self._match_best_effort)
         self.create_subscription(Odometry, 'twin/odom', self._on_twin, common.LIVE_QOS,
                                  raw=True)
         self.measured = deque(maxlen=TRAJECTORY)
@@ -206,7 +219,8 @@ class Estimator(common.ParameterMixin, common.GracefulNode, Node):
                    f'{missed} cycle(s) missed' if missed else
                    f'waiting for a cycle to close: {reason}' if self._waiting() else 'ok')
         values = {'cycles': self.published, 'warnings': self.warned, 'missed_cycles': missed,
-                  'resyncs': self.tracker.resyncs, 'runs': len(self.tracker.runs),
+                  'resyncs': self.tracker.resyncs, 'reordered': self.tracker.reordered,
+                  'runs': len(self.tracker.runs),
                   'friction_source': self.friction_source, 'peers_gone': ' '.join(gone),
                   'obstacle': self.tracker.obstacle,
                   'best_effort_reader': self.best_effort is not None}

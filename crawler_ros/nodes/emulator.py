@@ -1,0 +1,154 @@
+"""
+emulator: a stand-in for a crawling robot and its position sensor (tests and demos).
+
+It takes the gait generator's commands (setpoints, or a forward_command_controller's
+Float64MultiArray on `commands`), moves a crawler of its own law (emulator.tau_minus ...,
+not friction.*) exactly with the core, and publishes odometry on `odom` as a real
+sensor does: its own jittered rate, latency, Gaussian noise, dropped samples, a clock
+offset, best-effort QoS (sensor data). Remap `odom` onto the robot's topic.
+"""
+
+import time
+
+from crawler_ros.core import params as schema
+from crawler_ros.core.friction import Friction
+from crawler_ros.core.schedule import NS
+from crawler_ros.core.sensor import Body, SensorModel
+from crawler_ros.nodes import common
+from diagnostic_msgs.msg import DiagnosticArray
+from nav_msgs.msg import Odometry
+import numpy as np
+from rclpy.event_handler import PublisherEventCallbacks
+from rclpy.node import Node
+from rclpy.qos import qos_profile_sensor_data, QoSProfile
+from rclpy.time import Time
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+
+SENSOR_QOS = QoSProfile(history=qos_profile_sensor_data.history, depth=100,
+                        reliability=qos_profile_sensor_data.reliability,
+                        durability=qos_profile_sensor_data.durability)
+HOLD = 0.1  # [s] without a command: the actuators hold still
+FLUSH = 0.002  # [s] between releases of the samples whose latency has passed
+
+
+def emulated_law(params: dict) -> Friction:
+    try:
+        return Friction(params['emulator.tau_minus'], params['emulator.tau_plus'],
+                        params['emulator.mu_minus'], params['emulator.mu_plus'])
+    except ValueError as error:
+        raise schema.ParamError(str(error)) from None
+
+
+def sensor_of(params: dict) -> SensorModel:
+    try:
+        return SensorModel(params['emulator.rate'], params['emulator.jitter'],
+                           params['emulator.noise'], params['emulator.latency_min'],
+                           params['emulator.latency_max'], params['emulator.drop'],
+                           params['emulator.clock_offset'], params['emulator.point'])
+    except ValueError as error:
+        raise schema.ParamError(str(error)) from None
+
+
+class Emulator(common.ParameterMixin, Node):
+    """A crawler of its own substrate, measured by a noisy, late, jittered sensor."""
+
+    def __init__(self, **kwargs):
+        super().__init__('emulator', namespace=kwargs.pop('namespace', 'crawler'), **kwargs)
+        self.declare_crawler_parameters(('body', 'commands', 'emulator'))
+        params = self.crawler_params()
+        self.sensor = sensor_of(params)
+        self.rng = np.random.default_rng(params['emulator.seed'])
+        segments = params['body.segments']
+        self.offset_m = params['commands.zero_offset']
+        self.body = Body(emulated_law(params), [params['body.length'] / segments] * segments,
+                         self.get_clock().now().nanoseconds)
+        self.last_command_at = time.monotonic()
+        self.release_ns = 0
+        # (release time, measurement time) [ns]: late by the latency, and held until a
+        # command covers the measurement time
+        self.pending = []
+        self.counts = {'commands': 0, 'published': 0, 'dropped': 0}
+        # a reliable reader does not match (a best-effort writer cannot serve it): no warning
+        self.odom_pub = self.create_publisher(
+            Odometry, 'odom', SENSOR_QOS,
+            event_callbacks=PublisherEventCallbacks(incompatible_qos=lambda event: None))
+        self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.create_subscription(JointState, 'setpoints', self._on_setpoint, common.LIVE_QOS)
+        self.create_subscription(Float64MultiArray, 'commands', self._on_array,
+                                 common.LIVE_QOS)
+        self.timer = self.create_timer(1.0 / self.sensor.rate, self._measure)
+        self.create_timer(FLUSH, self._flush)
+        self.create_timer(1.0, self._publish_diagnostics)
+
+    def check_params(self, params: dict):
+        emulated_law(params)
+        sensor_of(params)
+
+    def on_parameters_applied(self, params: dict):
+        self.sensor = sensor_of(params)
+        self.body.friction = emulated_law(params)
+
+    def _on_setpoint(self, msg: JointState):
+        stamp = msg.header.stamp.sec * NS + msg.header.stamp.nanosec
+        self._command(stamp, msg.position)
+
+    def _on_array(self, msg: Float64MultiArray):
+        # a forward_command_controller has no stamp: the command applies on arrival
+        lengths = np.asarray(msg.data, dtype=float) + self.offset_m
+        self._command(self.get_clock().now().nanoseconds, lengths)
+
+    def _command(self, stamp: int, lengths):
+        lengths = np.asarray(lengths, dtype=float)
+        if len(lengths) != len(self.body.history[-1][1]) or not np.all(
+                np.isfinite(lengths)) or np.any(lengths <= 0.0):
+            return
+        if self.body.command(stamp, lengths):
+            self.counts['commands'] += 1
+            self.last_command_at = time.monotonic()
+        self._flush()
+
+    def _measure(self):
+        """One sensor tick: measure now, release after the latency; re-arm jittered."""
+        now = self.get_clock().now().nanoseconds
+        latency = self.rng.uniform(self.sensor.latency_min, self.sensor.latency_max)
+        # a serial link keeps the order: never released before the previous sample
+        self.release_ns = max(now + int(latency * NS), self.release_ns)
+        self.pending.append((self.release_ns, now))
+        self.timer.timer_period_ns = int(self.sensor.next_interval(self.rng) * NS)
+        self.timer.reset()
+
+    def _flush(self):
+        now = self.get_clock().now().nanoseconds
+        holding = time.monotonic() - self.last_command_at > HOLD
+        last = self.body.stamp_ns
+        while self.pending and self.pending[0][0] <= now and (
+                self.pending[0][1] <= last or holding):
+            _, t = self.pending.pop(0)
+            x = self.body.at(min(t, last) if holding else t, self.sensor.point)
+            if x is None:
+                continue
+            if self.rng.uniform() < self.sensor.drop:
+                self.counts['dropped'] += 1
+                continue
+            msg = Odometry()
+            stamp = t + int(round(self.sensor.clock_offset * NS))
+            msg.header.stamp = Time(nanoseconds=max(stamp, 0)).to_msg()
+            msg.header.frame_id, msg.child_frame_id = 'odom', 'base_link'
+            msg.pose.pose.position.x = x + float(self.rng.normal(0.0, self.sensor.noise))
+            self.odom_pub.publish(msg)
+            self.counts['published'] += 1
+
+    def _publish_diagnostics(self):
+        self.diag_pub.publish(common.diagnostic_array(
+            self.get_clock().now().to_msg(),
+            [common.status(f'{self.get_fully_qualified_name()}: robot emulator', common.OK,
+                           'emulating', dict(self.counts, law=repr(self.body.friction)))]))
+
+
+def main(args=None):
+    return common.spin_node(Emulator, args=args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
