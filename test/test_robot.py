@@ -126,23 +126,35 @@ def test_odometry_without_a_gait_is_a_warning_with_its_reason(ros):
                    if 'estimator' in s.name)
 
 
-def robot_run(ros, emulated, cycles=3):
+def robot_run(ros, emulated, cycles=3, bag=None):
     """Gait generator (real time), emulator and estimator on /robot/odom; the progress."""
     from crawler_ros.nodes.emulator import Emulator
     from crawler_ros.nodes.gait_generator import GaitGenerator
+    from crawler_ros.nodes.recorder import Recorder
     context, add, spin_until = ros
+    recorder = bag and add(Recorder(context=context, parameter_overrides=[
+        Parameter('recorder.output', value=str(bag))]))
     gait = [Parameter('gait.period', value=0.5), Parameter('gait.rate', value=100.0),
             Parameter('gait.cycles', value=cycles)]
     remap = ['--ros-args', '-r', 'odom:=/robot/odom']
-    estimator = add(Estimator(context=context, cli_args=remap))
+    # the robot's clock runs clock_offset ahead: the estimator takes it back
+    estimator = add(Estimator(context=context, cli_args=remap, parameter_overrides=[
+        Parameter('estimator.clock_offset', value=-emulated.get('clock_offset', 0.0))]))
     add(Emulator(context=context, cli_args=remap, parameter_overrides=[
         Parameter(f'emulator.{k}', value=v) for k, v in emulated.items()]))
     node, inbox = probe(context, add)
     # a robot streams before the gait starts: the first boundary is bracketed
     assert spin_until(lambda: estimator.best_effort is not None
                       and len(estimator.measured) > 10)
+    if recorder:  # the bag must hold the samples the estimator's first window holds
+        assert spin_until(lambda: '/robot/odom' in recorder.recording)
+        spin_until(lambda: False, timeout=0.3)
     add(GaitGenerator(context=context, parameter_overrides=gait))
     assert spin_until(lambda: len(inbox['progress']) >= cycles, timeout=20.0)
+    if recorder:
+        assert spin_until(lambda: recorder.writer.counts.get('/crawler/progress', 0) >= cycles)
+        spin_until(lambda: False, timeout=0.3)
+        recorder.close()
     rows = [{kv.key: kv.value for kv in m.status[0].values} for m in inbox['progress']]
     summary = {kv.key: kv.value for kv in inbox['progress'][-1].status[1].values}
     return rows, [m.status[0].level for m in inbox['progress']], summary
@@ -164,3 +176,12 @@ def test_a_substrate_other_than_the_configured_one_is_reported(ros):
     assert all(float(r['measured']) == pytest.approx(0.1 / 3.0, abs=1e-3) for r in rows)
     assert set(levels) == {b'\x01'} and summary['agrees'] == 'False'
     assert float(rows[-1]['identified_alpha']) == pytest.approx(2.0 / 3.0, abs=0.01)
+
+
+def test_a_recorded_robot_run_replays_to_the_same_cycles(ros, tmp_path):
+    from crawler_ros.bag.replay import replay
+    rows, _, _ = robot_run(ros, {'clock_offset': 5.0, 'seed': 7}, bag=tmp_path / 'bag')
+    assert [int(r['cycle']) for r in rows] == [1, 2, 3]
+    outcome = replay(tmp_path / 'bag', '/robot/odom', clock_offset=-5.0)
+    assert outcome.odometry > 50
+    assert sorted(outcome.replayed) == [1, 2, 3] and outcome.identical, outcome.differences
