@@ -11,6 +11,7 @@ from crawler_ros.nodes.common import PROGRESS_QOS
 from crawler_ros.nodes.estimator import Estimator
 from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Odometry
+import numpy as np
 import pytest
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
@@ -185,3 +186,40 @@ def test_a_recorded_robot_run_replays_to_the_same_cycles(ros, tmp_path):
     outcome = replay(tmp_path / 'bag', '/robot/odom', clock_offset=-5.0)
     assert outcome.odometry > 50
     assert sorted(outcome.replayed) == [1, 2, 3] and outcome.identical, outcome.differences
+
+
+def test_the_stroke_goes_out_as_ros2_control_commands(ros):
+    from crawler_ros.nodes.gait_generator import GaitGenerator
+    from std_msgs.msg import Float64MultiArray
+    from trajectory_msgs.msg import JointTrajectory
+    context, add, spin_until = ros
+    node = add(rclpy.create_node('controllers', context=context))
+    forward, trajectories = [], []
+    node.create_subscription(Float64MultiArray, '/crawler/commands', forward.append, 100)
+    node.create_subscription(JointTrajectory, '/crawler/joint_trajectory',
+                             trajectories.append, 10)
+    add(GaitGenerator(context=context, parameter_overrides=[
+        Parameter('gait.period', value=0.2), Parameter('gait.rate', value=50.0),
+        Parameter('gait.cycles', value=2), Parameter('commands.output', value='all'),
+        Parameter('commands.joints', value='slider'),
+        Parameter('commands.zero_offset', value=0.9)]))
+    assert spin_until(lambda: len(trajectories) >= 2 and len(forward) >= 21)
+    assert forward[0].data.tolist() == pytest.approx([0.1])  # L = 1.0 at the zero 0.9
+    assert max(m.data[0] for m in forward) == pytest.approx(0.2)  # L + delta - 0.9
+    first = trajectories[0]
+    assert first.joint_names == ['slider'] and len(first.points) == 10
+    assert first.points[-1].time_from_start.nanosec == 200_000_000
+    assert first.points[4].positions[0] == pytest.approx(0.1 + 0.1 * np.sin(np.pi / 2) ** 2)
+
+
+@pytest.mark.parametrize('limit, value, named', [
+    ('commands.max_length', 1.05, 'above commands.max_length = 1.05 m'),
+    ('commands.min_length', 1.01, 'below commands.min_length = 1.01 m'),
+    ('commands.max_rate', 0.2, 'above commands.max_rate = 0.2 m/s')])
+def test_a_stroke_beyond_a_limit_is_refused_before_anything_is_sent(ros, limit, value, named):
+    from crawler_ros.nodes.gait_generator import GaitGenerator
+    context, add, spin_until = ros
+    with pytest.raises(SystemExit) as refused:
+        GaitGenerator(context=context, parameter_overrides=[Parameter(limit, value=value)])
+    message = str(refused.value.code)
+    assert named in message and '\n' not in message

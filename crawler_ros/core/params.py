@@ -76,6 +76,10 @@ SPECS = {s.name: s for s in (
        'ROS clock (robot clock behind: positive)'),
     _d('estimator.use_receive_time', False, 'stamp odometry with its receive time, not its '
        'header stamp'),
+    _d('commands.output', 'setpoints', 'what the gait generator sends besides setpoints: '
+       'setpoints (nothing more), forward_command (Float64MultiArray on commands), '
+       'joint_trajectory (JointTrajectory per cycle on joint_trajectory), or all',
+       choices=('setpoints', 'forward_command', 'joint_trajectory', 'all')),
     _d('commands.joints', '', 'joint names of the actuators, one per segment, comma '
        'separated (empty: segment_0, segment_1, ...)'),
     _d('commands.zero_offset', 0.0, "segment length [m] at an actuator's zero: command = "

@@ -16,6 +16,7 @@ import time
 from crawler_ros.core import params as schema
 from crawler_ros.core.schedule import Schedule
 from crawler_ros.nodes import cdr, common
+from crawler_ros.nodes.commands import check_limits, CommandOutputs
 from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
@@ -39,13 +40,15 @@ class GaitGenerator(common.ParameterMixin, common.GracefulNode, Node):
     def __init__(self, **kwargs):
         super().__init__('gait_generator', namespace=kwargs.pop('namespace', 'crawler'),
                          **kwargs)
-        self.declare_crawler_parameters(('body', 'gait', 'sim'))
+        self.declare_crawler_parameters(('body', 'gait', 'sim', 'commands'))
         self.fast = self.get_parameter('sim.fast').value
         # fast mode is throughput, not latency: take the setpoints in batches
         self.batch_pause = 0.003 if self.fast else 0.0
         self.gait_pub = self.create_publisher(String, 'gait', common.LATCHED_QOS)
         self.setpoint_pub = self.create_publisher(JointState, 'setpoints',
                                                   common.SETPOINT_QOS)
+        # the controllers' commands (nodes/commands.py), after the limits were checked
+        self.commands = CommandOutputs(self, self.crawler_params())
         self.pending = None
         self.epoch = 0
         self.in_flight = deque()
@@ -79,8 +82,14 @@ class GaitGenerator(common.ParameterMixin, common.GracefulNode, Node):
             self.timer = self.create_timer(1.0 / max(self.params['gait.rate'], 1.0),
                                            self._pump)
 
+    def check_params(self, params: dict):
+        super().check_params(params)
+        stroke = schema.build_stroke(params)
+        check_limits(Schedule.of(stroke, params['gait.rate']), params)
+
     def _new_epoch(self, params: dict, start_ns: int, first_cycle: int):
         self.params = dict(params)
+        self.commands.configure(params)
         self.stroke = schema.build_stroke(params)
         self.schedule = Schedule.of(self.stroke, params['gait.rate'])
         self.setpoint = cdr.joint_state_template(self.stroke.n_segments)
@@ -150,7 +159,8 @@ class GaitGenerator(common.ParameterMixin, common.GracefulNode, Node):
         if self.finished:
             return
         if not self.started:
-            if self.setpoint_pub.get_subscription_count() == 0:
+            if (self.setpoint_pub.get_subscription_count() == 0
+                    and not self.commands.listened()):
                 return
             if self.fast and self.odom_sub.get_publisher_count() == 0:
                 return  # the acknowledgements must be able to reach us
@@ -232,6 +242,7 @@ class GaitGenerator(common.ParameterMixin, common.GracefulNode, Node):
         setpoint.set_array('position', lengths)
         setpoint.set_array('velocity', rates)
         self.setpoint_pub.publish(setpoint.data())
+        self.commands.send(self.schedule, self.index, self.start_ns)
         self.published += 1
         self.index += 1
         return stamp
