@@ -14,7 +14,7 @@ import sys
 import tempfile
 import time
 
-from crawler_ros import cli, tables
+from crawler_ros import cli, robot, tables
 from crawler_ros.core import params as schema
 import yaml
 
@@ -32,6 +32,7 @@ def add_parser(verbs):
                      help='sim time: as fast as the simulator keeps up, /clock from it')
     run.add_argument('--timeout', type=float, metavar='S',
                      help='give up after S seconds (default: from the cycles and period)')
+    robot.add_arguments(run)  # a real robot in the loop (crawler_ros/robot.py)
     run.set_defaults(func=cmd_run)
 
 
@@ -137,9 +138,11 @@ def _interrupt(signum, frame):
     raise Interrupted(signal.Signals(signum).name)
 
 
-def _wait_matched(watcher, processes, recording: bool, deadline: float) -> str:
+def _wait_matched(watcher, processes, recording: bool, deadline: float,
+                  odom: str = '/crawler/odom') -> str:
     """Wait until the simulator, estimator (and recorder) listen; '' or what is missing."""
-    need = {'/crawler/setpoints': 1 + recording, '/crawler/odom': 1 + recording}
+    need = {'/crawler/setpoints': 1 + recording,
+            odom: 1 + (recording and odom == '/crawler/odom')}
     while time.monotonic() < deadline:
         watcher.spin(0.1)
         for name, process in processes:
@@ -152,6 +155,7 @@ def _wait_matched(watcher, processes, recording: bool, deadline: float) -> str:
 
 def cmd_run(args) -> int:
     params = cli.resolve_params(args)
+    robot.check(args)
     cycles = params['gait.cycles']
     params['sim.fast'] = bool(args.fast)
     recording = not args.no_bag and os.path.exists(os.path.join(
@@ -173,6 +177,7 @@ def cmd_run(args) -> int:
     budget = args.timeout or (30.0 + (2.0 if args.fast else 1.5) * cycles * stroke.period)
     deadline = time.monotonic() + budget
     watcher = Watcher()
+    twin = robot.TwinWatch(watcher) if args.robot_odom else None
     processes, failure = [], ''
     previous = {sig: signal.signal(sig, _interrupt) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
@@ -180,12 +185,22 @@ def cmd_run(args) -> int:
             if name == 'recorder' and not recording:
                 continue
             extra = sim_time if name in ('recorder', 'estimator') else []
+            extra += robot.node_args(args, params, name)
             processes.append((name, _start(name, common_args + extra, work, env)))
-        failure = _wait_matched(watcher, processes, recording, time.monotonic() + 30.0)
+        failure = _wait_matched(watcher, processes, recording, time.monotonic() + 30.0,
+                                robot.odom_topic(args))
         if not failure:
-            processes.append(('gait_generator', _start('gait_generator', common_args, work,
-                                                       env)))
+            processes.append(('gait_generator', _start(
+                'gait_generator', common_args + robot.node_args(args, params,
+                                                                'gait_generator'),
+                work, env)))
             failure = _wait_cycles(watcher, processes, cycles, deadline)
+            if twin is not None:
+                twin.settle(watcher)
+            if failure and twin is not None and watcher.rows:
+                # a robot may lose a cycle: only none judged at all is a failure
+                print(f'crawler run: {failure}', file=sys.stderr)
+                failure = ''
     except Interrupted as signalled:
         failure = f'stopped by {signalled}'
     finally:
@@ -203,11 +218,16 @@ def cmd_run(args) -> int:
                              float(v['measured']), float(v['predicted']))
             for c, v in sorted(watcher.rows.items())]
     if args.json:
-        print(json.dumps(tables.json_document(params, prediction, rows), indent=2))
+        document = tables.json_document(params, prediction, rows)
+        if twin is not None:
+            document.update(twin.document())
+        print(json.dumps(document, indent=2))
     else:
         mode = 'fast (sim time)' if args.fast else 'real time'
         print(tables.format_table(rows, prediction, f'crawler run, {mode}: '
                                   + cli.header(params, stroke)))
+        for line in twin.lines() if twin is not None else ():
+            print(line)
     if recording:
         print(f'bag: {params["recorder.output"]}', file=sys.stderr)
     if failure:

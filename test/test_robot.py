@@ -223,3 +223,43 @@ def test_a_stroke_beyond_a_limit_is_refused_before_anything_is_sent(ros, limit, 
         GaitGenerator(context=context, parameter_overrides=[Parameter(limit, value=value)])
     message = str(refused.value.code)
     assert named in message and '\n' not in message
+
+
+def test_crawler_run_with_the_emulated_robot_and_its_twin(tmp_path):
+    """`crawler run --robot-odom` against the emulator process; then `crawler identify`."""
+    import os
+    import signal
+    import subprocess
+    from ament_index_python.packages import get_package_prefix
+    lib = os.path.join(get_package_prefix('crawler_ros'), 'lib', 'crawler_ros')
+    emulator = subprocess.Popen(
+        [os.path.join(lib, 'emulator'), '--ros-args', '-r', 'odom:=/robot/odom',
+         '-p', 'emulator.noise:=0.0001', '-p', 'emulator.seed:=3'],
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    try:
+        run = subprocess.run(
+            [os.path.join(lib, 'crawler'), 'run', '--robot-odom', '/robot/odom', '--json',
+             '--cycles', '3', '--set', 'gait.period=0.5', '--bag', str(tmp_path / 'bag')],
+            capture_output=True, text=True, timeout=90)
+    finally:
+        emulator.send_signal(signal.SIGINT)
+        try:
+            emulator.wait(10)
+        except subprocess.TimeoutExpired:
+            emulator.kill()
+            emulator.wait()
+    assert run.returncode == 0, run.stdout + run.stderr
+    document = json.loads(run.stdout)
+    assert [c['cycle'] for c in document['cycles']] == [1, 2, 3]
+    assert all(abs(c['displacement'] - 0.05) < 1e-3 for c in document['cycles']), document
+    assert document['summary']['agrees'] == 'True'
+    twin = [t['rms'] for t in document['twin']]
+    print('twin RMS deviation per cycle', twin)
+    assert twin and all(rms < 5e-4 for rms in twin)  # the noise is 1e-4
+    identified = subprocess.run(
+        [os.path.join(lib, 'crawler'), 'identify', str(tmp_path / 'bag'), '--odom',
+         '/robot/odom', '--json'], capture_output=True, text=True, timeout=60)
+    assert identified.returncode == 0, identified.stderr
+    fit = json.loads(identified.stdout)
+    assert fit['model'] == 'dry' and fit['cycles'] == 3
+    assert fit['law']['tau_minus']['low'] <= 0.75 <= fit['law']['tau_minus']['high']

@@ -302,18 +302,20 @@ class CycleTracker:
         self.closed.append((ref['predicted'], measured, result['uncertainty']))
         return result
 
-    def summary(self, tolerance: float) -> dict:
+    def summary(self, tolerance: float, upto: int = None) -> dict:
         """
         Return the running summary of the cycles with the latest prediction.
 
         n, mean, std (sample standard deviation), standard_error: the larger of std/sqrt(n)
         and the propagated per-cycle uncertainty sqrt(sum u^2)/n; `agrees`: |mean -
-        predicted| <= tolerance |predicted| + 1.96 standard_error.
+        predicted| <= tolerance |predicted| + 1.96 standard_error. `upto`: over the first
+        `upto` cycles reported only.
         """
-        if not self.closed:
+        closed = self.closed[:upto]
+        if not closed:
             return {}
-        predicted = self.closed[-1][0]
-        same = [(m, u) for p, m, u in self.closed if p == predicted]
+        predicted = closed[-1][0]
+        same = [(m, u) for p, m, u in closed if p == predicted]
         values = np.array([m for m, _ in same])
         n = len(values)
         mean = float(values.mean())

@@ -8,6 +8,7 @@ sensor does: its own jittered rate, latency, Gaussian noise, dropped samples, a 
 offset, best-effort QoS (sensor data). Remap `odom` onto the robot's topic.
 """
 
+import json
 import time
 
 from crawler_ros.core import params as schema
@@ -23,13 +24,13 @@ from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data, QoSProfile
 from rclpy.time import Time
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64MultiArray
+from std_msgs.msg import Float64MultiArray, String
 
 SENSOR_QOS = QoSProfile(history=qos_profile_sensor_data.history, depth=100,
                         reliability=qos_profile_sensor_data.reliability,
                         durability=qos_profile_sensor_data.durability)
-HOLD = 0.1  # [s] without a command: the actuators hold still
-FLUSH = 0.002  # [s] between releases of the samples whose latency has passed
+HOLD = 0.1  # [s] without a command, outside the gait's plan: the actuators hold still
+STALLED = 5.0  # [s] without a command even within the plan: the robot stands
 
 
 def emulated_law(params: dict) -> Friction:
@@ -50,7 +51,7 @@ def sensor_of(params: dict) -> SensorModel:
         raise schema.ParamError(str(error)) from None
 
 
-class Emulator(common.ParameterMixin, Node):
+class Emulator(common.ParameterMixin, common.GracefulNode, Node):
     """A crawler of its own substrate, measured by a noisy, late, jittered sensor."""
 
     def __init__(self, **kwargs):
@@ -68,7 +69,7 @@ class Emulator(common.ParameterMixin, Node):
         # (release time, measurement time) [ns]: late by the latency, and held until a
         # command covers the measurement time
         self.pending = []
-        self.counts = {'commands': 0, 'published': 0, 'dropped': 0}
+        self.counts = {'commands': 0, 'rejected': 0, 'late': 0, 'published': 0, 'dropped': 0}
         # a reliable reader does not match (a best-effort writer cannot serve it): no warning
         self.odom_pub = self.create_publisher(
             Odometry, 'odom', SENSOR_QOS,
@@ -77,8 +78,10 @@ class Emulator(common.ParameterMixin, Node):
         self.create_subscription(JointState, 'setpoints', self._on_setpoint, common.LIVE_QOS)
         self.create_subscription(Float64MultiArray, 'commands', self._on_array,
                                  common.LIVE_QOS)
+        # the plan: within it a late command is waited for, not taken for a halt
+        self.plan = None
+        self.create_subscription(String, 'gait', self._on_gait, common.LATCHED_QOS)
         self.timer = self.create_timer(1.0 / self.sensor.rate, self._measure)
-        self.create_timer(FLUSH, self._flush)
         self.create_timer(1.0, self._publish_diagnostics)
 
     def check_params(self, params: dict):
@@ -88,6 +91,23 @@ class Emulator(common.ParameterMixin, Node):
     def on_parameters_applied(self, params: dict):
         self.sensor = sensor_of(params)
         self.body.friction = emulated_law(params)
+
+    def _on_gait(self, msg: String):
+        try:
+            gait = json.loads(msg.data)
+            self.plan = (int(gait['start_ns']), common.gait_end_ns(gait))
+        except (ValueError, KeyError, TypeError):
+            self.plan = None
+
+    def _holds(self, t_ns: int) -> bool:
+        """Tell whether the body is at rest at t_ns after its last command."""
+        quiet = time.monotonic() - self.last_command_at
+        if quiet > STALLED:
+            return True  # no commands any more: the robot stands
+        if self.plan is None or t_ns < self.plan[0]:
+            return quiet > HOLD
+        end = self.plan[1]
+        return end is not None and self.body.stamp_ns >= end and quiet > HOLD
 
     def _on_setpoint(self, msg: JointState):
         stamp = msg.header.stamp.sec * NS + msg.header.stamp.nanosec
@@ -102,10 +122,13 @@ class Emulator(common.ParameterMixin, Node):
         lengths = np.asarray(lengths, dtype=float)
         if len(lengths) != len(self.body.history[-1][1]) or not np.all(
                 np.isfinite(lengths)) or np.any(lengths <= 0.0):
+            self.counts['rejected'] += 1
             return
         if self.body.command(stamp, lengths):
             self.counts['commands'] += 1
             self.last_command_at = time.monotonic()
+        else:
+            self.counts['late'] += 1  # not after the last command: ignored
         self._flush()
 
     def _measure(self):
@@ -115,16 +138,17 @@ class Emulator(common.ParameterMixin, Node):
         # a serial link keeps the order: never released before the previous sample
         self.release_ns = max(now + int(latency * NS), self.release_ns)
         self.pending.append((self.release_ns, now))
+        self._flush()  # what is due now goes out: released at a tick, as by a driver's loop
         self.timer.timer_period_ns = int(self.sensor.next_interval(self.rng) * NS)
         self.timer.reset()
 
     def _flush(self):
         now = self.get_clock().now().nanoseconds
-        holding = time.monotonic() - self.last_command_at > HOLD
         last = self.body.stamp_ns
         while self.pending and self.pending[0][0] <= now and (
-                self.pending[0][1] <= last or holding):
+                self.pending[0][1] <= last or self._holds(self.pending[0][1])):
             _, t = self.pending.pop(0)
+            holding = t > last
             x = self.body.at(min(t, last) if holding else t, self.sensor.point)
             if x is None:
                 continue

@@ -158,7 +158,8 @@ class Estimator(common.ParameterMixin, common.GracefulNode, Node):
 
     def _publish(self, results):
         tolerance = self.get_parameter('estimator.tolerance').value
-        for result in results:
+        first = len(self.tracker.closed) - len(results)
+        for index, result in enumerate(results):
             agrees = within(result, tolerance)
             level = common.OK if agrees else common.WARN
             message = (f'cycle {result["cycle"]}: measured {result["measured"]!r} m, '
@@ -171,7 +172,7 @@ class Estimator(common.ParameterMixin, common.GracefulNode, Node):
                 self.get_logger().info(message)
             result = dict(result)
             stamp_ns = result.pop('stamp_ns')
-            summary = self.tracker.summary(tolerance)
+            summary = self.tracker.summary(tolerance, upto=first + index + 1)
             summary_level = common.OK if summary['agrees'] else common.WARN
             summary_text = (f'{summary["n"]} cycle(s): mean {summary["mean"]!r} m, std '
                             f'{summary["std"]!r} m, predicted {summary["predicted"]!r} m: '

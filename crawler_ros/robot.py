@@ -1,0 +1,97 @@
+"""
+`crawler run --robot-odom TOPIC`: a real robot in the loop, with its digital twin.
+
+The gait generator drives the robot (setpoints, or `--robot-commands TOPIC` as a
+ros2_control command, commands.output); the simulator runs beside it as the twin, on the
+same setpoints, publishing the exact prediction on /crawler/twin/odom and
+/crawler/twin/joint_states; the estimator reads the robot's odometry (remapped onto
+TOPIC) and, per cycle, the RMS deviation from the twin. run.py calls these helpers.
+"""
+
+from crawler_ros.core import params as schema
+
+
+def add_arguments(run):
+    run.add_argument('--robot-odom', metavar='TOPIC',
+                     help="a real robot's odometry (nav_msgs/Odometry, any QoS): the "
+                     'estimator reads it, the simulator runs beside it as the twin')
+    run.add_argument('--robot-commands', metavar='TOPIC',
+                     help='with --robot-odom: also send the stroke as ros2_control commands '
+                     'on TOPIC (commands.output: forward_command unless joint_trajectory)')
+
+
+def node_args(args, params: dict, name: str) -> list:
+    """Extra --ros-args of node `name` with a robot in the loop ([] without one)."""
+    if not args.robot_odom:
+        return []
+    if name == 'estimator':
+        return ['-r', f'odom:={args.robot_odom}']
+    if name == 'simulator':  # the twin
+        return ['-r', '__node:=twin', '-r', 'odom:=twin/odom',
+                '-r', 'joint_states:=twin/joint_states', '-r', 'markers:=twin/markers']
+    if name == 'gait_generator' and args.robot_commands:
+        output = params['commands.output']
+        if output in ('setpoints', 'forward_command'):
+            return ['-p', 'commands.output:=forward_command', '-r',
+                    f'commands:={args.robot_commands}']
+        return ['-p', f'commands.output:={output}', '-r',
+                f'joint_trajectory:={args.robot_commands}']
+    return []
+
+
+def check(args):
+    """Refuse what cannot be combined, in one line."""
+    if args.robot_commands and not args.robot_odom:
+        raise schema.ParamError('--robot-commands needs --robot-odom')
+    if args.robot_odom and args.fast:
+        raise schema.ParamError('--robot-odom runs in real time: a robot cannot go --fast')
+
+
+def odom_topic(args) -> str:
+    return args.robot_odom or '/crawler/odom'
+
+
+class TwinWatch:
+    """Collects the estimator's crawler/twin and crawler/summary statuses."""
+
+    def __init__(self, watcher):
+        from crawler_ros.nodes.common import PROGRESS_QOS
+        from diagnostic_msgs.msg import DiagnosticArray
+        self.twin, self.summary = {}, {}
+        watcher.node.create_subscription(DiagnosticArray, '/crawler/progress', self._on,
+                                         PROGRESS_QOS)
+
+    def _on(self, msg):
+        for status in msg.status:
+            values = {kv.key: kv.value for kv in status.values}
+            if status.name == 'crawler/twin' and 'twin_cycle' in values:
+                self.twin[int(values['twin_cycle'])] = float(values['twin_rms'])
+            elif status.name == 'crawler/summary':
+                self.summary = values
+
+    def settle(self, watcher, seconds: float = 5.0):
+        """Take the last cycles' twin and summary statuses (they follow the progress)."""
+        import time
+        deadline = time.monotonic() + seconds
+        while time.monotonic() < deadline and not (
+                self.twin and set(watcher.rows) <= set(self.twin)):
+            watcher.spin(0.05)
+
+    def document(self) -> dict:
+        """Return the keys `--json` adds: twin RMS per cycle, the running summary."""
+        return {'twin': [{'cycle': c, 'rms': v} for c, v in sorted(self.twin.items())],
+                'summary': self.summary}
+
+    def lines(self) -> list:
+        out = []
+        if self.twin:
+            out.append('twin: RMS deviation of the measured trajectory from the twin [m]: '
+                       + ', '.join(f'cycle {c} {v:.3g}' for c, v in sorted(self.twin.items())))
+        if self.summary:
+            s = self.summary
+            out.append(f'summary: {s.get("n")} cycle(s), mean {float(s["mean"]):.6g} m, std '
+                       f'{float(s["std"]):.3g} m, standard error '
+                       f'{float(s["standard_error"]):.3g} m, predicted '
+                       f'{float(s["predicted"]):.6g} m: '
+                       + ('agrees' if s.get('agrees') == 'True' else 'does NOT agree'))
+        return out
