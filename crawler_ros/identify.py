@@ -51,8 +51,9 @@ def observations(path, odom_topic: str = '/crawler/odom', clock_offset: float = 
         raise BagError(f'bag {info.path} has no usable {GAIT_TOPIC}: the strokes are unknown')
     found = []
     for result in results:
-        start = round(result['t_start'] * NS)
-        gait = tracker.epochs[max(s for s in tracker.epochs if s <= start)]
+        # the cycle ends at stamp_ns (exact): its epoch began before that
+        end = result['stamp_ns'] - 1
+        gait = tracker.epochs[max(s for s in tracker.epochs if s <= end)]
         found.append({'params': gait.params, 'measured': result['measured'],
                       'uncertainty': result['uncertainty'], 'cycle': result['cycle'],
                       'bag': str(info.path)})

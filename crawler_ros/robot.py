@@ -47,6 +47,27 @@ def check(args):
         raise schema.ParamError('--robot-odom runs in real time: a robot cannot go --fast')
 
 
+def wait_for_robot(args, watcher, timeout: float = 30.0) -> str:
+    """
+    Wait for the robot's odometry publisher, then a moment: '' or what is missing.
+
+    The estimator adds its best-effort reader when it sees the publisher; the gait must
+    not start before odometry flows, or the first boundary has no sample before it.
+    """
+    import time
+    if not args.robot_odom:
+        return ''
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        watcher.spin(0.1)
+        if watcher.node.count_publishers(args.robot_odom):
+            settle = time.monotonic() + 1.0
+            while time.monotonic() < settle:
+                watcher.spin(0.1)
+            return ''
+    return f'no publisher of the robot odometry on {args.robot_odom} in {timeout:.0f} s'
+
+
 def odom_topic(args) -> str:
     return args.robot_odom or '/crawler/odom'
 

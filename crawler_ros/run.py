@@ -188,7 +188,7 @@ def cmd_run(args) -> int:
             extra += robot.node_args(args, params, name)
             processes.append((name, _start(name, common_args + extra, work, env)))
         failure = _wait_matched(watcher, processes, recording, time.monotonic() + 30.0,
-                                robot.odom_topic(args))
+                                robot.odom_topic(args)) or robot.wait_for_robot(args, watcher)
         if not failure:
             processes.append(('gait_generator', _start(
                 'gait_generator', common_args + robot.node_args(args, params,

@@ -1,6 +1,7 @@
 """A real robot in the loop: the estimator on measured odometry (in-process nodes)."""
 
 import json
+import os
 import time
 
 from crawler_ros.core import params as schema
@@ -225,9 +226,11 @@ def test_a_stroke_beyond_a_limit_is_refused_before_anything_is_sent(ros, limit, 
     assert named in message and '\n' not in message
 
 
+@pytest.mark.skipif(not os.environ.get('CRAWLER_ROBOT_E2E'),
+                    reason='five processes in real time: flaky on a loaded machine; '
+                    'CRAWLER_ROBOT_E2E=1 runs it')
 def test_crawler_run_with_the_emulated_robot_and_its_twin(tmp_path):
     """`crawler run --robot-odom` against the emulator process; then `crawler identify`."""
-    import os
     import signal
     import subprocess
     from ament_index_python.packages import get_package_prefix

@@ -72,7 +72,8 @@ class Estimator(common.ParameterMixin, common.GracefulNode, Node):
         self.best_effort = None
         self._match_best_effort()
         self.create_timer(0.1, self._match_best_effort)
-        self.create_subscription(Odometry, 'twin/odom', self._on_twin, common.LIVE_QOS,
+        # transient local: the twin's first samples are not lost to a late match
+        self.create_subscription(Odometry, 'twin/odom', self._on_twin, common.STATE_QOS,
                                  raw=True)
         self.measured = deque(maxlen=TRAJECTORY)
         self.twin = deque(maxlen=TRAJECTORY)
@@ -235,12 +236,17 @@ def twin_deviation(measured, twin, start_ns: int, end_ns: int):
     """
     RMS of measured x minus the twin's over [start_ns, end_ns], their origins aligned.
 
-    The twin's x is interpolated linearly to the measured stamps; the mean difference
-    (the two origins, and a material point other than x1) is removed. None without data.
+    The twin's x is interpolated linearly to the measured stamps it brackets; the mean
+    difference (the two origins, a material point other than x1) is removed. None
+    without data.
     """
-    samples = [(t, x) for t, x in measured if start_ns <= t <= end_ns]
     reference = [(t, x) for t, x in twin if start_ns - NS <= t <= end_ns + NS]
-    if len(samples) < 2 or len(reference) < 2:
+    if len(reference) < 2:
+        return None
+    # only where the twin has samples on both sides (no extrapolation)
+    low, high = max(start_ns, reference[0][0]), min(end_ns, reference[-1][0])
+    samples = [(t, x) for t, x in measured if low <= t <= high]
+    if len(samples) < 2:
         return None
     t = np.array([s for s, _ in samples], dtype=float)
     x = np.array([v for _, v in samples])
