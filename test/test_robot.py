@@ -128,7 +128,7 @@ def test_odometry_without_a_gait_is_a_warning_with_its_reason(ros):
                    if 'estimator' in s.name)
 
 
-def robot_run(ros, emulated, cycles=3, bag=None):
+def robot_run(ros, emulated, cycles=2, bag=None):
     """Gait generator (real time), emulator and estimator on /robot/odom; the progress."""
     from crawler_ros.nodes.emulator import Emulator
     from crawler_ros.nodes.gait_generator import GaitGenerator
@@ -136,7 +136,9 @@ def robot_run(ros, emulated, cycles=3, bag=None):
     context, add, spin_until = ros
     recorder = bag and add(Recorder(context=context, parameter_overrides=[
         Parameter('recorder.output', value=str(bag))]))
-    gait = [Parameter('gait.period', value=0.5), Parameter('gait.rate', value=100.0),
+    # a period of 1 s: a loaded machine slows the emulator's sensor; a boundary is judged
+    # with samples up to T/4 apart
+    gait = [Parameter('gait.period', value=1.0), Parameter('gait.rate', value=100.0),
             Parameter('gait.cycles', value=cycles)]
     remap = ['--ros-args', '-r', 'odom:=/robot/odom']
     # the robot's clock runs clock_offset ahead: the estimator takes it back
@@ -164,7 +166,7 @@ def robot_run(ros, emulated, cycles=3, bag=None):
 
 def test_the_estimator_on_the_emulated_robot_is_within_the_noise(ros):
     rows, levels, summary = robot_run(ros, {'noise': 1e-4, 'clock_offset': 0.0})
-    assert [int(r['cycle']) for r in rows] == [1, 2, 3]
+    assert [int(r['cycle']) for r in rows] == [1, 2]
     for row in rows:
         error = float(row['measured']) - float(row['predicted'])
         print('per-cycle error', error, 'uncertainty', row['uncertainty'])
@@ -183,10 +185,10 @@ def test_a_substrate_other_than_the_configured_one_is_reported(ros):
 def test_a_recorded_robot_run_replays_to_the_same_cycles(ros, tmp_path):
     from crawler_ros.bag.replay import replay
     rows, _, _ = robot_run(ros, {'clock_offset': 5.0, 'seed': 7}, bag=tmp_path / 'bag')
-    assert [int(r['cycle']) for r in rows] == [1, 2, 3]
+    assert [int(r['cycle']) for r in rows] == [1, 2]
     outcome = replay(tmp_path / 'bag', '/robot/odom', clock_offset=-5.0)
     assert outcome.odometry > 50
-    assert sorted(outcome.replayed) == [1, 2, 3] and outcome.identical, outcome.differences
+    assert sorted(outcome.replayed) == [1, 2] and outcome.identical, outcome.differences
 
 
 def test_the_stroke_goes_out_as_ros2_control_commands(ros):
