@@ -79,8 +79,8 @@ class TwinWatch:
         from crawler_ros.nodes.common import PROGRESS_QOS
         from diagnostic_msgs.msg import DiagnosticArray
         self.twin, self.summary = {}, {}
-        watcher.node.create_subscription(DiagnosticArray, '/crawler/progress', self._on,
-                                         PROGRESS_QOS)
+        for topic in ('/crawler/summary', '/crawler/twin/progress'):
+            watcher.node.create_subscription(DiagnosticArray, topic, self._on, PROGRESS_QOS)
 
     def _on(self, msg):
         for status in msg.status:

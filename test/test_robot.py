@@ -54,8 +54,10 @@ def ros():
 
 def probe(context, add):
     node = add(rclpy.create_node('probe', context=context))
-    inbox = {'progress': [], 'diagnostics': []}
+    inbox = {'progress': [], 'diagnostics': [], 'summary': []}
     node.create_subscription(DiagnosticArray, '/crawler/progress', inbox['progress'].append,
+                             PROGRESS_QOS)
+    node.create_subscription(DiagnosticArray, '/crawler/summary', inbox['summary'].append,
                              PROGRESS_QOS)
     node.create_subscription(DiagnosticArray, '/diagnostics', inbox['diagnostics'].append, 10)
     return node, inbox
@@ -102,8 +104,9 @@ def test_best_effort_jittered_noisy_odometry_with_a_clock_offset_closes_each_cyc
         error, u = abs(float(row['measured']) - 0.05), float(row['uncertainty'])
         assert 0.0 < u < 5e-4 and error < 3.0 * u + 1e-4
         assert float(row['t_start']) == pytest.approx(2000.0 + (int(row['cycle']) - 1))
-    summary = {kv.key: kv.value for kv in inbox['progress'][-1].status[1].values}
-    assert inbox['progress'][-1].status[1].name == 'crawler/summary'
+    assert spin_until(lambda: len(inbox['summary']) >= 3)
+    summary = {kv.key: kv.value for kv in inbox['summary'][-1].status[0].values}
+    assert inbox['summary'][-1].status[0].name == 'crawler/summary'
     assert summary['n'] == '3' and summary['agrees'] == 'True'
 
 
@@ -160,7 +163,8 @@ def robot_run(ros, emulated, cycles=2, bag=None):
         spin_until(lambda: False, timeout=0.3)
         recorder.close()
     rows = [{kv.key: kv.value for kv in m.status[0].values} for m in inbox['progress']]
-    summary = {kv.key: kv.value for kv in inbox['progress'][-1].status[1].values}
+    assert spin_until(lambda: len(inbox['summary']) >= cycles)
+    summary = {kv.key: kv.value for kv in inbox['summary'][-1].status[0].values}
     return rows, [m.status[0].level for m in inbox['progress']], summary
 
 

@@ -5,9 +5,9 @@ Cycles come from the gait's schedule on /crawler/gait; x from /crawler/odom (the
 simulator's, or a robot's: any rate, stamps, QoS). The friction in force is the
 simulator's (/crawler/config), else this node's parameters. One DiagnosticArray per
 finished cycle goes to /crawler/progress (keys of DESIGN.md, plus `uncertainty` and
-`samples`), with a second status, `crawler/summary`, the running summary. With a twin
-(/crawler/twin/odom), a `crawler/twin` status per cycle gives the RMS deviation of the
-measured trajectory from the twin's.
+`samples`), and one to /crawler/summary (`crawler/summary`: the running summary). With a
+twin (/crawler/twin/odom), a `crawler/twin` status per cycle on /crawler/twin/progress gives
+the RMS deviation of the measured trajectory from the twin's.
 """
 
 from collections import deque
@@ -63,6 +63,12 @@ class Estimator(common.ParameterMixin, common.GracefulNode, Node):
         self.warned = 0
         self.progress_pub = self.create_publisher(DiagnosticArray, 'progress',
                                                   common.PROGRESS_QOS)
+        # beside progress (one status per message there, for its readers): the running
+        # summary, and the twin's deviation; recorded like progress
+        self.summary_pub = self.create_publisher(DiagnosticArray, 'summary',
+                                                 common.PROGRESS_QOS)
+        self.twin_pub = self.create_publisher(DiagnosticArray, 'twin/progress',
+                                              common.PROGRESS_QOS)
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.create_subscription(String, 'config', self._on_config, common.LATCHED_QOS)
         self.create_subscription(String, 'gait', self._on_gait, common.LATCHED_QOS)
@@ -151,7 +157,7 @@ class Estimator(common.ParameterMixin, common.GracefulNode, Node):
             values = twin_deviation(self.measured, self.twin, start, end)
             if values is None:
                 continue
-            self.progress_pub.publish(common.diagnostic_array(
+            self.twin_pub.publish(common.diagnostic_array(
                 Time(nanoseconds=end).to_msg(),
                 [common.status('crawler/twin', common.OK, f'cycle {cycle}: RMS deviation '
                                f'from the twin {values["twin_rms"]!r} m',
@@ -178,10 +184,12 @@ class Estimator(common.ParameterMixin, common.GracefulNode, Node):
             summary_text = (f'{summary["n"]} cycle(s): mean {summary["mean"]!r} m, std '
                             f'{summary["std"]!r} m, predicted {summary["predicted"]!r} m: '
                             + ('agrees' if summary['agrees'] else 'does not agree'))
+            stamp = Time(nanoseconds=stamp_ns).to_msg()
             self.progress_pub.publish(common.diagnostic_array(
-                Time(nanoseconds=stamp_ns).to_msg(),
-                [common.status('crawler/progress', level, message, result),
-                 common.status('crawler/summary', summary_level, summary_text, summary)]))
+                stamp, [common.status('crawler/progress', level, message, result)]))
+            self.summary_pub.publish(common.diagnostic_array(
+                stamp, [common.status('crawler/summary', summary_level, summary_text,
+                                      dict(summary, cycle_reported=result['cycle']))]))
             self.published += 1
             self.last_closed_at = time.monotonic()
             self.twin_pending.append((result['cycle'], round(result['t_start'] * NS),
