@@ -75,7 +75,9 @@ class Emulator(common.ParameterMixin, common.GracefulNode, Node):
             Odometry, 'odom', SENSOR_QOS,
             event_callbacks=PublisherEventCallbacks(incompatible_qos=lambda event: None))
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
-        self.create_subscription(JointState, 'setpoints', self._on_setpoint, common.LIVE_QOS)
+        # transient local, like the simulator: setpoints sent before the match still come
+        self.create_subscription(JointState, 'setpoints', self._on_setpoint,
+                                 common.SETPOINT_QOS)
         self.create_subscription(Float64MultiArray, 'commands', self._on_array,
                                  common.LIVE_QOS)
         # the plan: within it a late command is waited for, not taken for a halt
@@ -99,13 +101,14 @@ class Emulator(common.ParameterMixin, common.GracefulNode, Node):
         except (ValueError, KeyError, TypeError):
             self.plan = None
 
-    def _holds(self, t_ns: int) -> bool:
+    def _holds(self, t_ns: int, now_ns: int) -> bool:
         """Tell whether the body is at rest at t_ns after its last command."""
         quiet = time.monotonic() - self.last_command_at
         if quiet > STALLED:
             return True  # no commands any more: the robot stands
         if self.plan is None or t_ns < self.plan[0]:
-            return quiet > HOLD
+            # a command for t_ns may still be on its way (the gait starting): wait a while
+            return quiet > HOLD and now_ns - t_ns > HOLD * NS
         end = self.plan[1]
         return end is not None and self.body.stamp_ns >= end and quiet > HOLD
 
@@ -146,7 +149,7 @@ class Emulator(common.ParameterMixin, common.GracefulNode, Node):
         now = self.get_clock().now().nanoseconds
         last = self.body.stamp_ns
         while self.pending and self.pending[0][0] <= now and (
-                self.pending[0][1] <= last or self._holds(self.pending[0][1])):
+                self.pending[0][1] <= last or self._holds(self.pending[0][1], now)):
             _, t = self.pending.pop(0)
             holding = t > last
             x = self.body.at(min(t, last) if holding else t, self.sensor.point)
