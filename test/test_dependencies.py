@@ -42,7 +42,6 @@ PYPI = {'python3-numpy': 'numpy', 'python3-yaml': 'PyYAML', 'python3-matplotlib'
 # Declared although no module imports them, and why.
 NOT_IMPORTED = {
     'rviz2': 'the launch file starts it (rviz:=true) with share/crawler_ros/rviz/crawler.rviz',
-    'trajectory_msgs': 'the robot interface (issue 12: declared for the robot developer)',
     'builtin_interfaces': 'the stamps of every message (the tests import it)',
 }
 RUNTIME = sorted((ROOT / OWN).rglob('*.py')) + sorted((ROOT / 'launch').glob('*.py'))

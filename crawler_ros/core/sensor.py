@@ -1,0 +1,168 @@
+# Copyright 2026 crawler_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+A position sensor on a crawler, as a real one measures it (no ROS).
+
+The robot emulator node and the tests share this: the body moves exactly (the core's
+integrator between setpoints, lengths linear in time between them), and a sensor
+samples one material point at its own jittered rate, with Gaussian noise, latency,
+dropped samples and a clock offset.
+"""
+
+from collections import deque
+from dataclasses import dataclass
+
+import numpy as np
+
+from .friction import Friction
+from .integrate import integrate_interval
+from .schedule import NS, Schedule
+
+
+@dataclass(frozen=True)
+class SensorModel:
+    """rate [Hz] with +-jitter (fraction), noise [m] (1 sigma), latency [s], drop, offset [s]."""
+
+    rate: float = 87.0
+    jitter: float = 0.3
+    noise: float = 1e-4
+    latency_min: float = 0.005
+    latency_max: float = 0.020
+    drop: float = 0.02
+    clock_offset: float = 0.0
+    point: float = 0.0  # the material point X / L (0: the left end x1)
+
+    def __post_init__(self):
+        checks = (('rate', self.rate > 0.0), ('jitter', 0.0 <= self.jitter < 1.0),
+                  ('noise', self.noise >= 0.0), ('drop', 0.0 <= self.drop < 1.0),
+                  ('latency', 0.0 <= self.latency_min <= self.latency_max),
+                  ('point', 0.0 <= self.point <= 1.0))
+        for name, ok in checks:
+            if not ok:
+                raise ValueError(f'sensor: invalid {name} in {self!r}')
+
+    def next_interval(self, rng) -> float:
+        """Seconds to the next measurement: 1/rate, jittered uniformly by +-jitter."""
+        return (1.0 + self.jitter * rng.uniform(-1.0, 1.0)) / self.rate
+
+    def times(self, start_ns: int, stop_ns: int, rng) -> np.ndarray:
+        """Measurement times [ns] (true time) in [start_ns, stop_ns)."""
+        out, t = [], float(start_ns) + rng.uniform(0.0, 1.0) * NS / self.rate
+        while t < stop_ns:
+            out.append(int(t))
+            t += self.next_interval(rng) * NS
+        return np.array(out, dtype=np.int64)
+
+    def observe(self, times_ns, positions, rng):
+        """Return (header stamps [ns], measured x, latencies [s]) of the samples not dropped."""
+        times_ns = np.asarray(times_ns, dtype=np.int64)
+        keep = rng.uniform(size=len(times_ns)) >= self.drop
+        measured = np.asarray(positions, dtype=float) + rng.normal(0.0, self.noise,
+                                                                   len(times_ns))
+        latency = rng.uniform(self.latency_min, self.latency_max, len(times_ns))
+        stamps = times_ns + int(round(self.clock_offset * NS))
+        return stamps[keep], measured[keep], latency[keep]
+
+
+def point_position(x1: float, lengths, point: float) -> float:
+    """Return x of the material point X = point L: x1 plus the body's length before it."""
+    lengths = np.asarray(lengths, dtype=float)
+    covered = point * len(lengths)  # reference segments are equal: X in segment units
+    whole = int(min(covered, len(lengths)))
+    partial = lengths[whole] * (covered - whole) if whole < len(lengths) else 0.0
+    return float(x1 + lengths[:whole].sum() + partial)
+
+
+class Body:
+    """The body driven through setpoints: x at any time of its recent history."""
+
+    def __init__(self, friction: Friction, lengths=None, stamp_ns: int = None,
+                 history: int = 4096):
+        self.friction = friction
+        self.history = deque(maxlen=history)  # (stamp_ns, lengths, x1) at each setpoint
+        if lengths is not None:
+            self.history.append((stamp_ns, np.asarray(lengths, dtype=float), 0.0))
+
+    @property
+    def stamp_ns(self):
+        return self.history[-1][0] if self.history else None
+
+    def command(self, stamp_ns: int, lengths):
+        """Move to `lengths` at `stamp_ns`, linearly from the last setpoint (later only)."""
+        lengths = np.asarray(lengths, dtype=float)
+        if not self.history:
+            self.history.append((stamp_ns, lengths, 0.0))
+            return True
+        last, previous, x1 = self.history[-1]
+        if stamp_ns <= last:
+            return False
+        x1 += integrate_interval(previous, lengths, (stamp_ns - last) / NS, self.friction)
+        self.history.append((stamp_ns, lengths, x1))
+        return True
+
+    def at(self, t_ns: int, point: float = 0.0):
+        """
+        Return x of the material point at t_ns, None if outside the history.
+
+        After the last setpoint the body holds still (`hold`: the caller decides).
+        """
+        if not self.history or t_ns < self.history[0][0]:
+            return None
+        k = len(self.history) - 1  # from the end: the sensor reads the recent past
+        while k > 0 and self.history[k][0] > t_ns:
+            k -= 1
+        t0, l0, x0 = self.history[k]
+        if t0 == t_ns or k == len(self.history) - 1:
+            return point_position(x0, l0, point)
+        t1, l1, _ = self.history[k + 1]
+        fraction = (t_ns - t0) / (t1 - t0)
+        lengths = l0 + fraction * (l1 - l0)
+        x1 = x0 + integrate_interval(l0, lengths, (t_ns - t0) / NS, self.friction)
+        return point_position(x1, lengths, point)
+
+
+def positions(schedule: Schedule, friction: Friction, cycles: int, times_ns,
+              point: float = 0.0) -> np.ndarray:
+    """Exact x of a material point at times [ns] (increasing) of a run starting at 0."""
+    body = Body(friction)
+    times_ns = np.asarray(times_ns, dtype=np.int64)
+    out = np.empty(len(times_ns))
+    index, total = 0, cycles * schedule.samples
+    body.command(schedule.stamp_ns(0), schedule.sample(0)[0])
+    for k, t in enumerate(times_ns):
+        if t < schedule.stamp_ns(0):  # at rest before the first setpoint
+            out[k] = point_position(0.0, schedule.sample(0)[0], point)
+            continue
+        while index < total and schedule.stamp_ns(index) < t:
+            index += 1
+            body.command(schedule.stamp_ns(index), schedule.sample(index)[0])
+        out[k] = body.at(int(t), point)
+    return out
+
+
+def measured_run(schedule: Schedule, friction: Friction, cycles: int, sensor: SensorModel,
+                 seed: int = 0):
+    """
+    Odometry a sensor would give of `cycles` cycles from 0: (stamps [ns], x).
+
+    The sensor runs from an eighth of a period before the first cycle (the body at rest)
+    to an eighth after the last, so that every boundary is bracketed.
+    """
+    rng = np.random.default_rng(seed)
+    margin = schedule.period_ns // 8
+    times = sensor.times(-margin, cycles * schedule.period_ns + margin, rng)
+    stamps, x, _ = sensor.observe(times, positions(schedule, friction, cycles + 1, times,
+                                                   sensor.point), rng)
+    return stamps, x

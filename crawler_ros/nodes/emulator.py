@@ -1,0 +1,195 @@
+# Copyright 2026 crawler_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+emulator: a stand-in for a crawling robot and its position sensor (tests and demos).
+
+It takes the gait generator's commands (setpoints, or a forward_command_controller's
+Float64MultiArray on `commands`), moves a crawler of its own law (emulator.tau_minus ...,
+not friction.*) exactly with the core, and publishes odometry on `odom` as a real
+sensor does: its own jittered rate, latency, Gaussian noise, dropped samples, a clock
+offset, best-effort QoS (sensor data). Remap `odom` onto the robot's topic.
+"""
+
+import json
+import time
+
+from crawler_ros.core import params as schema
+from crawler_ros.core.friction import Friction
+from crawler_ros.core.schedule import NS
+from crawler_ros.core.sensor import Body, SensorModel
+from crawler_ros.nodes import common
+from diagnostic_msgs.msg import DiagnosticArray
+from nav_msgs.msg import Odometry
+import numpy as np
+from rclpy.event_handler import PublisherEventCallbacks
+from rclpy.node import Node
+from rclpy.qos import qos_profile_sensor_data, QoSProfile
+from rclpy.time import Time
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray, String
+
+SENSOR_QOS = QoSProfile(history=qos_profile_sensor_data.history, depth=100,
+                        reliability=qos_profile_sensor_data.reliability,
+                        durability=qos_profile_sensor_data.durability)
+HOLD = 0.1  # [s] without a command, outside the gait's plan: the actuators hold still
+STALLED = 5.0  # [s] without a command even within the plan: the robot stands
+
+
+def emulated_law(params: dict) -> Friction:
+    try:
+        return Friction(params['emulator.tau_minus'], params['emulator.tau_plus'],
+                        params['emulator.mu_minus'], params['emulator.mu_plus'])
+    except ValueError as error:
+        raise schema.ParamError(str(error)) from None
+
+
+def sensor_of(params: dict) -> SensorModel:
+    try:
+        return SensorModel(params['emulator.rate'], params['emulator.jitter'],
+                           params['emulator.noise'], params['emulator.latency_min'],
+                           params['emulator.latency_max'], params['emulator.drop'],
+                           params['emulator.clock_offset'], params['emulator.point'])
+    except ValueError as error:
+        raise schema.ParamError(str(error)) from None
+
+
+class Emulator(common.ParameterMixin, common.GracefulNode, Node):
+    """A crawler of its own substrate, measured by a noisy, late, jittered sensor."""
+
+    def __init__(self, **kwargs):
+        super().__init__('emulator', namespace=kwargs.pop('namespace', 'crawler'), **kwargs)
+        self.declare_crawler_parameters(('body', 'commands', 'emulator'))
+        params = self.crawler_params()
+        self.sensor = sensor_of(params)
+        self.rng = np.random.default_rng(params['emulator.seed'])
+        segments = params['body.segments']
+        self.offset_m = params['commands.zero_offset']
+        self.body = Body(emulated_law(params), [params['body.length'] / segments] * segments,
+                         self.get_clock().now().nanoseconds)
+        self.last_command_at = time.monotonic()
+        self.release_ns = 0
+        # (release time, measurement time) [ns]: late by the latency, and held until a
+        # command covers the measurement time
+        self.pending = []
+        self.counts = {'commands': 0, 'rejected': 0, 'late': 0, 'published': 0, 'dropped': 0}
+        # a reliable reader does not match (a best-effort writer cannot serve it): no warning
+        self.odom_pub = self.create_publisher(
+            Odometry, 'odom', SENSOR_QOS,
+            event_callbacks=PublisherEventCallbacks(incompatible_qos=lambda event: None))
+        self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        # transient local, like the simulator: setpoints sent before the match still come
+        self.create_subscription(JointState, 'setpoints', self._on_setpoint,
+                                 common.SETPOINT_QOS)
+        self.create_subscription(Float64MultiArray, 'commands', self._on_array,
+                                 common.LIVE_QOS)
+        # the plan: within it a late command is waited for, not taken for a halt
+        self.plan = None
+        self.create_subscription(String, 'gait', self._on_gait, common.LATCHED_QOS)
+        self.timer = self.create_timer(1.0 / self.sensor.rate, self._measure)
+        self.create_timer(1.0, self._publish_diagnostics)
+
+    def check_params(self, params: dict):
+        emulated_law(params)
+        sensor_of(params)
+
+    def on_parameters_applied(self, params: dict):
+        self.sensor = sensor_of(params)
+        self.body.friction = emulated_law(params)
+
+    def _on_gait(self, msg: String):
+        try:
+            gait = json.loads(msg.data)
+            self.plan = (int(gait['start_ns']), common.gait_end_ns(gait))
+        except (ValueError, KeyError, TypeError):
+            self.plan = None
+
+    def _holds(self, t_ns: int, now_ns: int) -> bool:
+        """Tell whether the body is at rest at t_ns after its last command."""
+        quiet = time.monotonic() - self.last_command_at
+        if quiet > STALLED:
+            return True  # no commands any more: the robot stands
+        if self.plan is None or t_ns < self.plan[0]:
+            # a command for t_ns may still be on its way (the gait starting): wait a while
+            return quiet > HOLD and now_ns - t_ns > HOLD * NS
+        end = self.plan[1]
+        return end is not None and self.body.stamp_ns >= end and quiet > HOLD
+
+    def _on_setpoint(self, msg: JointState):
+        stamp = msg.header.stamp.sec * NS + msg.header.stamp.nanosec
+        self._command(stamp, msg.position)
+
+    def _on_array(self, msg: Float64MultiArray):
+        # a forward_command_controller has no stamp: the command applies on arrival
+        lengths = np.asarray(msg.data, dtype=float) + self.offset_m
+        self._command(self.get_clock().now().nanoseconds, lengths)
+
+    def _command(self, stamp: int, lengths):
+        lengths = np.asarray(lengths, dtype=float)
+        if len(lengths) != len(self.body.history[-1][1]) or not np.all(
+                np.isfinite(lengths)) or np.any(lengths <= 0.0):
+            self.counts['rejected'] += 1
+            return
+        if self.body.command(stamp, lengths):
+            self.counts['commands'] += 1
+            self.last_command_at = time.monotonic()
+        else:
+            self.counts['late'] += 1  # not after the last command: ignored
+        self._flush()
+
+    def _measure(self):
+        """One sensor tick: measure now, release after the latency; re-arm jittered."""
+        now = self.get_clock().now().nanoseconds
+        latency = self.rng.uniform(self.sensor.latency_min, self.sensor.latency_max)
+        # a serial link keeps the order: never released before the previous sample
+        self.release_ns = max(now + int(latency * NS), self.release_ns)
+        self.pending.append((self.release_ns, now))
+        self._flush()  # what is due now goes out: released at a tick, as by a driver's loop
+        self.timer.timer_period_ns = int(self.sensor.next_interval(self.rng) * NS)
+        self.timer.reset()
+
+    def _flush(self):
+        now = self.get_clock().now().nanoseconds
+        last = self.body.stamp_ns
+        while self.pending and self.pending[0][0] <= now and (
+                self.pending[0][1] <= last or self._holds(self.pending[0][1], now)):
+            _, t = self.pending.pop(0)
+            holding = t > last
+            x = self.body.at(min(t, last) if holding else t, self.sensor.point)
+            if x is None:
+                continue
+            if self.rng.uniform() < self.sensor.drop:
+                self.counts['dropped'] += 1
+                continue
+            msg = Odometry()
+            stamp = t + int(round(self.sensor.clock_offset * NS))
+            msg.header.stamp = Time(nanoseconds=max(stamp, 0)).to_msg()
+            msg.header.frame_id, msg.child_frame_id = 'odom', 'base_link'
+            msg.pose.pose.position.x = x + float(self.rng.normal(0.0, self.sensor.noise))
+            self.odom_pub.publish(msg)
+            self.counts['published'] += 1
+
+    def _publish_diagnostics(self):
+        self.diag_pub.publish(common.diagnostic_array(
+            self.get_clock().now().to_msg(),
+            [common.status(f'{self.get_fully_qualified_name()}: robot emulator', common.OK,
+                           'emulating', dict(self.counts, law=repr(self.body.friction)))]))
+
+
+def main(args=None):
+    return common.spin_node(Emulator, args=args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

@@ -1,0 +1,288 @@
+# Copyright 2026 crawler_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""A real robot in the loop: the estimator on measured odometry (in-process nodes)."""
+
+import json
+import os
+import time
+
+from crawler_ros.core import params as schema
+from crawler_ros.core.friction import Friction
+from crawler_ros.core.schedule import NS, Schedule
+from crawler_ros.core.sensor import measured_run, SensorModel
+from crawler_ros.nodes.common import PROGRESS_QOS
+from crawler_ros.nodes.estimator import Estimator
+from diagnostic_msgs.msg import DiagnosticArray
+from nav_msgs.msg import Odometry
+import numpy as np
+import pytest
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.parameter import Parameter
+from rclpy.qos import (DurabilityPolicy, qos_profile_sensor_data, QoSProfile,
+                       ReliabilityPolicy)
+from rclpy.time import Time
+from std_msgs.msg import String
+
+LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+LAW = Friction(3.0, 1.0)
+
+
+@pytest.fixture
+def ros():
+    context = rclpy.context.Context()
+    rclpy.init(context=context)
+    executor = SingleThreadedExecutor(context=context)
+    nodes = []
+
+    def add(node):
+        nodes.append(node)
+        executor.add_node(node)
+        return node
+
+    def spin_until(condition, timeout=10.0):
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline and not condition():
+            executor.spin_once(timeout_sec=0.02)
+        return condition()
+
+    yield context, add, spin_until
+    for node in nodes:
+        node.destroy_node()
+    executor.shutdown()
+    rclpy.try_shutdown(context=context)
+
+
+def probe(context, add):
+    node = add(rclpy.create_node('probe', context=context))
+    inbox = {'progress': [], 'diagnostics': [], 'summary': []}
+    node.create_subscription(DiagnosticArray, '/crawler/progress', inbox['progress'].append,
+                             PROGRESS_QOS)
+    node.create_subscription(DiagnosticArray, '/crawler/summary', inbox['summary'].append,
+                             PROGRESS_QOS)
+    node.create_subscription(DiagnosticArray, '/diagnostics', inbox['diagnostics'].append, 10)
+    return node, inbox
+
+
+def gait_message(params, schedule, start_ns=0):
+    return String(data=json.dumps({
+        'params': {k: v for k, v in params.items() if k.split('.')[0] in ('gait', 'body')},
+        'start_ns': start_ns, 'first_cycle': 0, 'epoch': 0, 'cycles': 0,
+        'schedule': schedule.describe()}))
+
+
+def odometry(stamp_ns, x):
+    msg = Odometry()
+    msg.header.stamp = Time(nanoseconds=int(stamp_ns)).to_msg()
+    msg.header.frame_id, msg.child_frame_id = 'odom', 'base_link'
+    msg.pose.pose.position.x = float(x)
+    return msg
+
+
+def test_best_effort_jittered_noisy_odometry_with_a_clock_offset_closes_each_cycle(ros):
+    context, add, spin_until = ros
+    offset = 1000.0  # the robot's clock is 1000 s behind the ROS graph's
+    add(Estimator(context=context, parameter_overrides=[
+        Parameter('estimator.clock_offset', value=offset)]))
+    node, inbox = probe(context, add)
+    params = dict(schema.DEFAULTS, **{'gait.rate': 50.0})
+    schedule = Schedule.of(schema.build_stroke(params), params['gait.rate'])
+    start = int(2000 * NS)
+    node.create_publisher(String, '/crawler/gait', LATCHED).publish(
+        gait_message(params, schedule, start))
+    odom_pub = node.create_publisher(Odometry, '/crawler/odom', qos_profile_sensor_data)
+    assert spin_until(lambda: odom_pub.get_subscription_count() >= 1)
+    sensor = SensorModel(noise=1e-4)
+    stamps, x = measured_run(schedule, LAW, 3, sensor, seed=3)
+    for k, (stamp, value) in enumerate(zip(stamps, x)):
+        odom_pub.publish(odometry(stamp + start - int(offset * NS), value))
+        if k % 5 == 0:  # best effort: do not outrun the reader
+            spin_until(lambda: False, timeout=0.005)
+    assert spin_until(lambda: len(inbox['progress']) >= 3)
+    rows = [{kv.key: kv.value for kv in m.status[0].values} for m in inbox['progress']]
+    assert [int(r['cycle']) for r in rows] == [1, 2, 3]
+    for row in rows:
+        error, u = abs(float(row['measured']) - 0.05), float(row['uncertainty'])
+        assert 0.0 < u < 5e-4 and error < 3.0 * u + 1e-4
+        assert float(row['t_start']) == pytest.approx(2000.0 + (int(row['cycle']) - 1))
+    assert spin_until(lambda: len(inbox['summary']) >= 3)
+    summary = {kv.key: kv.value for kv in inbox['summary'][-1].status[0].values}
+    assert inbox['summary'][-1].status[0].name == 'crawler/summary'
+    assert summary['n'] == '3' and summary['agrees'] == 'True'
+
+
+def test_odometry_without_a_gait_is_a_warning_with_its_reason(ros):
+    context, add, spin_until = ros
+    add(Estimator(context=context))
+    node, inbox = probe(context, add)
+    odom_pub = node.create_publisher(Odometry, '/crawler/odom', qos_profile_sensor_data)
+    assert spin_until(lambda: odom_pub.get_subscription_count() >= 1)
+    deadline = time.monotonic() + 6.0
+
+    def stuck():
+        return any('no gait known' in s.message and s.level == b'\x01'
+                   for m in inbox['diagnostics'] for s in m.status)
+    k = 0
+    while time.monotonic() < deadline and not stuck():
+        odom_pub.publish(odometry(k * 20_000_000, 0.0))
+        k += 1
+        spin_until(lambda: False, timeout=0.02)
+    assert stuck()
+    assert not any(s.message == 'ok' for m in inbox['diagnostics'] for s in m.status
+                   if 'estimator' in s.name)
+
+
+def robot_run(ros, emulated, cycles=2, bag=None):
+    """Gait generator (real time), emulator and estimator on /robot/odom; the progress."""
+    from crawler_ros.nodes.emulator import Emulator
+    from crawler_ros.nodes.gait_generator import GaitGenerator
+    from crawler_ros.nodes.recorder import Recorder
+    context, add, spin_until = ros
+    recorder = bag and add(Recorder(context=context, parameter_overrides=[
+        Parameter('recorder.output', value=str(bag))]))
+    # a period of 1 s: a loaded machine slows the emulator's sensor; a boundary is judged
+    # with samples up to T/4 apart
+    gait = [Parameter('gait.period', value=1.0), Parameter('gait.rate', value=100.0),
+            Parameter('gait.cycles', value=cycles)]
+    remap = ['--ros-args', '-r', 'odom:=/robot/odom']
+    # the robot's clock runs clock_offset ahead: the estimator takes it back
+    estimator = add(Estimator(context=context, cli_args=remap, parameter_overrides=[
+        Parameter('estimator.clock_offset', value=-emulated.get('clock_offset', 0.0))]))
+    add(Emulator(context=context, cli_args=remap, parameter_overrides=[
+        Parameter(f'emulator.{k}', value=v) for k, v in emulated.items()]))
+    node, inbox = probe(context, add)
+    # a robot streams before the gait starts: the first boundary is bracketed
+    assert spin_until(lambda: estimator.best_effort is not None
+                      and len(estimator.measured) > 10)
+    if recorder:  # the bag must hold the samples the estimator's first window holds
+        assert spin_until(lambda: '/robot/odom' in recorder.recording)
+        spin_until(lambda: False, timeout=0.3)
+    add(GaitGenerator(context=context, parameter_overrides=gait))
+    assert spin_until(lambda: len(inbox['progress']) >= cycles, timeout=20.0)
+    if recorder:
+        assert spin_until(lambda: recorder.writer.counts.get('/crawler/progress', 0) >= cycles)
+        spin_until(lambda: False, timeout=0.3)
+        recorder.close()
+    rows = [{kv.key: kv.value for kv in m.status[0].values} for m in inbox['progress']]
+    assert spin_until(lambda: len(inbox['summary']) >= cycles)
+    summary = {kv.key: kv.value for kv in inbox['summary'][-1].status[0].values}
+    return rows, [m.status[0].level for m in inbox['progress']], summary
+
+
+def test_the_estimator_on_the_emulated_robot_is_within_the_noise(ros):
+    rows, levels, summary = robot_run(ros, {'noise': 1e-4, 'clock_offset': 0.0})
+    assert [int(r['cycle']) for r in rows] == [1, 2]
+    for row in rows:
+        error = float(row['measured']) - float(row['predicted'])
+        print('per-cycle error', error, 'uncertainty', row['uncertainty'])
+        assert abs(error) <= 3.0 * float(row['uncertainty']) + 2e-4
+    assert set(levels) == {b'\x00'} and summary['agrees'] == 'True'
+
+
+def test_a_substrate_other_than_the_configured_one_is_reported(ros):
+    # alpha = 2/3 on the robot: (3.15) gives 0.033 m, the configured alpha = 3/4 0.05 m
+    rows, levels, summary = robot_run(ros, {'tau_minus': 2.0, 'tau_plus': 1.0})
+    assert all(float(r['measured']) == pytest.approx(0.1 / 3.0, abs=1e-3) for r in rows)
+    assert set(levels) == {b'\x01'} and summary['agrees'] == 'False'
+    assert float(rows[-1]['identified_alpha']) == pytest.approx(2.0 / 3.0, abs=0.01)
+
+
+def test_a_recorded_robot_run_replays_to_the_same_cycles(ros, tmp_path):
+    from crawler_ros.bag.replay import replay
+    rows, _, _ = robot_run(ros, {'clock_offset': 5.0, 'seed': 7}, bag=tmp_path / 'bag')
+    assert [int(r['cycle']) for r in rows] == [1, 2]
+    outcome = replay(tmp_path / 'bag', '/robot/odom', clock_offset=-5.0)
+    assert outcome.odometry > 50
+    assert sorted(outcome.replayed) == [1, 2] and outcome.identical, outcome.differences
+
+
+def test_the_stroke_goes_out_as_ros2_control_commands(ros):
+    from crawler_ros.nodes.gait_generator import GaitGenerator
+    from std_msgs.msg import Float64MultiArray
+    from trajectory_msgs.msg import JointTrajectory
+    context, add, spin_until = ros
+    node = add(rclpy.create_node('controllers', context=context))
+    forward, trajectories = [], []
+    node.create_subscription(Float64MultiArray, '/crawler/commands', forward.append, 100)
+    node.create_subscription(JointTrajectory, '/crawler/joint_trajectory',
+                             trajectories.append, 10)
+    add(GaitGenerator(context=context, parameter_overrides=[
+        Parameter('gait.period', value=0.2), Parameter('gait.rate', value=50.0),
+        Parameter('gait.cycles', value=2), Parameter('commands.output', value='all'),
+        Parameter('commands.joints', value='slider'),
+        Parameter('commands.zero_offset', value=0.9)]))
+    assert spin_until(lambda: len(trajectories) >= 2 and len(forward) >= 21)
+    assert forward[0].data.tolist() == pytest.approx([0.1])  # L = 1.0 at the zero 0.9
+    assert max(m.data[0] for m in forward) == pytest.approx(0.2)  # L + delta - 0.9
+    first = trajectories[0]
+    assert first.joint_names == ['slider'] and len(first.points) == 10
+    assert first.points[-1].time_from_start.nanosec == 200_000_000
+    assert first.points[4].positions[0] == pytest.approx(0.1 + 0.1 * np.sin(np.pi / 2) ** 2)
+
+
+@pytest.mark.parametrize('limit, value, named', [
+    ('commands.max_length', 1.05, 'above commands.max_length = 1.05 m'),
+    ('commands.min_length', 1.01, 'below commands.min_length = 1.01 m'),
+    ('commands.max_rate', 0.2, 'above commands.max_rate = 0.2 m/s')])
+def test_a_stroke_beyond_a_limit_is_refused_before_anything_is_sent(ros, limit, value, named):
+    from crawler_ros.nodes.gait_generator import GaitGenerator
+    context, add, spin_until = ros
+    with pytest.raises(SystemExit) as refused:
+        GaitGenerator(context=context, parameter_overrides=[Parameter(limit, value=value)])
+    message = str(refused.value.code)
+    assert named in message and '\n' not in message
+
+
+@pytest.mark.skipif(not os.environ.get('CRAWLER_ROBOT_E2E'),
+                    reason='five processes in real time: flaky on a loaded machine; '
+                    'CRAWLER_ROBOT_E2E=1 runs it')
+def test_crawler_run_with_the_emulated_robot_and_its_twin(tmp_path):
+    """`crawler run --robot-odom` against the emulator process; then `crawler identify`."""
+    import signal
+    import subprocess
+    from ament_index_python.packages import get_package_prefix
+    lib = os.path.join(get_package_prefix('crawler_ros'), 'lib', 'crawler_ros')
+    emulator = subprocess.Popen(
+        [os.path.join(lib, 'emulator'), '--ros-args', '-r', 'odom:=/robot/odom',
+         '-p', 'emulator.noise:=0.0001', '-p', 'emulator.seed:=3'],
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    try:
+        run = subprocess.run(
+            [os.path.join(lib, 'crawler'), 'run', '--robot-odom', '/robot/odom', '--json',
+             '--cycles', '3', '--set', 'gait.period=0.5', '--bag', str(tmp_path / 'bag')],
+            capture_output=True, text=True, timeout=90)
+    finally:
+        emulator.send_signal(signal.SIGINT)
+        try:
+            emulator.wait(10)
+        except subprocess.TimeoutExpired:
+            emulator.kill()
+            emulator.wait()
+    assert run.returncode == 0, run.stdout + run.stderr
+    document = json.loads(run.stdout)
+    assert [c['cycle'] for c in document['cycles']] == [1, 2, 3]
+    assert all(abs(c['displacement'] - 0.05) < 1e-3 for c in document['cycles']), document
+    assert document['summary']['agrees'] == 'True'
+    twin = [t['rms'] for t in document['twin']]
+    print('twin RMS deviation per cycle', twin)
+    assert twin and all(rms < 5e-4 for rms in twin)  # the noise is 1e-4
+    identified = subprocess.run(
+        [os.path.join(lib, 'crawler'), 'identify', str(tmp_path / 'bag'), '--odom',
+         '/robot/odom', '--json'], capture_output=True, text=True, timeout=60)
+    assert identified.returncode == 0, identified.stderr
+    fit = json.loads(identified.stdout)
+    assert fit['model'] == 'dry' and fit['cycles'] == 3
+    assert fit['law']['tau_minus']['low'] <= 0.75 <= fit['law']['tau_minus']['high']
