@@ -34,16 +34,25 @@ def add_arguments(run):
                      'on TOPIC (commands.output: forward_command unless joint_trajectory)')
 
 
-def node_args(args, params: dict, name: str) -> list:
+def node_args(args, params: dict, name: str, recording: bool = False) -> list:
     """Extra --ros-args of node `name` with a robot in the loop ([] without one)."""
     if not args.robot_odom:
         return []
+    if name == 'gait_generator':
+        # the twin, the recorder and the robot (setpoints or a controller) all matched:
+        # a robot matched late would miss the start of the stroke its twin follows
+        wait = ['-p', f'gait.wait_readers:={2 + int(recording)}']
+        return wait + _command_args(args, params)
     if name == 'estimator':
         return ['-r', f'odom:={args.robot_odom}']
     if name == 'simulator':  # the twin
         return ['-r', '__node:=twin', '-r', 'odom:=twin/odom',
                 '-r', 'joint_states:=twin/joint_states', '-r', 'markers:=twin/markers']
-    if name == 'gait_generator' and args.robot_commands:
+    return []
+
+
+def _command_args(args, params: dict) -> list:
+    if args.robot_commands:
         output = params['commands.output']
         if output in ('setpoints', 'forward_command'):
             return ['-p', 'commands.output:=forward_command', '-r',
@@ -63,23 +72,36 @@ def check(args):
 
 def wait_for_robot(args, watcher, timeout: float = 30.0) -> str:
     """
-    Wait for the robot's odometry publisher, then a moment: '' or what is missing.
+    Wait until the estimator reports the robot's odometry: '' or what is missing.
 
-    The estimator adds its best-effort reader when it sees the publisher; the gait must
-    not start before odometry flows, or the first boundary has no sample before it.
+    The gait must not start before the estimator receives odometry (its best-effort
+    reader is added when it sees the publisher), or the first boundary has no sample
+    before it. The estimator's /diagnostics say so (`odometry_samples`), once a second.
     """
     import time
+    from diagnostic_msgs.msg import DiagnosticArray
     if not args.robot_odom:
         return ''
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        watcher.spin(0.1)
-        if watcher.node.count_publishers(args.robot_odom):
-            settle = time.monotonic() + 1.0
-            while time.monotonic() < settle:
-                watcher.spin(0.1)
-            return ''
-    return f'no publisher of the robot odometry on {args.robot_odom} in {timeout:.0f} s'
+    seen = []
+
+    def on_diagnostics(msg):
+        for status in msg.status:
+            if status.name.startswith('/crawler/estimator'):
+                values = {kv.key: kv.value for kv in status.values}
+                seen.append(int(values.get('odometry_samples', '0') or 0))
+    subscription = watcher.node.create_subscription(DiagnosticArray, '/diagnostics',
+                                                    on_diagnostics, 10)
+    try:
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            watcher.spin(0.1)
+            if seen and seen[-1] >= 10:
+                return ''
+    finally:
+        watcher.node.destroy_subscription(subscription)
+    return (f'the estimator received no odometry on {args.robot_odom} in {timeout:.0f} s'
+            if not seen or not seen[-1] else
+            f'the estimator received too little odometry on {args.robot_odom}')
 
 
 def odom_topic(args) -> str:
@@ -92,7 +114,7 @@ class TwinWatch:
     def __init__(self, watcher):
         from crawler_ros.nodes.common import PROGRESS_QOS
         from diagnostic_msgs.msg import DiagnosticArray
-        self.twin, self.summary = {}, {}
+        self.twin, self.samples, self.summary = {}, {}, {}
         for topic in ('/crawler/summary', '/crawler/twin/progress'):
             watcher.node.create_subscription(DiagnosticArray, topic, self._on, PROGRESS_QOS)
 
@@ -101,6 +123,7 @@ class TwinWatch:
             values = {kv.key: kv.value for kv in status.values}
             if status.name == 'crawler/twin' and 'twin_cycle' in values:
                 self.twin[int(values['twin_cycle'])] = float(values['twin_rms'])
+                self.samples[int(values['twin_cycle'])] = int(values.get('twin_samples', 0))
             elif status.name == 'crawler/summary':
                 self.summary = values
 
@@ -114,7 +137,8 @@ class TwinWatch:
 
     def document(self) -> dict:
         """Return the keys `--json` adds: twin RMS per cycle, the running summary."""
-        return {'twin': [{'cycle': c, 'rms': v} for c, v in sorted(self.twin.items())],
+        return {'twin': [{'cycle': c, 'rms': v, 'samples': self.samples.get(c, 0)}
+                         for c, v in sorted(self.twin.items())],
                 'summary': self.summary}
 
     def lines(self) -> list:

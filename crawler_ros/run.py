@@ -205,9 +205,8 @@ def cmd_run(args) -> int:
                                 robot.odom_topic(args)) or robot.wait_for_robot(args, watcher)
         if not failure:
             processes.append(('gait_generator', _start(
-                'gait_generator', common_args + robot.node_args(args, params,
-                                                                'gait_generator'),
-                work, env)))
+                'gait_generator', common_args + robot.node_args(
+                    args, params, 'gait_generator', recording), work, env)))
             failure = _wait_cycles(watcher, processes, cycles, deadline)
             if twin is not None:
                 twin.settle(watcher)

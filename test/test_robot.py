@@ -246,39 +246,83 @@ def test_a_stroke_beyond_a_limit_is_refused_before_anything_is_sent(ros, limit, 
     assert named in message and '\n' not in message
 
 
-@pytest.mark.skipif(not os.environ.get('CRAWLER_ROBOT_E2E'),
-                    reason='five processes in real time: flaky on a loaded machine; '
-                    'CRAWLER_ROBOT_E2E=1 runs it')
+def test_the_emulator_moves_on_forward_commands_and_refuses_bad_ones(ros):
+    """Float64MultiArray (a forward_command_controller's input): lengths past zero_offset."""
+    from crawler_ros.nodes.emulator import Emulator
+    from std_msgs.msg import Float64MultiArray
+    context, add, spin_until = ros
+    emulator = add(Emulator(context=context, parameter_overrides=[
+        Parameter('commands.zero_offset', value=0.9), Parameter('emulator.noise', value=0.0),
+        Parameter('emulator.drop', value=0.0)]))
+    node = add(rclpy.create_node('controller', context=context))
+    odom = []
+    node.create_subscription(Odometry, '/crawler/odom', odom.append, qos_profile_sensor_data)
+    pub = node.create_publisher(Float64MultiArray, '/crawler/commands', 10)
+    assert spin_until(lambda: pub.get_subscription_count() >= 1 and len(odom) > 3)
+    assert odom[-1].pose.pose.position.x == 0.0  # at rest before any command
+    for k in range(11):  # commands 0.1 ... 0.2: L from 1.0 to 1.1 m
+        pub.publish(Float64MultiArray(data=[0.1 + 0.01 * k]))
+        spin_until(lambda: False, timeout=0.02)
+    for bad in ([float('nan')], [0.1, 0.1], [-0.95]):  # NaN, two lengths, L = -0.05 m
+        pub.publish(Float64MultiArray(data=bad))
+    assert spin_until(lambda: emulator.counts['rejected'] == 3)
+    assert emulator.counts['commands'] == 11
+    # a dry law extended by delta = 0.1 m: x1 goes back by (1 - alpha) delta (3.15)
+    assert spin_until(lambda: odom[-1].pose.pose.position.x == pytest.approx(-0.025, abs=1e-9))
+    assert all(np.isfinite(m.pose.pose.position.x) for m in odom)
+
+
+def _stop(process, timeout=10.0):
+    """SIGINT, then SIGKILL after `timeout`: nothing outlives the test."""
+    import signal
+    import subprocess
+    if process.poll() is None:
+        process.send_signal(signal.SIGINT)
+    try:
+        return process.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        process.kill()
+        return process.communicate()
+
+
 def test_crawler_run_with_the_emulated_robot_and_its_twin(tmp_path):
     """`crawler run --robot-odom` against the emulator process; then `crawler identify`."""
-    import signal
     import subprocess
     from ament_index_python.packages import get_package_prefix
     lib = os.path.join(get_package_prefix('crawler_ros'), 'lib', 'crawler_ros')
+    noise, rate, period = 1e-4, 87.0, 0.5
     emulator = subprocess.Popen(
         [os.path.join(lib, 'emulator'), '--ros-args', '-r', 'odom:=/robot/odom',
-         '-p', 'emulator.noise:=0.0001', '-p', 'emulator.seed:=3'],
+         '-p', f'emulator.noise:={noise}', '-p', 'emulator.seed:=3'],
         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
     try:
-        run = subprocess.run(
+        # crawler run stops its own nodes on SIGINT; its --timeout bounds the cycles' wait
+        run = subprocess.Popen(
             [os.path.join(lib, 'crawler'), 'run', '--robot-odom', '/robot/odom', '--json',
-             '--cycles', '3', '--set', 'gait.period=0.5', '--bag', str(tmp_path / 'bag')],
-            capture_output=True, text=True, timeout=90)
-    finally:
-        emulator.send_signal(signal.SIGINT)
+             '--cycles', '3', '--set', f'gait.period={period}', '--timeout', '40',
+             '--bag', str(tmp_path / 'bag')],
+            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         try:
-            emulator.wait(10)
+            out, err = run.communicate(timeout=75)
         except subprocess.TimeoutExpired:
-            emulator.kill()
-            emulator.wait()
-    assert run.returncode == 0, run.stdout + run.stderr
-    document = json.loads(run.stdout)
-    assert [c['cycle'] for c in document['cycles']] == [1, 2, 3]
+            out, err = _stop(run, 30.0)
+    finally:
+        _stop(emulator)
+    assert run.returncode == 0, out + err
+    document = json.loads(out)
+    assert [c['cycle'] for c in document['cycles']] == [1, 2, 3], err
     assert all(abs(c['displacement'] - 0.05) < 1e-3 for c in document['cycles']), document
     assert document['summary']['agrees'] == 'True'
-    twin = [t['rms'] for t in document['twin']]
-    print('twin RMS deviation per cycle', twin)
-    assert twin and all(rms < 5e-4 for rms in twin)  # the noise is 1e-4
+    twin = {t['cycle']: t for t in document['twin']}
+    print('twin RMS deviation per cycle', [(c, t['rms'], t['samples'])
+                                           for c, t in sorted(twin.items())])
+    assert sorted(twin) == [1, 2, 3], document['twin']
+    # a cycle covered by the sensor (at least half its nominal samples, after drops) is
+    # judged: the deviation is the sensor's noise (RMS ~ noise); a time offset, a twin or a
+    # robot at rest meanwhile, or a cycle matched against another give 1e-3 to 2e-2 m
+    covered = [t for t in twin.values() if t['samples'] >= 0.5 * rate * period]
+    assert len(covered) >= 2, document['twin']
+    assert all(0.5 * noise < t['rms'] < 3.0 * noise for t in covered), document['twin']
     identified = subprocess.run(
         [os.path.join(lib, 'crawler'), 'identify', str(tmp_path / 'bag'), '--odom',
          '/robot/odom', '--json'], capture_output=True, text=True, timeout=60)

@@ -82,6 +82,8 @@ SPECS = {s.name: s for s in (
     _d('gait.vertices', [0.0], 'polygon: vertices in shape space, flattened K x N [m]'),
     _d('gait.cycles', 0, 'cycles to run; 0 = forever', 0, 1000000000),
     _d('gait.rate', 200.0, 'setpoints per second', 0.0, 1.0e6),
+    _d('gait.wait_readers', 1, 'start once this many setpoint readers (a listening '
+       'controller counts one) are matched', 1, 1000),
     _d('sim.fast', False, 'fast mode: sim time on /clock, as fast as the simulator keeps up',
        read_only=True),
     # the simulator's REP 105 frames, named as diff_drive_controller names them

@@ -44,6 +44,7 @@ SENSOR_QOS = QoSProfile(history=qos_profile_sensor_data.history, depth=100,
                         reliability=qos_profile_sensor_data.reliability,
                         durability=qos_profile_sensor_data.durability)
 HOLD = 0.1  # [s] without a command, outside the gait's plan: the actuators hold still
+UNPLANNED = 0.5  # [s] before a plan is known: a command may still be on its way
 STALLED = 5.0  # [s] without a command even within the plan: the robot stands
 
 
@@ -78,6 +79,7 @@ class Emulator(common.ParameterMixin, common.GracefulNode, Node):
         self.offset_m = params['commands.zero_offset']
         self.body = Body(emulated_law(params), [params['body.length'] / segments] * segments,
                          self.get_clock().now().nanoseconds)
+        self._warm_up()
         self.last_command_at = time.monotonic()
         self.release_ns = 0
         # (release time, measurement time) [ns]: late by the latency, and held until a
@@ -100,6 +102,14 @@ class Emulator(common.ParameterMixin, common.GracefulNode, Node):
         self.timer = self.create_timer(1.0 / self.sensor.rate, self._measure)
         self.create_timer(1.0, self._publish_diagnostics)
 
+    def _warm_up(self):
+        # the core's first integration loads its compiled kernel (0.5 s, seconds under
+        # load): done now, not on the gait's first command, or the sensor stops meanwhile
+        lengths = np.asarray(self.body.history[-1][1])
+        body = Body(self.body.friction, lengths, 0)
+        body.command(NS // 100, lengths * 1.01)
+        body.at(NS // 200)
+
     def check_params(self, params: dict):
         emulated_law(params)
         sensor_of(params)
@@ -112,17 +122,20 @@ class Emulator(common.ParameterMixin, common.GracefulNode, Node):
         try:
             gait = json.loads(msg.data)
             self.plan = (int(gait['start_ns']), common.gait_end_ns(gait))
+            self.last_command_at = time.monotonic()  # its commands are due: wait for them
         except (ValueError, KeyError, TypeError):
             self.plan = None
 
     def _holds(self, t_ns: int, now_ns: int) -> bool:
         """Tell whether the body is at rest at t_ns after its last command."""
         quiet = time.monotonic() - self.last_command_at
+        if self.plan is None:
+            # no gait known yet: one may be starting, its first commands on their way
+            return quiet > HOLD and now_ns - t_ns > UNPLANNED * NS
+        if t_ns < self.plan[0]:
+            return True  # before the gait's first setpoint: at rest
         if quiet > STALLED:
             return True  # no commands any more: the robot stands
-        if self.plan is None or t_ns < self.plan[0]:
-            # a command for t_ns may still be on its way (the gait starting): wait a while
-            return quiet > HOLD and now_ns - t_ns > HOLD * NS
         end = self.plan[1]
         return end is not None and self.body.stamp_ns >= end and quiet > HOLD
 

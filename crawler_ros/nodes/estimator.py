@@ -96,6 +96,7 @@ class Estimator(common.ParameterMixin, common.GracefulNode, Node):
         self.create_subscription(Odometry, 'twin/odom', self._on_twin, common.STATE_QOS,
                                  raw=True)
         self.measured = deque(maxlen=TRAJECTORY)
+        self.odometry_samples = 0
         self.twin = deque(maxlen=TRAJECTORY)
         self.twin_pending = deque()
         self.create_timer(1.0, self._publish_diagnostics)
@@ -155,6 +156,7 @@ class Estimator(common.ParameterMixin, common.GracefulNode, Node):
             self.first_odom_at = now
         self.last_odom_at, self.last_stamp_ns = now, stamp
         if math.isfinite(x1):
+            self.odometry_samples += 1
             self.measured.append((stamp, x1))
             self._publish(self.tracker.add(stamp, x1, self.friction))
 
@@ -247,7 +249,8 @@ class Estimator(common.ParameterMixin, common.GracefulNode, Node):
                   'runs': len(self.tracker.runs),
                   'friction_source': self.friction_source, 'peers_gone': ' '.join(gone),
                   'obstacle': self.tracker.obstacle,
-                  'best_effort_reader': self.best_effort is not None}
+                  'best_effort_reader': self.best_effort is not None,
+                  'odometry_samples': self.odometry_samples}
         self.diag_pub.publish(common.diagnostic_array(
             self.get_clock().now().to_msg(),
             [common.status(f'{self.get_fully_qualified_name()}: progress', level, message,

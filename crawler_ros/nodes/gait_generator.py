@@ -173,8 +173,10 @@ class GaitGenerator(common.ParameterMixin, common.GracefulNode, Node):
         if self.finished:
             return
         if not self.started:
-            if (self.setpoint_pub.get_subscription_count() == 0
-                    and not self.commands.listened()):
+            # a robot and its twin must both be matched, or one sees the stroke late
+            readers = (self.setpoint_pub.get_subscription_count()
+                       + int(self.commands.listened()))
+            if readers < max(1, self.params['gait.wait_readers']):
                 return
             if self.fast and self.odom_sub.get_publisher_count() == 0:
                 return  # the acknowledgements must be able to reach us
