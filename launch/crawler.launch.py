@@ -1,39 +1,49 @@
-"""Launch the crawler's four nodes with one params file (native ROS 2 installs)."""
+"""
+Launch one crawler on a native ROS 2 install: its four nodes, optionally rviz2.
+
+What runs, in which order, with which parameters and remaps comes from the installed
+`crawler_ros.system.plan()`, the description `crawler run` starts from too. Arguments:
+namespace, use_sim_time, params_file, log_level, fast, record, rviz (see
+docs/interfaces.md). Example: `ros2 launch crawler_ros crawler.launch.py namespace:=r1`.
+"""
 
 import os
 
 from ament_index_python.packages import get_package_share_directory
+from crawler_ros import system
 from launch import LaunchDescription
-from launch.actions import DeclareLaunchArgument
+from launch.actions import DeclareLaunchArgument, OpaqueFunction
 from launch.conditions import IfCondition
-from launch.substitutions import LaunchConfiguration, PythonExpression
+from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
-EXECUTABLES = ('recorder', 'estimator', 'simulator', 'gait_generator')
+
+def _crawler(context, *args, **kwargs):
+    """Resolve the arguments and turn the system's plan into Node actions."""
+    share = get_package_share_directory(system.PACKAGE)
+    value = {name: LaunchConfiguration(name).perform(context)
+             for name, _, _ in system.LAUNCH_ARGUMENTS}
+    params = value['params_file'] or os.path.join(share, 'config', 'crawler.yaml')
+    processes = system.plan(params, value['namespace'], fast=value['fast'],
+                            record=value['record'], use_sim_time=value['use_sim_time'],
+                            log_level=value['log_level'])
+    # nodes are listed in start order; the gait generator itself waits for its readers
+    actions = [Node(package=system.PACKAGE, executable=p.executable, namespace=p.namespace,
+                    parameters=[p.params_file, p.overrides], remappings=p.remappings,
+                    ros_arguments=['--log-level', p.log_level], output='screen')
+               for p in processes]
+    viewer_sim_time = system.flag(value['fast']) or (
+        value['use_sim_time'] != '' and system.flag(value['use_sim_time']))
+    actions.append(Node(package='rviz2', executable='rviz2', output='screen',
+                        arguments=['-d', os.path.join(share, *system.RVIZ_CONFIG)],
+                        parameters=[{'use_sim_time': viewer_sim_time}],
+                        condition=IfCondition(LaunchConfiguration('rviz'))))
+    return actions
 
 
 def generate_launch_description():
-    default_params = os.path.join(get_package_share_directory('crawler_ros'), 'config',
-                                  'crawler.yaml')
-    params = LaunchConfiguration('params_file')
-    fast = LaunchConfiguration('fast')
-    record = LaunchConfiguration('record')
-    # In fast mode the simulator owns time (/clock); the readers follow it.
-    sim_time = PythonExpression(["'", fast, "'.lower() == 'true'"])
-    nodes = []
-    for name in EXECUTABLES:
-        overrides = [{'sim.fast': PythonExpression(["'", fast, "'.lower() == 'true'"])}]
-        if name in ('estimator', 'recorder'):
-            overrides.append({'use_sim_time': sim_time})
-        nodes.append(Node(package='crawler_ros', executable=name, namespace='crawler',
-                          parameters=[params] + overrides, output='screen',
-                          condition=IfCondition(record) if name == 'recorder' else None))
     return LaunchDescription([
-        DeclareLaunchArgument('params_file', default_value=default_params,
-                              description='ROS 2 params file for every node'),
-        DeclareLaunchArgument('fast', default_value='false',
-                              description='sim time as fast as the simulator keeps up'),
-        DeclareLaunchArgument('record', default_value='true',
-                              description='record every topic to a bag'),
-        *nodes,
+        *[DeclareLaunchArgument(name, default_value=default, description=description)
+          for name, default, description in system.LAUNCH_ARGUMENTS],
+        OpaqueFunction(function=_crawler),
     ])

@@ -1,8 +1,8 @@
 """Soak: the whole system at 1 kHz for an hour (or --minutes M), memory sampled.
 
-Starts the four nodes as `crawler run` does (the ament index executables, this shell's
-ROS_DOMAIN_ID, loopback discovery), samples each process's resident memory every
---every seconds from /proc, and prints the growth per process at the end. Exit 1 if a
+Starts the four nodes as `crawler run` does (crawler_ros.system's plan, through
+crawler_ros.harness; this shell's ROS_DOMAIN_ID, loopback discovery), samples each
+process's resident memory every --every seconds from /proc, and prints the growth per process at the end. Exit 1 if a
 node died, a cycle was missed, or a process grew by more than --max-growth MiB after
 the first sample (the warm-up: imports, DDS buffers, the first bag split).
 """
@@ -13,7 +13,7 @@ import sys
 import tempfile
 import time
 
-from crawler_ros import run
+from crawler_ros import harness, system
 from crawler_ros.core import params as schema
 from crawler_ros.core.schedule import Schedule
 
@@ -40,44 +40,35 @@ def main(argv=None) -> int:
     params = schema.resolve({'gait.rate': args.rate, 'gait.cycles': 0})
     work = tempfile.mkdtemp(prefix='crawler-soak-')
     params['recorder.output'] = args.bag or os.path.join(work, 'bag')
-    run.params_file(params, os.path.join(work, 'params.yaml'))
-    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
-    common = ['--params-file', os.path.join(work, 'params.yaml')]
-    watcher = run.Watcher()
-    processes = []
+    harness.params_file(params, os.path.join(work, 'params.yaml'))
+    listener = harness.Listener('crawler_soak')
+    rows = listener.watch_progress(system.DEFAULT_NAMESPACE)
+    processes = harness.Harness(work, harness.loopback_env(), listener)
     samples = {}
     failure = ''
     try:
-        for name in run.NODES[:-1]:
-            processes.append((name, run._start(name, common, work, env)))
-        failure = run._wait_matched(watcher, processes, True, time.monotonic() + 30.0)
-        if not failure:
-            processes.append(('gait_generator', run._start('gait_generator', common, work,
-                                                           env)))
+        failure = processes.start_plan(system.plan(os.path.join(work, 'params.yaml')))
         began = time.monotonic()
         end = began + 60.0 * args.minutes
         next_sample = began
         times = []
         while not failure and time.monotonic() < end:
-            watcher.spin(0.2)
-            for name, process in processes:
-                if process.poll() is not None:
-                    failure = f'{name} died with exit code {process.returncode}'
+            listener.spin(0.2)
+            failure = processes.dead()
             if time.monotonic() >= next_sample:
                 next_sample += args.every
                 times.append(time.monotonic() - began)
-                for name, process in processes:
+                for name, process in processes.processes.items():
                     samples.setdefault(name, []).append(rss_mib(process.pid))
                 line = ', '.join(f'{n} {v[-1]:.1f}' for n, v in samples.items())
                 print(f'[{time.strftime("%H:%M:%S")}] RSS MiB: {line}; cycles '
-                      f'{len(watcher.rows)}', flush=True)
+                      f'{len(rows)}', flush=True)
     finally:
-        codes = run._stop(processes)
-        watcher.close()
-    cycles = sorted(watcher.rows)
+        codes = processes.close()
+    cycles = sorted(rows)
     if cycles and cycles != list(range(cycles[0], cycles[-1] + 1)):
         failure = failure or 'a cycle is missing from /crawler/progress'
-    errors = [abs(float(v['rel_error'])) for v in watcher.rows.values()
+    errors = [abs(float(v['rel_error'])) for v in rows.values()
               if v.get('rel_error') not in (None, 'None')]
     print(f'{len(cycles)} cycles at {args.rate:g} setpoints/s in '
           f'{60.0 * args.minutes:.0f} s (one cycle per {params["gait.period"]:g} s); worst '

@@ -1,9 +1,8 @@
-"""The embedded default, the paper presets and the launch file, as installed."""
+"""The embedded default and the paper presets, as installed (the launch file: test_launch)."""
 
-import ast
 import os
 
-from ament_index_python.packages import get_package_prefix, get_package_share_directory
+from ament_index_python.packages import get_package_share_directory
 from crawler_ros.core import params as schema
 from crawler_ros.core.schedule import cycle_displacements, Schedule
 from crawler_ros.core.theory import predict
@@ -41,22 +40,3 @@ def test_each_preset_moves_as_the_paper_says(preset):
         return
     assert paper.admissible
     assert measured == pytest.approx(paper.displacement, rel=params['estimator.tolerance'])
-
-
-def test_launch_file_names_installed_executables_and_config():
-    path = os.path.join(SHARE, 'launch', 'crawler.launch.py')
-    tree = ast.parse(open(path).read(), path)  # valid Python (launch_ros is not here)
-    names = {n.id for n in ast.walk(tree) if isinstance(n, ast.Name)}
-    assert 'generate_launch_description' in {
-        n.name for n in tree.body if isinstance(n, ast.FunctionDef)}
-    strings = {n.value for n in ast.walk(tree) if isinstance(n, ast.Constant)}
-    executables = next(n.value for n in ast.walk(tree) if isinstance(n, ast.Assign) and any(
-        getattr(t, 'id', '') == 'EXECUTABLES' for t in n.targets))
-    listed = [e.value for e in executables.elts]
-    assert sorted(listed) == ['estimator', 'gait_generator', 'recorder', 'simulator']
-    lib = os.path.join(get_package_prefix('crawler_ros'), 'lib', 'crawler_ros')
-    for name in listed:
-        assert os.access(os.path.join(lib, name), os.X_OK), name
-    assert {'config', 'crawler.yaml', 'crawler_ros'} <= strings
-    assert os.path.isfile(os.path.join(SHARE, 'config', 'crawler.yaml'))
-    assert {'Node', 'DeclareLaunchArgument', 'LaunchConfiguration'} <= names

@@ -10,6 +10,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 SetParametersResult)
 import rclpy
+from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
 from rclpy.exceptions import (InvalidHandle, InvalidParameterTypeException,
                               InvalidParameterValueException)
@@ -156,6 +157,11 @@ def drain(subscription, handle, limit: int = DRAIN_BATCH) -> int:
     return count
 
 
+def steady_timer(node, period: float, callback):
+    """Create a timer on the steady clock: it fires with sim time too, before any /clock."""
+    return node.create_timer(period, callback, clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+
 class HistoryReader:
     """
     A transient-local reader of a stream, and a volatile one once a source needs it.
@@ -170,7 +176,7 @@ class HistoryReader:
         self.node, self.msg_type, self.callback, self.raw = node, msg_type, callback, raw
         self.readers = []
         self._subscribe(topic, qos or SETPOINT_QOS)
-        self.timer = node.create_timer(0.2, self._check)
+        self.timer = steady_timer(node, 0.2, self._check)
 
     def _subscribe(self, topic: str, qos):
         index = len(self.readers)

@@ -40,7 +40,7 @@ class Estimator(common.ParameterMixin, common.GracefulNode, Node):
         # history: the opening sample of cycle 1 cannot be missed (duplicates are harmless)
         self.odom_reader = common.HistoryReader(self, Odometry, 'odom', self._on_odom,
                                                 raw=True)
-        self.create_timer(1.0, self._publish_diagnostics)
+        common.steady_timer(self, 1.0, self._publish_diagnostics)
         self.peers = common.PeerWatch(self, ('simulator', 'gait_generator'))
         self.gait_end_ns = None
         self.last_odom_at = self.last_stamp_ns = None

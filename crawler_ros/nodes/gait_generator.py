@@ -52,7 +52,7 @@ class GaitGenerator(common.ParameterMixin, common.GracefulNode, Node):
         self.published = 0
         self.last_ack = time.monotonic()
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
-        self.create_timer(1.0, self._publish_diagnostics)
+        common.steady_timer(self, 1.0, self._publish_diagnostics)
         self.peers = common.PeerWatch(self, ('simulator', 'estimator', 'recorder'))
         # the estimator answers every cycle: its silence shows long before the DDS lease ends
         self.last_progress_at = None
@@ -74,7 +74,7 @@ class GaitGenerator(common.ParameterMixin, common.GracefulNode, Node):
             self.recorded_sub = self.create_subscription(Header, 'recorder/recorded',
                                                          self._on_recorded,
                                                          common.LATCHED_QOS)
-            self.timer = self.create_timer(0.01, self._pump)
+            self.timer = common.steady_timer(self, 0.01, self._pump)
         else:
             self.timer = self.create_timer(1.0 / max(self.params['gait.rate'], 1.0),
                                            self._pump)

@@ -72,7 +72,7 @@ class Simulator(common.ParameterMixin, common.GracefulNode, Node):
                                                     self._on_setpoint)
         self.create_subscription(String, 'gait', self._on_gait, common.LATCHED_QOS)
         self.create_service(Trigger, '~/reset', self._on_reset)
-        self.create_timer(1.0, self._publish_diagnostics)
+        common.steady_timer(self, 1.0, self._publish_diagnostics)
         self.counts = dict.fromkeys(('received', 'integrated', 'size', 'names', 'nonfinite',
                                      'nonpositive', 'out_of_order', 'lost', 'resets',
                                      'duplicates', 'jumps'), 0)

@@ -1,0 +1,245 @@
+"""
+The process harness: start the nodes, wait for their matches, stop them in order.
+
+Written once for `crawler run`, `crawler bench`, scripts/soak.py and the tests. A
+`Listener` is a private rclpy context in this process (progress rows, /diagnostics
+statuses, the graph); a `Harness` starts executables of the ament index as processes
+(each with its log file, in a session of its own), waits on conditions while watching
+that none died, and stops them: the recorder last, so it sees the others' final messages.
+"""
+
+import os
+import signal
+import subprocess
+import time
+
+from crawler_ros import system
+from crawler_ros.core import params as schema
+import yaml
+
+
+def executable(name: str) -> str:
+    """`<prefix>/lib/crawler_ros/<name>`, as `ros2 run crawler_ros <name>` finds it."""
+    from ament_index_python.packages import get_package_prefix, PackageNotFoundError
+    try:
+        prefix = get_package_prefix(system.PACKAGE)
+    except PackageNotFoundError:
+        raise schema.ParamError('crawler_ros is not in the ament index (AMENT_PREFIX_PATH): '
+                                'source env.sh or install/setup.bash') from None
+    path = os.path.join(prefix, 'lib', system.PACKAGE, name)
+    if not os.access(path, os.X_OK):
+        raise schema.ParamError(f'executable {path} is missing: rebuild with colcon build')
+    return path
+
+
+def params_file(params: dict, path: str):
+    """Write a ROS 2 params file (/** for every node) holding the resolved parameters."""
+    tree = {}
+    for name, value in params.items():
+        group, key = name.split('.', 1)
+        tree.setdefault(group, {})[key] = value
+    with open(path, 'w') as stream:
+        yaml.safe_dump({'/**': {'ros__parameters': tree}}, stream, sort_keys=True)
+
+
+def loopback_env(domain: str = None) -> dict:
+    """Return this process's environment with DDS on loopback (and a domain if none is set)."""
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    if domain is not None:
+        env['ROS_DOMAIN_ID'] = str(domain)
+    env.setdefault('ROS_DOMAIN_ID', '0')
+    return env
+
+
+def command(process: system.Process) -> list:
+    """Return the command line that starts one process of a plan."""
+    return [executable(process.executable), '--ros-args', *process.ros_arguments()]
+
+
+class Listener:
+    """A private rclpy context here: the crawlers' progress and diagnostics, the graph."""
+
+    def __init__(self, name: str = 'crawler_harness'):
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+        self.rclpy = rclpy
+        self.context = rclpy.context.Context()
+        rclpy.init(context=self.context)
+        self.node = rclpy.create_node(name, context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self.rows = {}        # namespace -> {cycle: values}
+        self.progress = []    # (monotonic time, namespace, values)
+        self.statuses = []    # (monotonic time, name, level, message, values)
+        self._diagnostics = False
+
+    def watch_progress(self, namespace: str = system.DEFAULT_NAMESPACE) -> dict:
+        """Collect `<namespace>/progress`; return the dict its rows go into, by cycle."""
+        from diagnostic_msgs.msg import DiagnosticArray
+        from crawler_ros.nodes.common import PROGRESS_QOS
+        rows = self.rows.setdefault(namespace, {})
+
+        def on_progress(msg):
+            for status in msg.status:
+                values = {kv.key: kv.value for kv in status.values}
+                self.progress.append((time.monotonic(), namespace, values))
+                try:
+                    rows[int(values['cycle'])] = values
+                except (KeyError, ValueError):
+                    pass
+        self.node.create_subscription(DiagnosticArray, f'{namespace}/progress', on_progress,
+                                      PROGRESS_QOS)
+        return rows
+
+    def watch_diagnostics(self):
+        """Collect every status on /diagnostics (once)."""
+        from diagnostic_msgs.msg import DiagnosticArray
+        if self._diagnostics:
+            return
+        self._diagnostics = True
+
+        def on_diagnostics(msg):
+            for s in msg.status:
+                self.statuses.append((time.monotonic(), s.name, s.level, s.message,
+                                      {kv.key: kv.value for kv in s.values}))
+        self.node.create_subscription(DiagnosticArray, '/diagnostics', on_diagnostics, 100)
+
+    def spin(self, seconds: float):
+        self.executor.spin_once(timeout_sec=seconds)
+
+    def subscribers(self, topic: str) -> int:
+        return self.node.count_subscribers(topic)
+
+    def publishers(self, topic: str) -> int:
+        return self.node.count_publishers(topic)
+
+    def publisher_nodes(self, topic: str) -> list:
+        """Fully qualified names of the nodes publishing `topic` (this one excluded)."""
+        return sorted(f'{i.node_namespace.rstrip("/")}/{i.node_name}'
+                      for i in self.node.get_publishers_info_by_topic(topic)
+                      if i.node_name != self.node.get_name())
+
+    def close(self):
+        self.executor.shutdown()
+        self.node.destroy_node()
+        self.rclpy.try_shutdown(context=self.context)
+
+
+class Harness:
+    """
+    Processes started here, by name; waits that notice a dead one; an ordered stop.
+
+    `codes` holds each process's exit code (or 'killed after T s') once stopped: the
+    result is written once, by `stop`.
+    """
+
+    def __init__(self, work: str, env: dict = None, listener: Listener = None):
+        self.work = work
+        self.env = env or loopback_env()
+        self.listener = listener
+        self.processes = {}   # name -> Popen, in start order
+        self.codes = {}
+
+    def start(self, name: str, args: list, log: str = None):
+        """Start `args` as `name`; its output goes to <work>/<log or name>.log (appended)."""
+        path = os.path.join(self.work, f'{log or name}.log')
+        with open(path, 'a') as stream:
+            process = subprocess.Popen(args, stdout=stream, stderr=subprocess.STDOUT,
+                                       env=self.env, start_new_session=True)
+        process.log_path = path
+        self.processes[name] = process
+        return process
+
+    def start_node(self, executable_name: str, ros_args: list, name: str = None):
+        """Start a node executable of the package with `--ros-args ros_args`."""
+        return self.start(name or executable_name,
+                          [executable(executable_name), '--ros-args', *ros_args])
+
+    def dead(self, ignore=()) -> str:
+        """'' while every process runs (but those in `ignore`), else which one ended."""
+        for name, process in self.processes.items():
+            if name not in ignore and process.poll() is not None:
+                return f'{name} exited with {process.returncode}'
+        return ''
+
+    def wait(self, condition, timeout: float, what: str, ignore=()) -> str:
+        """Spin until `condition()`: '' then, else why not (timeout or a process ended)."""
+        deadline = time.monotonic() + timeout
+        while True:
+            if self.listener is not None:
+                self.listener.spin(0.05)
+            else:
+                time.sleep(0.05)
+            if condition():
+                return ''
+            ended = self.dead(ignore)
+            if ended:
+                return f'{ended} while waiting for {what}'
+            if time.monotonic() >= deadline:
+                return f'{what}: not within {timeout:g} s'
+
+    def matched(self, namespace: str, recording: bool) -> bool:
+        """Tell whether the simulator, estimator (and recorder) read setpoints and odometry."""
+        need = 1 + bool(recording)
+        return (self.listener.subscribers(f'{namespace}/setpoints') >= need
+                and self.listener.subscribers(f'{namespace}/odom') >= need)
+
+    def start_plan(self, processes, timeout: float = 30.0, suffix: str = '') -> str:
+        """Start a plan stage by stage, each once the previous is matched; '' or why not."""
+        namespace = processes[0].namespace
+        recording = any(p.executable == 'recorder' for p in processes)
+        for index, stage in enumerate(system.stages(processes)):
+            if index:
+                failure = self.wait(lambda: self.matched(namespace, recording), timeout,
+                                    f'the readers of {namespace} to match')
+                if failure:
+                    return failure
+            for process in stage:
+                self.start(process.executable + suffix, command(process))
+        return ''
+
+    def stop(self, timeout: float = 15.0, names=None) -> dict:
+        """
+        SIGINT the processes (all, or `names`), the recorder last; kill what outlives timeout.
+
+        A stopped (SIGSTOP) process is continued first, so it can see the SIGINT.
+        """
+        chosen = [n for n in self.processes if names is None or n in names]
+        last = [n for n in chosen if n.startswith(system.STOPPED_LAST)]
+        for batch in ([n for n in chosen if n not in last], last):
+            for name in batch:
+                process = self.processes[name]
+                if process.poll() is None:
+                    process.send_signal(signal.SIGCONT)
+                    process.send_signal(signal.SIGINT)
+            deadline = time.monotonic() + timeout
+            for name in batch:
+                process = self.processes[name]
+                try:
+                    self.codes[name] = process.wait(max(0.1, deadline - time.monotonic()))
+                except subprocess.TimeoutExpired:
+                    process.kill()
+                    process.wait()
+                    self.codes[name] = f'killed after {timeout:g} s'
+        return {n: self.codes[n] for n in chosen}
+
+    def kill(self, name: str, sig=signal.SIGKILL) -> float:
+        """Send `sig` to one process (SIGKILL: and reap it); return the monotonic time."""
+        process = self.processes[name]
+        process.send_signal(sig)
+        if sig == signal.SIGKILL:
+            process.wait(10)
+        return time.monotonic()
+
+    def close(self, timeout: float = 15.0) -> dict:
+        """Stop whatever still runs and close the listener; the exit codes."""
+        codes = self.stop(timeout)
+        if self.listener is not None:
+            self.listener.close()
+            self.listener = None
+        return codes
+
+    def failures(self) -> list:
+        """Return the processes whose exit was not clean (0, or -SIGINT)."""
+        return [f'{n} ended with {c}' for n, c in self.codes.items()
+                if c not in (0, -signal.SIGINT)]

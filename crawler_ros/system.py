@@ -1,0 +1,150 @@
+"""
+The running system, described once: its nodes, start order, parameters, remaps, namespace.
+
+`crawler run` (crawler_ros.run, through crawler_ros.harness) and launch/crawler.launch.py
+both build their processes from `plan()`, so they cannot disagree on what runs, in which
+order and with which arguments. Nothing here imports rclpy or launch.
+
+Time (docs/interfaces.md, "Time"): in fast mode the simulator is the clock's source (it
+publishes /clock at each setpoint's stamp) and every other node uses sim time. One /clock
+per graph: a second fast-mode crawler in the same ROS domain is refused (the simulator
+exits with a one-line error; `crawler run --fast` checks before it starts anything).
+"""
+
+from dataclasses import dataclass, field
+import re
+
+from crawler_ros.core.params import ParamError
+
+PACKAGE = 'crawler_ros'
+DEFAULT_NAMESPACE = '/crawler'
+LOG_LEVELS = ('debug', 'info', 'warn', 'error', 'fatal')
+
+
+@dataclass(frozen=True)
+class NodeSpec:
+    """One node of the system: its executable, start stage and role."""
+
+    executable: str
+    # 0: started first; 1: once every stage-0 reader is matched (the setpoints' source)
+    stage: int
+    clock_source: bool = False   # fast mode: publishes /clock, does not use sim time
+    switch: str = ''             # the launch argument / `crawler run` option that turns it off
+    remaps: tuple = ()           # (from, to) pairs, relative to the namespace
+
+
+NODES = (
+    NodeSpec('recorder', 0, switch='record'),
+    NodeSpec('estimator', 0),
+    NodeSpec('simulator', 0, clock_source=True),
+    NodeSpec('gait_generator', 1),
+)
+# Stopped last, after the others' final messages reached it.
+STOPPED_LAST = ('recorder',)
+
+# The launch file's arguments: name, default, description. `use_sim_time` '' follows `fast`.
+LAUNCH_ARGUMENTS = (
+    ('namespace', DEFAULT_NAMESPACE.strip('/'), 'ROS namespace of this crawler'),
+    ('use_sim_time', '', 'sim time for every node but the clock source (default: as fast)'),
+    ('params_file', '', 'ROS 2 params file for every node (default: config/crawler.yaml)'),
+    ('log_level', 'info', f'log level of every node ({", ".join(LOG_LEVELS)})'),
+    ('fast', 'false', 'sim time as fast as the simulator keeps up, /clock from it'),
+    ('record', 'true', "record this crawler's namespace to a bag"),
+    ('rviz', 'false', 'start rviz2 with share/crawler_ros/rviz/crawler.rviz'),
+)
+RVIZ_CONFIG = ('rviz', 'crawler.rviz')   # under the package's share directory
+
+_TOKEN = re.compile(r'^[A-Za-z_][A-Za-z0-9_]*$')
+
+
+def namespace(text: str) -> str:
+    """Make an absolute ROS namespace of `text` ('r1' -> '/r1'); one line if invalid."""
+    tokens = [t for t in str(text).strip().split('/') if t]
+    if not tokens or not all(_TOKEN.match(t) for t in tokens):
+        raise ParamError(f'invalid namespace {text!r}: names of letters, digits and _ '
+                         'separated by /, not starting with a digit')
+    return '/' + '/'.join(tokens)
+
+
+def flag(value) -> bool:
+    """Read a launch-style boolean ('true'/'false', any case) or a bool."""
+    if isinstance(value, bool):
+        return value
+    text = str(value).strip().lower()
+    if text in ('true', '1', 'yes', 'on'):
+        return True
+    if text in ('false', '0', 'no', 'off'):
+        return False
+    raise ParamError(f'not a boolean: {value!r} (true or false)')
+
+
+def uses_sim_time(spec: NodeSpec, fast: bool, use_sim_time=None) -> bool:
+    """Fast mode: every node but the clock's source. Else as asked (default: wall time)."""
+    if fast:
+        return not spec.clock_source
+    return bool(use_sim_time)
+
+
+@dataclass(frozen=True)
+class Process:
+    """One process to start: what launch_ros.actions.Node and `crawler run` both take."""
+
+    spec: NodeSpec
+    namespace: str
+    params_file: str
+    overrides: dict = field(default_factory=dict)
+    log_level: str = 'info'
+
+    @property
+    def executable(self) -> str:
+        return self.spec.executable
+
+    @property
+    def remappings(self) -> list:
+        return [tuple(pair) for pair in self.spec.remaps]
+
+    def ros_arguments(self) -> list:
+        """Return the `--ros-args` of `ros2 run crawler_ros <executable>` for this process."""
+        args = ['-r', f'__ns:={self.namespace}']
+        for source, target in self.remappings:
+            args += ['-r', f'{source}:={target}']
+        args += ['--params-file', self.params_file]
+        for name, value in self.overrides.items():
+            args += ['-p', f'{name}:={_yaml(value)}']
+        return args + ['--log-level', self.log_level]
+
+
+def _yaml(value) -> str:
+    return ('true' if value else 'false') if isinstance(value, bool) else str(value)
+
+
+def plan(params_file: str, namespace_: str = DEFAULT_NAMESPACE, fast=False, record=True,
+         use_sim_time=None, log_level: str = 'info') -> list:
+    """
+    Return the processes of one crawler, in start order (stage 0, then stage 1).
+
+    `use_sim_time` None or '' follows `fast`. The overrides each node gets on top of the
+    params file: `sim.fast` and `use_sim_time`.
+    """
+    fast = flag(fast)
+    follow = use_sim_time in (None, '')
+    sim_time = fast if follow else flag(use_sim_time)
+    if log_level not in LOG_LEVELS:
+        raise ParamError(f'log level must be one of {", ".join(LOG_LEVELS)}, '
+                         f'got {log_level!r}')
+    switches = {'record': flag(record)}
+    chosen = namespace(namespace_)
+    processes = []
+    for spec in sorted(NODES, key=lambda s: s.stage):
+        if spec.switch and not switches[spec.switch]:
+            continue
+        overrides = {'sim.fast': fast,
+                     'use_sim_time': uses_sim_time(spec, fast, sim_time)}
+        processes.append(Process(spec, chosen, params_file, overrides, log_level))
+    return processes
+
+
+def stages(processes) -> list:
+    """Group a plan by start stage: [[stage 0 processes], [stage 1 processes]]."""
+    found = sorted({p.spec.stage for p in processes})
+    return [[p for p in processes if p.spec.stage == s] for s in found]
