@@ -23,12 +23,12 @@ Every figure is a median over repeats, on fixed pseudo-random inputs (seed 0):
 import json
 import os
 import platform
-import signal
 import statistics
 import subprocess
 import tempfile
 import time
 
+from crawler_ros import harness
 from crawler_ros.core import params as schema
 from crawler_ros.core import theory
 from crawler_ros.core.balance import solve_velocity
@@ -235,32 +235,28 @@ def _fast_run(cycles: int, rate: float, work: str, run: int) -> dict:
     the shut-down of the processes stay out of it.
     """
     from crawler_ros import bag
-    from crawler_ros.nodes.common import PROGRESS_QOS
-    from crawler_ros.run import executable
-    from diagnostic_msgs.msg import DiagnosticArray
     path = os.path.join(work, f'bag-{run}')
-    command = [executable('crawler'), 'run', '--fast', '--json', '--cycles', str(cycles),
-               '--bag', path, '--set', f'gait.rate={rate!r}']
-    listener = _Listener()
-    arrivals = {}
-
-    def on_progress(msg):
-        for status in msg.status:
-            cycle = next((int(kv.value) for kv in status.values if kv.key == 'cycle'), None)
-            arrivals.setdefault(cycle, time.perf_counter())
-    listener.node.create_subscription(DiagnosticArray, '/crawler/progress', on_progress,
-                                      PROGRESS_QOS)
+    command = [harness.executable('crawler'), 'run', '--fast', '--json', '--cycles',
+               str(cycles), '--bag', path, '--set', f'gait.rate={rate!r}']
+    listener = harness.Listener('crawler_bench')
+    listener.watch_progress()
+    processes = harness.Harness(work, _crawler_env(), listener)
+    name = f'crawler-run-{run}'
     try:
-        process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                                   text=True, env=_crawler_env())
-        while process.poll() is None:
-            listener.spin(0.01)
-        out, err = process.communicate(timeout=60)
+        process = processes.start(name, command, output=True)
+        processes.wait(lambda: process.poll() is not None, 120.0, 'crawler run to end',
+                       ignore=[name])
     finally:
-        listener.close()
-    if process.returncode != 0:
-        raise RuntimeError(f'crawler run exited {process.returncode}: '
-                           f'{err.strip().splitlines()[-1:]}')
+        processes.close()
+    code, out = process.returncode, processes.output(name)
+    if code != 0:
+        with open(process.log_path) as log:
+            last = log.read().strip().splitlines()[-1:]
+        raise RuntimeError(f'crawler run exited {code}: {last}')
+    arrivals = {}
+    for moment, _, values in listener.progress:
+        if 'cycle' in values:
+            arrivals.setdefault(int(values['cycle']), moment)
     rows = json.loads(out)['cycles']
     topic = bag.summary(path).topic('/crawler/setpoints')
     stroke = schema.build_stroke(schema.resolve({'gait.rate': rate}))
@@ -296,61 +292,11 @@ def bench_fast_mode() -> dict:
             'in_bag': worst['in_bag'], 'lost_in_bag': worst['expected'] - worst['in_bag']}
 
 
-class _Listener:
-    """A private rclpy context in this process: counts what arrives, with receive times."""
-
-    def __init__(self):
-        import rclpy
-        from rclpy.executors import SingleThreadedExecutor
-        self.rclpy = rclpy
-        self.context = rclpy.context.Context()
-        rclpy.init(context=self.context)
-        self.node = rclpy.create_node('crawler_bench', context=self.context)
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
-
-    def spin(self, seconds: float):
-        self.executor.spin_once(timeout_sec=seconds)
-
-    def close(self):
-        self.executor.shutdown()
-        self.node.destroy_node()
-        self.rclpy.try_shutdown(context=self.context)
-
-
-def _start(name: str, params: dict, work: str, env: dict):
-    from crawler_ros.run import executable, params_file
-    path = os.path.join(work, f'{name}.yaml')
-    params_file(params, path)
-    log = open(os.path.join(work, f'{name}.log'), 'w')
-    process = subprocess.Popen([executable(name), '--ros-args', '--params-file', path],
-                               stdout=log, stderr=subprocess.STDOUT, env=env,
-                               start_new_session=True)
-    log.close()
-    return process
-
-
-def _stop(processes, timeout: float = 10.0):
-    for process in processes:
-        if process.poll() is None:
-            process.send_signal(signal.SIGINT)
-    for process in processes:
-        try:
-            process.wait(timeout)
-        except subprocess.TimeoutExpired:
-            process.kill()
-            process.wait()
-
-
-def _wait(listener, condition, seconds: float, processes=()) -> bool:
-    deadline = time.monotonic() + seconds
-    while time.monotonic() < deadline:
-        listener.spin(0.02)
-        if condition():
-            return True
-        if any(p.poll() is not None for p in processes):
-            return False
-    return False
+def _start(processes, name: str, params: dict):
+    """Start one node of the package through the harness, with `params` in its own file."""
+    path = os.path.join(processes.work, f'{name}.yaml')
+    harness.params_file(params, path)
+    processes.start_node(name, ['--params-file', path])
 
 
 def bench_latency(rate: int, repeats: int = 3) -> dict:
@@ -374,7 +320,7 @@ def _latency_once(rate: int) -> dict:
     seconds = 4.0
     params = schema.resolve({'gait.rate': float(rate), 'gait.cycles': int(seconds)})
     latencies = []
-    listener = _Listener()
+    listener = harness.Listener('crawler_bench')
 
     def delay(data, info):
         sec = int.from_bytes(data[4:8], 'little', signed=True)
@@ -384,21 +330,21 @@ def _latency_once(rate: int) -> dict:
     listener.node.create_subscription(Odometry, '/crawler/odom',
                                       lambda data, info: latencies.append(delay(data, info)),
                                       STATE_QOS, raw=True)
-    env = _crawler_env()
-    processes = []
     with tempfile.TemporaryDirectory(prefix='crawler-bench-') as work:
+        processes = harness.Harness(work, _crawler_env(), listener)
         try:
-            processes.append(_start('simulator', params, work, env))
-            if not _wait(listener, lambda: listener.node.count_subscribers(
-                    '/crawler/setpoints') >= 1 and listener.node.count_publishers(
-                    '/crawler/odom') >= 1, 30.0, processes):
-                raise RuntimeError('the simulator did not come up')
-            processes.append(_start('gait_generator', params, work, env))
+            _start(processes, 'simulator', params)
+            failure = processes.wait(lambda: listener.subscribers('/crawler/setpoints') >= 1
+                                     and listener.publishers('/crawler/odom') >= 1, 30.0,
+                                     'the simulator to come up')
+            if failure:
+                raise RuntimeError(failure)
+            _start(processes, 'gait_generator', params)
             expected = int(round(seconds * rate)) + 1
-            _wait(listener, lambda: len(latencies) >= expected, seconds + 20.0, processes)
+            processes.wait(lambda: len(latencies) >= expected, seconds + 20.0,
+                           'the odometry')
         finally:
-            _stop(processes)
-            listener.close()
+            processes.close(10.0)
     values = np.array(latencies[rate // 4:], dtype=float) * 1e-6   # after a warm-up
     if not len(values):
         raise RuntimeError('no odometry received')
@@ -464,17 +410,17 @@ def _recorder_at(rate: float) -> dict:
     from rclpy.serialization import serialize_message
     from sensor_msgs.msg import JointState
     seconds, segments = 4.0, 10
-    listener = _Listener()
+    listener = harness.Listener('crawler_bench')
     publisher = listener.node.create_publisher(JointState, '/crawler/setpoints', SETPOINT_QOS)
-    env = _crawler_env()
     sent = 0
     with tempfile.TemporaryDirectory(prefix='crawler-bench-') as work:
         path = os.path.join(work, 'bag')
         params = schema.resolve({'recorder.output': path})
-        recorder = _start('recorder', params, work, env)
+        processes = harness.Harness(work, _crawler_env(), listener)
+        _start(processes, 'recorder', params)
         try:
-            if not _wait(listener, lambda: publisher.get_subscription_count() >= 1, 30.0,
-                         [recorder]):
+            if processes.wait(lambda: publisher.get_subscription_count() >= 1, 30.0,
+                              'the recorder to subscribe'):
                 raise RuntimeError('the recorder did not subscribe')
             msg = JointState()
             msg.name = [f'segment_{i}' for i in range(segments)]
@@ -492,10 +438,9 @@ def _recorder_at(rate: float) -> dict:
                     publisher.publish(msg)
                     sent += 1
                 listener.spin(0.0)
-            _wait(listener, lambda: False, 1.5)   # let the last ones arrive
+            processes.wait(lambda: False, 1.5, 'the last ones')   # let them arrive
         finally:
-            _stop([recorder])
-            listener.close()
+            processes.close(10.0)
         topic = bag.summary(path).topic('/crawler/setpoints')
         stored = topic.count if topic else 0
     return {'rate': rate, 'seconds': seconds, 'published': sent, 'stored': stored,

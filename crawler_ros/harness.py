@@ -140,15 +140,26 @@ class Harness:
         self.processes = {}   # name -> Popen, in start order
         self.codes = {}
 
-    def start(self, name: str, args: list, log: str = None):
-        """Start `args` as `name`; its output goes to <work>/<log or name>.log (appended)."""
+    def start(self, name: str, args: list, log: str = None, output: bool = False):
+        """
+        Start `args` as `name`; its output goes to <work>/<log or name>.log (appended).
+
+        `output`: stdout goes to <work>/<name>.out instead (`output(name)` reads it).
+        """
         path = os.path.join(self.work, f'{log or name}.log')
-        with open(path, 'a') as stream:
-            process = subprocess.Popen(args, stdout=stream, stderr=subprocess.STDOUT,
+        with open(path, 'a') as stream, open(
+                os.path.join(self.work, f'{name}.out') if output else os.devnull, 'w') as out:
+            process = subprocess.Popen(args, stdout=out if output else stream,
+                                       stderr=subprocess.STDOUT if not output else stream,
                                        env=self.env, start_new_session=True)
         process.log_path = path
         self.processes[name] = process
         return process
+
+    def output(self, name: str) -> str:
+        """Return what process `name` (started with output=True) wrote on stdout."""
+        with open(os.path.join(self.work, f'{name}.out')) as stream:
+            return stream.read()
 
     def start_node(self, executable_name: str, ros_args: list, name: str = None):
         """Start a node executable of the package with `--ros-args ros_args`."""

@@ -7,55 +7,43 @@ ROS domain; a listener here reads /diagnostics and /crawler/progress. The faults
 applied one after another to the same system, the order of the tests below.
 """
 
+import dataclasses
 import os
 import signal
-import subprocess
 import time
 
+from crawler_ros import harness, system as description
 from crawler_ros.bag import read_raw, repair
 from crawler_ros.core import params as schema
-from crawler_ros.nodes.common import PROGRESS_QOS
-from crawler_ros.run import executable, params_file
-from diagnostic_msgs.msg import DiagnosticArray
 import pytest
-import rclpy
-from rclpy.context import Context
-from rclpy.executors import SingleThreadedExecutor
 
-NODES = ('recorder', 'estimator', 'simulator', 'gait_generator')
+NODES = tuple(spec.executable for spec in description.NODES)
 PER_CYCLE = 0.05  # (3.15) for the default breather and dry law
 LOSS_BOUND = 1.5  # a killed recorder loses its open split: about a second, plus slack
 
 
 class System:
-    """The four node processes and a listener; `restart` replaces one process."""
+    """The four node processes (crawler_ros.harness) and a listener; `start` (re)starts one."""
 
     def __init__(self, work):
         self.work = work
         self.params = schema.resolve({'gait.cycles': 0, 'recorder.output': ''})
-        self.env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
-        self.processes = {}
         self.bags = []
-        self.context = Context()
-        rclpy.init(context=self.context)
-        self.node = rclpy.create_node('fault_listener', context=self.context)
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
-        self.statuses = []   # (monotonic time, name, level, message, values)
-        self.progress = []   # (monotonic time, values)
-        self.node.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics,
-                                      100)
-        self.node.create_subscription(DiagnosticArray, '/crawler/progress',
-                                      self._on_progress, PROGRESS_QOS)
+        self.listener = harness.Listener('fault_listener')
+        self.listener.watch_diagnostics()
+        self.listener.watch_progress()
+        self.harness = harness.Harness(work, harness.loopback_env(), self.listener)
+        self.plan = {p.executable: p for p in description.plan('')}
+        self.statuses = self.listener.statuses   # (monotonic time, name, level, message, values)
 
-    def _on_diagnostics(self, msg):
-        for s in msg.status:
-            self.statuses.append((time.monotonic(), s.name, s.level, s.message,
-                                  {kv.key: kv.value for kv in s.values}))
+    @property
+    def progress(self):
+        """(monotonic time, values) of every progress status so far."""
+        return [(t, v) for t, _, v in self.listener.progress]
 
-    def _on_progress(self, msg):
-        for s in msg.status:
-            self.progress.append((time.monotonic(), {kv.key: kv.value for kv in s.values}))
+    @property
+    def node(self):
+        return self.listener.node
 
     def start(self, name):
         params = dict(self.params)
@@ -63,29 +51,19 @@ class System:
             params['recorder.output'] = os.path.join(self.work, f'bag{len(self.bags)}')
             self.bags.append(params['recorder.output'])
         path = os.path.join(self.work, f'{name}.yaml')
-        params_file(params, path)
-        log = open(os.path.join(self.work, f'{name}.log'), 'a')
-        self.processes[name] = subprocess.Popen(
-            [executable(name), '--ros-args', '--params-file', path], stdout=log,
-            stderr=subprocess.STDOUT, env=self.env, start_new_session=True)
-        log.close()
+        harness.params_file(params, path)
+        process = dataclasses.replace(self.plan[name], params_file=path)
+        self.harness.start(name, harness.command(process))
 
     def wait(self, condition, timeout, what):
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            self.executor.spin_once(timeout_sec=0.05)
-            if condition():
-                return
-        raise AssertionError(f'{what}: not within {timeout} s (logs in {self.work})')
+        failure = self.harness.wait(condition, timeout, what, ignore=NODES)
+        assert not failure, f'{failure} (logs in {self.work})'
 
     def alive(self, *names):
-        return all(self.processes[n].poll() is None for n in names)
+        return all(self.harness.processes[n].poll() is None for n in names)
 
     def kill(self, name, sig=signal.SIGKILL):
-        self.processes[name].send_signal(sig)
-        if sig == signal.SIGKILL:
-            self.processes[name].wait(10)
-        return time.monotonic()
+        return self.harness.kill(name, sig)
 
     def cycles_after(self, moment):
         return [v for t, v in self.progress if t > moment]
@@ -100,19 +78,7 @@ class System:
         return found[-1] if found else None
 
     def close(self):
-        for process in self.processes.values():
-            if process.poll() is None:
-                process.send_signal(signal.SIGCONT)
-                process.send_signal(signal.SIGINT)
-        for process in self.processes.values():
-            try:
-                process.wait(20)
-            except subprocess.TimeoutExpired:
-                process.kill()
-                process.wait()
-        self.executor.shutdown()
-        self.node.destroy_node()
-        rclpy.try_shutdown(context=self.context)
+        self.harness.close(20.0)
 
 
 @pytest.fixture(scope='module')
@@ -121,8 +87,7 @@ def system(tmp_path_factory):
     try:
         for name in NODES[:-1]:
             running.start(name)
-        running.wait(lambda: running.node.count_subscribers('/crawler/setpoints') >= 2
-                     and running.node.count_subscribers('/crawler/odom') >= 2, 30.0,
+        running.wait(lambda: running.harness.matched('/crawler', True), 30.0,
                      'the recorder, estimator and simulator came up')
         running.start('gait_generator')
         running.wait(lambda: len(running.progress) >= 2, 30.0, 'two cycles reported')
