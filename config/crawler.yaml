@@ -28,3 +28,4 @@
     recorder:
       output: ''              # bag directory; empty = bags/<time>
       storage: mcap           # mcap or sqlite3
+      topics: ''              # more to record: topics, namespaces ending in /, or *

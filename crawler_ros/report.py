@@ -110,8 +110,13 @@ def _stamp_ns(stamp) -> int:
 def load(path) -> Run:
     """Read what the report needs from a bag; a BagError if it cannot be read."""
     from crawler_ros.bag.reader import expect_type, read_messages, summary
+    from crawler_ros.bag.names import namespace_of, topic as ns_topic
     info = summary(path)
     run = Run(info.path, info.storage, info.duration_ns / 1e9, info.message_count)
+    # the crawler's topics under the bag's own namespace (default /crawler)
+    names = [ns_topic(namespace_of(info), t.rsplit('/', 1)[1]) for t in globals()['TYPES']]
+    ODOM_TOPIC, JOINTS_TOPIC, GAIT_TOPIC, CONFIG_TOPIC, PROGRESS_TOPIC = names  # noqa: N806
+    TYPES = dict(zip(names, globals()['TYPES'].values()))  # noqa: N806
     topics = [t for t, msgtype in TYPES.items() if expect_type(info, t, msgtype)]
     if ODOM_TOPIC not in topics and JOINTS_TOPIC not in topics:
         raise BagError(f'bag {run.bag} has neither {ODOM_TOPIC} nor {JOINTS_TOPIC}: '

@@ -56,7 +56,8 @@ def test_records_every_topic_with_its_qos(context, tmp_path, storage):
     setpoint_pub = talker.create_publisher(JointState, '/crawler/setpoints', RELIABLE)
     recorder = Recorder(context=context, parameter_overrides=[
         Parameter('recorder.output', value=str(bag)),
-        Parameter('recorder.storage', value=storage)])
+        Parameter('recorder.storage', value=storage),
+        Parameter('recorder.topics', value='/rosout /parameter_events /diagnostics')])
     health = []
     listener = rclpy.create_node('listener', context=context)
     listener.create_subscription(DiagnosticArray, '/diagnostics', health.append, 10)

@@ -73,3 +73,35 @@ def test_run_reports_a_bad_parameter_in_one_line(tmp_path):
                             timeout=60)
     assert result.returncode == 2
     assert result.stderr.count('\n') == 1 and 'delta must be < L' in result.stderr
+
+
+def test_two_crawlers_side_by_side_in_one_domain(simulated, tmp_path):
+    """Each in its namespace: its bag holds only its own robot, its table is exact."""
+    from crawler_ros import bag, harness
+    from crawler_ros.bag.cli import bag_info
+    from crawler_ros.bag.replay import replay
+    robots = {'r1': 'breathing_dry', 'r2': 'composite_stride'}
+    processes = harness.Harness(str(tmp_path), harness.loopback_env())
+    try:
+        for robot, family in robots.items():
+            processes.start(robot, [CRAWLER, 'run', '--namespace', robot, '--cycles', '2',
+                                    '--json', '--bag', str(tmp_path / robot), *sets(family)],
+                            output=True)
+        assert not processes.wait(lambda: all(p.poll() is not None for p in
+                                              processes.processes.values()),
+                                  120.0, 'both runs', ignore=robots)
+    finally:
+        codes = processes.close()
+    assert codes == {'r1': 0, 'r2': 0}, [open(p.log_path).read()[-500:]
+                                         for p in processes.processes.values()]
+    for robot, family in robots.items():
+        run = json.loads(processes.output(robot))
+        expected = [c['displacement'] for c in simulated[family]['cycles']]
+        assert [c['displacement'] for c in run['cycles']] == expected, robot
+        topics = [t.name for t in bag.summary(tmp_path / robot).topics]
+        assert all(t.startswith(f'/{robot}/') for t in topics), topics
+        assert {f'/{robot}/setpoints', f'/{robot}/odom', f'/{robot}/gait'} <= set(topics)
+        info = bag_info(tmp_path / robot)
+        assert info['namespace'] == f'/{robot}' and info['cycles'] == 2, info
+        assert info['gait']['type'] == simulated[family]['params']['gait.type']
+        assert replay(tmp_path / robot).identical

@@ -82,15 +82,19 @@ def _fail(verb: str, error: Exception) -> int:
 
 def bag_info(path) -> dict:
     """Summarize a bag as a JSON-able dict, with the crawler's gait, parameters, cycles."""
+    from crawler_ros.bag.names import namespace_of, topic as ns_topic
     from crawler_ros.bag.reader import expect_type, read_messages, summary
     info = summary(path)
+    namespace = namespace_of(info)
+    GAIT_TOPIC, CONFIG_TOPIC, PROGRESS_TOPIC = (  # noqa: N806
+        ns_topic(namespace, leaf) for leaf in ('gait', 'config', 'progress'))
     result = {
         'path': str(info.path), 'storage': info.storage, 'files': list(info.files),
         'start_ns': info.start_ns, 'end_ns': info.end_ns, 'duration_s': info.duration_ns / 1e9,
         'messages': info.message_count,
         'topics': [{'name': t.name, 'type': t.msgtype, 'count': t.count,
                     'qos': _qos_text(t.qos)} for t in info.topics],
-        'gait': None, 'config': None, 'cycles': 0,
+        'namespace': namespace, 'gait': None, 'config': None, 'cycles': 0,
     }
     wanted = [name for name, msgtype in ((GAIT_TOPIC, STRING), (CONFIG_TOPIC, STRING),
                                          (PROGRESS_TOPIC, DIAGNOSTIC_ARRAY))
@@ -159,12 +163,14 @@ def format_info(result: dict) -> str:
     for topic in result['topics']:
         lines.append(f'  {topic["name"]:<{width}}  {topic["type"]:<{type_width}}  '
                      f'{topic["count"]:>8}  {topic["qos"]}')
+    namespace = result.get('namespace', '/crawler').rstrip('/')
+    lines.append(f'namespace:  {namespace or "/"}')
     lines.append('stroke:     ' + (_stroke_text(result['gait']) if result['gait'] is not None
-                                   else f'- (no {GAIT_TOPIC})'))
+                                   else f'- (no {namespace}/gait)'))
     lines.append('parameters: ' + (_config_text(result['config'])
                                    if result['config'] is not None
-                                   else f'- (no {CONFIG_TOPIC})'))
-    lines.append(f'cycles:     {result["cycles"]} (statuses on {PROGRESS_TOPIC})')
+                                   else f'- (no {namespace}/config)'))
+    lines.append(f'cycles:     {result["cycles"]} (statuses on {namespace}/progress)')
     return '\n'.join(lines)
 
 

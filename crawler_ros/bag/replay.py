@@ -97,8 +97,14 @@ def replay(path) -> Replay:
     from crawler_ros.core import params as schema
     from crawler_ros.core.estimation import CycleTracker
 
+    from crawler_ros.bag.names import namespace_of, topic as ns_topic
     info = summary(path)
     bag = info.path
+    # the crawler's topics under the bag's own namespace (default /crawler)
+    ODOM_TOPIC, GAIT_TOPIC, CONFIG_TOPIC, PROGRESS_TOPIC = (  # noqa: N806
+        ns_topic(namespace_of(info), leaf) for leaf in ('odom', 'gait', 'config', 'progress'))
+    TYPES = dict(zip((ODOM_TOPIC, GAIT_TOPIC, CONFIG_TOPIC, PROGRESS_TOPIC),  # noqa: N806
+                     globals()['TYPES'].values()))
     present = {topic: expect_type(info, topic, msgtype) for topic, msgtype in TYPES.items()}
     missing = [t for t in (ODOM_TOPIC, GAIT_TOPIC, PROGRESS_TOPIC) if not present[t]]
     if missing:

@@ -73,6 +73,8 @@ SPECS = {s.name: s for s in (
        0.0, None),
     _d('recorder.output', '', 'bag directory; empty = bags/<time>'),
     _d('recorder.storage', 'mcap', 'bag storage: mcap or sqlite3', choices=STORAGES),
+    _d('recorder.topics', '', 'recorded beside the own namespace (and /clock with sim time): '
+       'topics or namespaces ending in /, space-separated; * = every topic'),
 )}
 
 DEFAULTS = {name: spec.default for name, spec in SPECS.items()}

@@ -198,9 +198,15 @@ class GaitGenerator(common.ParameterMixin, common.GracefulNode, Node):
         return quiet if quiet > limit and not self.fast else 0.0
 
     def _recorder_unmatched(self) -> bool:
-        """Fast mode: a recorder reads the setpoints but its ~/recorded has not reached us."""
+        """
+        Fast mode: our recorder reads the setpoints but its ~/recorded has not reached us.
+
+        Only the recorder of our own namespace paces us: another crawler's recorder told
+        to record our topics is not waited for.
+        """
         readers = self.get_subscriptions_info_by_topic(self.setpoint_pub.topic_name)
-        recording = any(r.node_name == 'recorder' for r in readers)
+        recording = any(r.node_name == 'recorder' and r.node_namespace == self.get_namespace()
+                        for r in readers)
         return recording and self.recorded_sub.get_publisher_count() == 0
 
     def _history_settled(self) -> bool:

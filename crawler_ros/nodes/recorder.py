@@ -1,7 +1,9 @@
 """
-The recorder node: records every topic of the graph into a crash-safe rosbag2 bag (rosbags).
+The recorder node: records its crawler's namespace into a crash-safe rosbag2 bag (rosbags).
 
-The graph is polled every 0.5 s and each new topic with a publisher is subscribed raw (the
+What it records: every topic under its own namespace, /clock when it uses sim time, and
+what `recorder.topics` names (topics, namespaces ending in /, or * for every topic). The
+graph is polled every 0.5 s and each new such topic with a publisher is subscribed raw (the
 CDR bytes go to the bag untouched), with a QoS chosen from what its publishers offer, as
 ros2cli's `choose_qos` does; the offered QoS is stored in the bag's metadata. Messages are
 stamped with their receive time: the ROS clock of the node when `use_sim_time` is set (a
@@ -81,7 +83,7 @@ def default_output(now: float = None) -> Path:
 
 
 class Recorder(Node):
-    """Subscribes to every topic of the graph, raw, and writes it to a bag."""
+    """Subscribes to its namespace (and what it is told to), raw, and writes it to a bag."""
 
     batch_pause = 0.005  # [s] between executor wake-ups: nothing here is latency-bound
 
@@ -89,6 +91,7 @@ class Recorder(Node):
         super().__init__('recorder', namespace=kwargs.pop('namespace', 'crawler'), **kwargs)
         output = self._declare_read_only('recorder.output')
         storage = self._declare_read_only('recorder.storage')
+        self.extra = self._declare_read_only('recorder.topics').split()
         if storage not in schema.STORAGES:
             raise RecorderError(f'recorder.storage must be one of '
                                 f'{", ".join(schema.STORAGES)}, got {storage!r}')
@@ -113,7 +116,8 @@ class Recorder(Node):
         self.create_timer(DISCOVERY_PERIOD, self.discover, clock=steady)
         self.create_timer(TICK_PERIOD, self._tick, clock=steady)
         self.create_timer(HEALTH_PERIOD, self.publish_health, clock=steady)
-        self.get_logger().info(f'recording every topic to {self.bag} ({storage})')
+        self.get_logger().info(f'recording {self.get_namespace()}/ '
+                               f'{" ".join(self.extra)} to {self.bag} ({storage})')
         namespace = self.get_namespace().rstrip('/')
         self.latched_known = {}
         self.undeclared = {}
@@ -122,7 +126,8 @@ class Recorder(Node):
             self.latched_known[f'{namespace}/{name}'] = msgtype
             if name in STAMPED_STREAMS:
                 self.stamped[f'{namespace}/{name}'] = -1
-        self._record('/clock', 'rosgraph_msgs/msg/Clock', None, common.CLOCK_QOS)
+        if self.wanted('/clock'):
+            self._record('/clock', 'rosgraph_msgs/msg/Clock', None, common.CLOCK_QOS)
         self.discover()
 
     def _declare_read_only(self, name: str) -> str:
@@ -136,12 +141,21 @@ class Recorder(Node):
 
     # -- discovery ----------------------------------------------------------------------
 
+    def wanted(self, topic: str) -> bool:
+        """Tell whether `topic` is recorded: the own namespace, /clock with sim time, extras."""
+        if topic.startswith(self.get_namespace().rstrip('/') + '/'):
+            return True
+        if topic == '/clock' and self.get_parameter('use_sim_time').value:
+            return True
+        return any(e == '*' or e == topic or (e.endswith('/') and topic.startswith(e))
+                   for e in self.extra)
+
     def discover(self) -> None:
         """Subscribe to the topics that appeared since the last poll."""
         for topic, types in self.get_topic_names_and_types():
             if topic in self.latched_known:
                 self._relax(topic)
-            if topic in self.recording or topic in self.skipped:
+            if topic in self.recording or topic in self.skipped or not self.wanted(topic):
                 continue
             if len(types) != 1:
                 self._skip(topic, f'{len(types)} types on one topic ({", ".join(types)})')

@@ -1,0 +1,29 @@
+"""Which crawler a bag holds: its namespace, found from the bag's own topics."""
+
+from crawler_ros.bag.errors import BagError
+
+DEFAULT_NAMESPACE = '/crawler'
+# A crawler's namespace is where its gait description is (else its odometry).
+MARKERS = (('gait', 'std_msgs/msg/String'), ('odom', 'nav_msgs/msg/Odometry'))
+
+
+def namespace_of(info, default: str = DEFAULT_NAMESPACE) -> str:
+    """
+    Return the namespace of the crawler recorded in a bag (a `summary`), e.g. '/r1'.
+
+    `default` if the bag has no crawler topic; a BagError if it holds several crawlers.
+    """
+    for leaf, msgtype in MARKERS:
+        found = sorted({t.name[:-len(leaf) - 1] for t in info.topics
+                        if t.name.endswith('/' + leaf) and t.msgtype == msgtype})
+        if len(found) == 1:
+            return found[0] or '/'
+        if len(found) > 1:
+            raise BagError(f'bag {info.path} holds several crawlers ({", ".join(found)}): '
+                           'record each with its own recorder')
+    return default
+
+
+def topic(namespace: str, leaf: str) -> str:
+    """Join a namespace and a topic: '/r1' and 'odom' make '/r1/odom'."""
+    return f'{namespace.rstrip("/")}/{leaf}'
