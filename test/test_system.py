@@ -105,3 +105,41 @@ def test_two_crawlers_side_by_side_in_one_domain(simulated, tmp_path):
         assert info['namespace'] == f'/{robot}' and info['cycles'] == 2, info
         assert info['gait']['type'] == simulated[family]['params']['gait.type']
         assert replay(tmp_path / robot).identical
+
+
+def test_a_second_clock_source_is_refused(tmp_path):
+    """One /clock per graph: `crawler run --fast` and a fast simulator refuse a second."""
+    from crawler_ros import harness, system
+    from crawler_ros.nodes.common import SETPOINT_QOS
+    from rosgraph_msgs.msg import Clock
+    from sensor_msgs.msg import JointState
+    listener = harness.Listener('rival_clock')
+    listener.node.create_publisher(Clock, '/clock', 10)
+    processes = harness.Harness(str(tmp_path), harness.loopback_env(), listener)
+    try:
+        result = subprocess.run([CRAWLER, 'run', '--fast', '--cycles', '1', '--no-bag'],
+                                capture_output=True, text=True, timeout=60)
+        assert result.returncode == 2, result.stderr
+        assert result.stderr.count('\n') == 1, result.stderr
+        assert '/clock is already published' in result.stderr
+        assert '/rival_clock' in result.stderr
+        # as the launch file starts it: the simulator exits at its first setpoint
+        harness.params_file(schema_defaults(), str(tmp_path / 'params.yaml'))
+        simulator = next(p for p in system.plan(str(tmp_path / 'params.yaml'), 'r9', fast=True)
+                         if p.executable == 'simulator')
+        process = processes.start('simulator', harness.command(simulator))
+        setpoints = listener.node.create_publisher(JointState, '/r9/setpoints', SETPOINT_QOS)
+        assert not processes.wait(lambda: setpoints.get_subscription_count() > 0, 30.0,
+                                  'the simulator to subscribe')
+        setpoints.publish(JointState(name=['segment_0'], position=[1.0]))
+        assert not processes.wait(lambda: process.poll() is not None, 30.0,
+                                  'the simulator to refuse', ignore=['simulator'])
+        assert process.returncode == 2
+        assert 'one clock per graph' in open(process.log_path).read()
+    finally:
+        processes.close()
+
+
+def schema_defaults():
+    from crawler_ros.core import params as schema
+    return dict(schema.DEFAULTS)

@@ -322,7 +322,8 @@ def spin_node(node_class, args=None, **kwargs):
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except SystemExit as error:
-        if node is None and isinstance(error.code, str):
+        # a start-up error, or a refusal (a second /clock source): one line, exit 2
+        if isinstance(error.code, str):
             print(error.code, flush=True)
             return 2
         raise

@@ -6,7 +6,9 @@ the previous setpoint; the core integrates x1 over it exactly. Malformed setpoin
 (wrong size, NaN or infinite, non-positive lengths, stamps not increasing) are
 dropped, counted and reported on /diagnostics; the state never becomes NaN. Gaps in
 the gait's schedule are counted as lost setpoints. In fast mode the simulator owns
-time: it publishes /clock at each setpoint's stamp.
+time: it publishes /clock at each setpoint's stamp. One /clock per graph: a fast-mode
+simulator that finds another /clock source before its first tick exits (code 2); one
+that is the source already reports a newcomer on /diagnostics.
 """
 
 import json
@@ -126,7 +128,19 @@ class Simulator(common.ParameterMixin, common.GracefulNode, Node):
         self.last_reason = reason
         self.get_logger().warn(f'dropped setpoint: {reason}', throttle_duration_sec=1.0)
 
+    def clock_rivals(self) -> list:
+        """Return the other nodes that publish /clock (fully qualified names)."""
+        own = (self.get_name(), self.get_namespace())
+        return sorted(f'{i.node_namespace.rstrip("/")}/{i.node_name}'
+                      for i in self.get_publishers_info_by_topic('/clock')
+                      if (i.node_name, i.node_namespace) != own)
+
     def _on_setpoint(self, msg: JointState):
+        if self.clock_pub is not None and self.stamp_ns is None and self.clock_rivals():
+            raise SystemExit(f'{self.get_fully_qualified_name()}: error: /clock is already '
+                             f'published by {", ".join(self.clock_rivals())}: one clock per '
+                             'graph, a second fast-mode crawler is refused (use another '
+                             'ROS_DOMAIN_ID, or real time)')
         self.counts['received'] += 1
         self.last_setpoint_at = time.monotonic()
         lengths, kind, reason = check_setpoint(msg, self.segments)
@@ -241,8 +255,11 @@ class Simulator(common.ParameterMixin, common.GracefulNode, Node):
         trouble = dropped or self.counts['lost'] or self.counts['jumps']
         silent = common.silence(self.last_setpoint_at, self.stamp_ns, self.gait_end_ns)
         gone = self.peers.gone()
-        level = common.WARN if trouble or silent or gone else common.OK
-        message = (f'no setpoint for {silent:.1f} s' if silent else
+        rivals = self.clock_rivals() if self.clock_pub is not None else []
+        level = (common.ERROR if rivals else
+                 common.WARN if trouble or silent or gone else common.OK)
+        message = (f'another /clock source: {", ".join(rivals)}' if rivals else
+                   f'no setpoint for {silent:.1f} s' if silent else
                    f'lost {", ".join(gone)}' if gone else
                    'ok' if level == common.OK else self.last_reason)
         values = dict(self.counts, dropped=dropped, x1=self.x1, peers_gone=' '.join(gone))
