@@ -35,7 +35,8 @@ def add_parser(verbs):
     run.add_argument('--namespace', default=system.DEFAULT_NAMESPACE, metavar='NS',
                      help=f'ROS namespace of this crawler (default {system.DEFAULT_NAMESPACE})')
     run.add_argument('--log-level', default='info', choices=system.LOG_LEVELS,
-                     help='log level of the nodes (default info)')
+                     metavar='LEVEL', help='log level of the nodes: '
+                     f'{", ".join(system.LOG_LEVELS)} (default info)')
     run.add_argument('--timeout', type=float, metavar='S',
                      help='give up after S seconds (default: from the cycles and period)')
     run.set_defaults(func=cmd_run)
@@ -65,6 +66,16 @@ def clock_taken(listener, seconds: float = CLOCK_LOOK) -> str:
                     'clock per graph, so a second fast-mode crawler is refused (use another '
                     'ROS_DOMAIN_ID, or real time)')
     return ''
+
+
+def simulator_refusal(processes) -> str:
+    """Return the fast-mode simulator's own refusal (a clock found after our look), or ''."""
+    process = processes.processes.get('simulator')
+    if process is None or process.returncode != 2:
+        return ''
+    with open(process.log_path) as log:
+        return next((line.split('error: ', 1)[-1].strip() for line in log
+                     if 'one clock per graph' in line), '')
 
 
 def cmd_run(args) -> int:
@@ -113,6 +124,10 @@ def cmd_run(args) -> int:
         system_.close()
         for sig, handler in previous.items():
             signal.signal(sig, handler)
+    refusal = simulator_refusal(system_)
+    if refusal:
+        print(f'crawler run: error: {refusal}', file=sys.stderr)
+        return 2
     failure = failure or next(iter(system_.failures()), '')
     table = [tables.cycle_row(c, float(v['t_start']), float(v['t_end']),
                               float(v['measured']), float(v['predicted']))

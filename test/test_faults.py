@@ -5,6 +5,9 @@ The four nodes run as processes, in real time at the default 200 setpoints/s (th
 breather of config/crawler.yaml, 0.05 m per cycle by (3.15)), on this test run's own
 ROS domain; a listener here reads /diagnostics and /crawler/progress. The faults are
 applied one after another to the same system, the order of the tests below.
+
+A vanished or stopped peer is reported through its heartbeat's QoS events (a liveliness
+lease of LEASE s, crawler_ros.nodes.common.PeerWatch): the waits for it are a few seconds.
 """
 
 import dataclasses
@@ -15,11 +18,14 @@ import time
 from crawler_ros import harness, system as description
 from crawler_ros.bag import read_raw, repair
 from crawler_ros.core import params as schema
+from crawler_ros.nodes.common import LEASE
 import pytest
 
 NODES = tuple(spec.executable for spec in description.NODES)
 PER_CYCLE = 0.05  # (3.15) for the default breather and dry law
 LOSS_BOUND = 1.5  # a killed recorder loses its open split: about a second, plus slack
+# the lease, a diagnostics period (1 s) and slack for a loaded machine
+NOTICE = LEASE + 4.0
 
 
 class System:
@@ -72,6 +78,12 @@ class System:
         return any(t > after and name.startswith(f'/crawler/{node}') and level != b'\x00'
                    and words in message for t, name, level, message, _ in self.statuses)
 
+    def reported_gone(self, node, peer, after, gone=True):
+        """Tell whether `node` listed (or, gone=False, no longer listed) `peer` as gone."""
+        return any(t > after and name.startswith(f'/crawler/{node}')
+                   and (f'/crawler/{peer}' in values.get('peers_gone', '').split()) == gone
+                   for t, name, _, _, values in self.statuses)
+
     def latest(self, node, after=0.0):
         found = [v for t, name, _, _, v in self.statuses
                  if t > after and name.startswith(f'/crawler/{node}')]
@@ -103,10 +115,14 @@ def assert_exact(rows):
 
 def test_sigstop_of_the_simulator_loses_no_setpoint(system):
     stopped = system.kill('simulator', signal.SIGSTOP)
-    system.wait(lambda: system.warned('estimator', 'no odometry', stopped), 10.0,
+    system.wait(lambda: system.warned('estimator', 'no odometry', stopped), NOTICE,
                 'the estimator reports the silence')
-    time.sleep(1.0)
+    # a stopped process asserts no liveliness: its lease runs out
+    system.wait(lambda: system.reported_gone('estimator', 'simulator', stopped), NOTICE,
+                'the estimator reports the simulator gone')
     resumed = system.kill('simulator', signal.SIGCONT)
+    system.wait(lambda: system.reported_gone('estimator', 'simulator', resumed, gone=False),
+                NOTICE, 'the estimator sees the simulator alive again')
     system.wait(lambda: len(system.cycles_after(resumed)) >= 2, 20.0, 'cycles after SIGCONT')
     # reliable QoS held the setpoints sent meanwhile: integrated late, none lost
     system.wait(lambda: system.latest('simulator', resumed + 1.0) is not None
@@ -123,8 +139,10 @@ def test_sigstop_of_the_simulator_loses_no_setpoint(system):
 
 def test_simulator_killed_and_restarted(system):
     killed = system.kill('simulator')
-    system.wait(lambda: system.warned('estimator', 'no odometry', killed), 10.0,
+    system.wait(lambda: system.warned('estimator', 'no odometry', killed), NOTICE,
                 'the estimator reports the missing odometry')
+    system.wait(lambda: system.reported_gone('estimator', 'simulator', killed), NOTICE,
+                'the estimator reports the simulator gone')
     assert system.alive('recorder', 'estimator', 'gait_generator')
     restarted = time.monotonic()
     system.start('simulator')
@@ -140,8 +158,10 @@ def test_simulator_killed_and_restarted(system):
 def test_gait_generator_killed_and_restarted(system):
     before = max(int(v['cycle']) for _, v in system.progress)
     killed = system.kill('gait_generator')
-    system.wait(lambda: system.warned('simulator', 'no setpoint', killed), 10.0,
+    system.wait(lambda: system.warned('simulator', 'no setpoint', killed), NOTICE,
                 'the simulator reports the missing setpoints')
+    system.wait(lambda: system.reported_gone('simulator', 'gait_generator', killed), NOTICE,
+                'the simulator reports the gait generator gone')
     assert system.alive('recorder', 'estimator', 'simulator')
     restarted = time.monotonic()
     system.start('gait_generator')
@@ -156,13 +176,11 @@ def test_gait_generator_killed_and_restarted(system):
 
 def test_estimator_killed_and_restarted(system):
     killed = system.kill('estimator')
-    time.sleep(2.0)
-    assert system.alive('recorder', 'simulator', 'gait_generator')
     try:
-        # its progress stops: the gait generator says so within two cycles or so, and
-        # again once the estimator's DDS lease ends (about 20 s)
-        system.wait(lambda: system.warned('gait_generator', 'estimator', killed), 30.0,
-                    'the gait generator reports the estimator silent or gone')
+        # its heartbeat's lease runs out: the gait generator says so within seconds
+        system.wait(lambda: system.warned('gait_generator', 'lost /crawler/estimator', killed),
+                    NOTICE, 'the gait generator reports the estimator gone')
+        assert system.alive('recorder', 'simulator', 'gait_generator')
     finally:
         restarted = time.monotonic()
         system.start('estimator')

@@ -1,5 +1,6 @@
 """What every crawler node shares: parameters from the core's schema, QoS, main()."""
 
+import functools
 import json
 import math
 import signal
@@ -12,11 +13,14 @@ from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescr
 import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
+from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.exceptions import (InvalidHandle, InvalidParameterTypeException,
                               InvalidParameterValueException)
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import (DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSProfile,
+                       ReliabilityPolicy)
 from rclpy.signals import SignalHandlerOptions
+from std_msgs.msg import Empty
 
 # Setpoints must never be lost: reliable, deep enough to ride out a stalled reader, and
 # transient local so a reader matched a moment late (the recorder) still gets them all.
@@ -216,27 +220,75 @@ def silence(last_at, last_stamp_ns, end_ns):
     return quiet if quiet > SILENCE else 0.0
 
 
+# Liveness (docs/interfaces.md): every node offers `~/_alive`, a data-free heartbeat whose
+# writer has an AUTOMATIC liveliness lease and a deadline; a peer's reader requests the
+# same, so DDS itself reports a process that vanished or stopped (SIGSTOP: the lease) and a
+# node whose executor is stuck (the deadline), in about LEASE seconds, not the ~20 s
+# participant lease the graph goes by. The data topics keep their QoS: a source without
+# a lease (`ros2 topic pub`, a robot's driver) still matches them.
+LEASE = 2.0  # [s]
+HEARTBEAT = 0.5  # [s] between heartbeats, well inside the deadline
+ALIVE_TOPIC = '~/_alive'
+ALIVE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                       reliability=ReliabilityPolicy.BEST_EFFORT,
+                       durability=DurabilityPolicy.VOLATILE,
+                       liveliness=LivelinessPolicy.AUTOMATIC,
+                       liveliness_lease_duration=Duration(seconds=LEASE),
+                       deadline=Duration(seconds=LEASE))
+
+
+def heartbeat(node):
+    """Offer the node's `~/_alive`: a liveliness lease and a deadline its peers watch."""
+    publisher = node.create_publisher(Empty, ALIVE_TOPIC, ALIVE_QOS)
+    return steady_timer(node, HEARTBEAT, lambda: publisher.publish(Empty()))
+
+
 class PeerWatch:
     """
-    Notices a peer node of the crawler that went away, and one that came back.
+    The crawler's peer nodes in our namespace, by their heartbeats' QoS events.
 
-    DDS drops a killed process from the graph when its lease ends (about 20 s with
-    Fast DDS); the nodes that can tell from their data flow (no setpoint, no
-    odometry) say so sooner.
+    A peer is gone once its liveliness was lost (killed, stopped) or its writer unmatched,
+    and silent while its heartbeat misses the deadline (alive, but its executor stuck);
+    a restarted peer is alive again at its first liveliness assertion.
     """
 
     def __init__(self, node, peers):
         self.node, self.peers = node, tuple(peers)
+        namespace = node.get_namespace().rstrip('/')
+        self.names = {peer: f'{namespace}/{peer}' for peer in self.peers}
+        self.alive = dict.fromkeys(self.peers, 0)   # writers alive now
         self.seen = set()
+        self.missed_at = {}                          # peer -> monotonic time of a miss
+        self.readers = [node.create_subscription(
+            Empty, f'{self.names[peer]}/_alive', lambda msg: None, ALIVE_QOS,
+            event_callbacks=SubscriptionEventCallbacks(
+                liveliness=functools.partial(self._on_liveliness, peer),
+                deadline=functools.partial(self._on_deadline, peer),
+                matched=functools.partial(self._on_matched, peer)))
+            for peer in self.peers]
+
+    def _on_liveliness(self, peer, event):
+        self.alive[peer] = event.alive_count
+        if event.alive_count:
+            self.seen.add(peer)
+            self.missed_at.pop(peer, None)
+
+    def _on_deadline(self, peer, event):
+        self.missed_at[peer] = time.monotonic()
+
+    def _on_matched(self, peer, event):
+        if event.current_count == 0:
+            self.alive[peer] = 0
 
     def gone(self) -> list:
-        """Return the peers seen once and absent now, as fully qualified names."""
-        namespace = self.node.get_namespace().rstrip('/')
-        present = {f'{ns.rstrip("/")}/{name}'
-                   for name, ns in self.node.get_node_names_and_namespaces()}
-        wanted = [f'{namespace}/{peer}' for peer in self.peers]
-        self.seen.update(p for p in wanted if p in present)
-        return [p for p in wanted if p in self.seen and p not in present]
+        """Return the peers seen once and not alive now, as fully qualified names."""
+        return [self.names[p] for p in self.peers if p in self.seen and not self.alive[p]]
+
+    def silent(self) -> list:
+        """Return the peers alive whose heartbeat missed its deadline within a lease."""
+        now = time.monotonic()
+        return [self.names[p] for p in self.peers if self.alive[p]
+                and now - self.missed_at.get(p, -math.inf) < LEASE]
 
 
 OK, WARN, ERROR = DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR

@@ -42,6 +42,7 @@ class Estimator(common.ParameterMixin, common.GracefulNode, Node):
                                                 raw=True)
         common.steady_timer(self, 1.0, self._publish_diagnostics)
         self.peers = common.PeerWatch(self, ('simulator', 'gait_generator'))
+        common.heartbeat(self)
         self.gait_end_ns = None
         self.last_odom_at = self.last_stamp_ns = None
 
@@ -95,15 +96,17 @@ class Estimator(common.ParameterMixin, common.GracefulNode, Node):
 
     def _publish_diagnostics(self):
         silent = common.silence(self.last_odom_at, self.last_stamp_ns, self.gait_end_ns)
-        gone = self.peers.gone()
+        gone, quiet = self.peers.gone(), self.peers.silent()
         missed = self.tracker.missed
-        level = common.WARN if missed or silent or gone else common.OK
+        level = common.WARN if missed or silent or gone or quiet else common.OK
         message = (f'no odometry for {silent:.1f} s' if silent else
                    f'lost {", ".join(gone)}' if gone else
+                   f'{", ".join(quiet)} silent (heartbeat deadline missed)' if quiet else
                    f'{missed} cycle(s) missed' if missed else 'ok')
         values = {'cycles': self.published, 'warnings': self.warned, 'missed_cycles': missed,
                   'resyncs': self.tracker.resyncs, 'runs': len(self.tracker.runs),
-                  'friction_source': self.friction_source, 'peers_gone': ' '.join(gone)}
+                  'friction_source': self.friction_source, 'peers_gone': ' '.join(gone),
+                  'peers_silent': ' '.join(quiet)}
         self.diag_pub.publish(common.diagnostic_array(
             self.get_clock().now().to_msg(),
             [common.status(f'{self.get_fully_qualified_name()}: progress', level, message,

@@ -54,6 +54,7 @@ class GaitGenerator(common.ParameterMixin, common.GracefulNode, Node):
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         common.steady_timer(self, 1.0, self._publish_diagnostics)
         self.peers = common.PeerWatch(self, ('simulator', 'estimator', 'recorder'))
+        common.heartbeat(self)
         # the estimator answers every cycle: its silence shows long before the DDS lease ends
         self.last_progress_at = None
         self.create_subscription(DiagnosticArray, 'progress', self._on_progress,
@@ -141,6 +142,7 @@ class GaitGenerator(common.ParameterMixin, common.GracefulNode, Node):
         """Fast mode: a running recorder is a window behind (a vanished one is not waited for)."""
         if len(self.unrecorded) < RECORDER_WINDOW:
             return False
+        # not its liveliness: a recorder stopped for a while must still get every setpoint
         if self.recorded_sub.get_publisher_count() == 0:
             self.unrecorded.clear()
             return False
@@ -246,19 +248,20 @@ class GaitGenerator(common.ParameterMixin, common.GracefulNode, Node):
         stalled = (self.fast and self.in_flight and not self.finished
                    and time.monotonic() - self.last_ack > 2.0)
         waiting = not self.started
-        gone = self.peers.gone()
+        gone, silent = self.peers.gone(), self.peers.silent()
         quiet = self._estimator_quiet()
-        level = common.WARN if stalled or waiting or gone or quiet else common.OK
+        level = common.WARN if stalled or waiting or gone or silent or quiet else common.OK
         message = ('no acknowledgement from the simulator for '
                    f'{time.monotonic() - self.last_ack:.1f} s' if stalled else
                    'waiting for a setpoint subscriber' if waiting else
                    f'lost {", ".join(gone)}' if gone else
+                   f'{", ".join(silent)} silent (heartbeat deadline missed)' if silent else
                    f'no progress from the estimator for {quiet:.1f} s' if quiet else
                    'done' if self.finished else 'publishing')
         values = {'published': self.published, 'epoch': self.epoch, 'run': self.run,
                   'cycle': self.first_cycle + self.index // self.schedule.samples,
                   'in_flight': len(self.in_flight), 'finished': self.finished,
-                  'peers_gone': ' '.join(gone)}
+                  'peers_gone': ' '.join(gone), 'peers_silent': ' '.join(silent)}
         self.diag_pub.publish(common.diagnostic_array(
             self.get_clock().now().to_msg(),
             [common.status(f'{self.get_fully_qualified_name()}: setpoints', level, message,

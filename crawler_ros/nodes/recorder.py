@@ -116,6 +116,7 @@ class Recorder(Node):
         self.create_timer(DISCOVERY_PERIOD, self.discover, clock=steady)
         self.create_timer(TICK_PERIOD, self._tick, clock=steady)
         self.create_timer(HEALTH_PERIOD, self.publish_health, clock=steady)
+        common.heartbeat(self)
         self.get_logger().info(f'recording {self.get_namespace()}/ '
                                f'{" ".join(self.extra)} to {self.bag} ({storage})')
         namespace = self.get_namespace().rstrip('/')
@@ -143,12 +144,15 @@ class Recorder(Node):
 
     def wanted(self, topic: str) -> bool:
         """Tell whether `topic` is recorded: the own namespace, /clock with sim time, extras."""
+        if any(e == topic or (e.endswith('/') and topic.startswith(e)) for e in self.extra):
+            return True
+        if any(token.startswith('_') for token in topic.split('/')):
+            return False  # hidden (the nodes' heartbeats), as `ros2 bag record` has it
         if topic.startswith(self.get_namespace().rstrip('/') + '/'):
             return True
         if topic == '/clock' and self.get_parameter('use_sim_time').value:
             return True
-        return any(e == '*' or e == topic or (e.endswith('/') and topic.startswith(e))
-                   for e in self.extra)
+        return '*' in self.extra
 
     def discover(self) -> None:
         """Subscribe to the topics that appeared since the last poll."""

@@ -86,6 +86,7 @@ class Simulator(common.ParameterMixin, common.GracefulNode, Node):
         self.gait_end_ns = None
         self.last_setpoint_at = None
         self.peers = common.PeerWatch(self, ('gait_generator',))
+        common.heartbeat(self)
         self._reset_state()
         self._publish_config()
 
@@ -254,15 +255,17 @@ class Simulator(common.ParameterMixin, common.GracefulNode, Node):
                                                'out_of_order'))
         trouble = dropped or self.counts['lost'] or self.counts['jumps']
         silent = common.silence(self.last_setpoint_at, self.stamp_ns, self.gait_end_ns)
-        gone = self.peers.gone()
+        gone, quiet = self.peers.gone(), self.peers.silent()
         rivals = self.clock_rivals() if self.clock_pub is not None else []
         level = (common.ERROR if rivals else
-                 common.WARN if trouble or silent or gone else common.OK)
+                 common.WARN if trouble or silent or gone or quiet else common.OK)
         message = (f'another /clock source: {", ".join(rivals)}' if rivals else
                    f'no setpoint for {silent:.1f} s' if silent else
                    f'lost {", ".join(gone)}' if gone else
+                   f'{", ".join(quiet)} silent (heartbeat deadline missed)' if quiet else
                    'ok' if level == common.OK else self.last_reason)
-        values = dict(self.counts, dropped=dropped, x1=self.x1, peers_gone=' '.join(gone))
+        values = dict(self.counts, dropped=dropped, x1=self.x1, peers_gone=' '.join(gone),
+                      peers_silent=' '.join(quiet))
         self.diag_pub.publish(common.diagnostic_array(
             self.get_clock().now().to_msg(),
             [common.status(f'{self.get_fully_qualified_name()}: setpoints', level, message,
