@@ -51,7 +51,7 @@ def _interrupt(signum, frame):
 
 
 # Fast mode: how long [s] to look for another /clock source before starting (discovery).
-CLOCK_LOOK = 1.0
+CLOCK_LOOK = 0.5
 
 
 def clock_taken(listener, seconds: float = CLOCK_LOOK) -> str:

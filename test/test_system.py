@@ -143,3 +143,57 @@ def test_a_second_clock_source_is_refused(tmp_path):
 def schema_defaults():
     from crawler_ros.core import params as schema
     return dict(schema.DEFAULTS)
+
+
+def test_the_bag_tools_take_the_namespace_from_the_bag():
+    from types import SimpleNamespace as Info
+    from crawler_ros.bag import BagError
+    from crawler_ros.bag.names import namespace_of
+    string, odom = 'std_msgs/msg/String', 'nav_msgs/msg/Odometry'
+
+    def info(*topics):
+        return Info(path='b', topics=[Info(name=n, msgtype=t) for n, t in topics])
+    assert namespace_of(info(('/r7/gait', string), ('/r7/odom', odom))) == '/r7'
+    assert namespace_of(info(('/a/b/odom', odom))) == '/a/b'
+    assert namespace_of(info(('/gait', string))) == '/'
+    assert namespace_of(info(('/chatter', string))) == '/crawler'
+    with pytest.raises(BagError, match=r'several crawlers \(/r1, /r2\)'):
+        namespace_of(info(('/r1/gait', string), ('/r2/gait', string)))
+
+
+def test_a_stuck_peer_misses_its_deadline_and_a_gone_one_its_lease():
+    """Peers by QoS events: no heartbeat but alive is silent, destroyed is gone."""
+    import time
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from crawler_ros.nodes import common
+    context = rclpy.context.Context()
+    rclpy.init(context=context)
+    executor = SingleThreadedExecutor(context=context)
+
+    def spin_until(condition, seconds):
+        deadline = time.monotonic() + seconds
+        while time.monotonic() < deadline and not condition():
+            executor.spin_once(timeout_sec=0.05)
+        return condition()
+    try:
+        peer = rclpy.create_node('simulator', namespace='/t1', context=context)
+        watcher = rclpy.create_node('estimator', namespace='/t1', context=context)
+        beat = common.heartbeat(peer)
+        watch = common.PeerWatch(watcher, ('simulator',))
+        executor.add_node(peer)
+        executor.add_node(watcher)
+        assert spin_until(lambda: watch.alive['simulator'], 10.0)
+        spin_until(lambda: False, 1.0)
+        assert watch.silent() == [] and watch.gone() == []
+        peer.destroy_timer(beat)   # the process lives (its lease holds), the beat stops
+        began = time.monotonic()
+        assert spin_until(lambda: watch.silent() == ['/t1/simulator'], 3 * common.LEASE)
+        assert time.monotonic() - began >= 0.5 * common.LEASE and watch.gone() == []
+        executor.remove_node(peer)
+        peer.destroy_node()
+        assert spin_until(lambda: watch.gone() == ['/t1/simulator'], 3 * common.LEASE)
+        assert watch.silent() == []
+    finally:
+        executor.shutdown()
+        rclpy.try_shutdown(context=context)
