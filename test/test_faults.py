@@ -33,7 +33,9 @@ class System:
 
     def __init__(self, work):
         self.work = work
-        self.params = schema.resolve({'gait.cycles': 0, 'recorder.output': ''})
+        # the bag keeps /diagnostics too: it tells what each node saw when a test fails
+        self.params = schema.resolve({'gait.cycles': 0, 'recorder.output': '',
+                                      'recorder.topics': '/diagnostics'})
         self.bags = []
         self.listener = harness.Listener('fault_listener')
         self.listener.watch_diagnostics()
