@@ -25,17 +25,24 @@ import sys
 
 from crawler_ros.bag.errors import BagError
 
-GAIT_TOPIC, CONFIG_TOPIC = '/crawler/gait', '/crawler/config'
 
+def observations(path, odom_topic=None, clock_offset: float = 0.0):
+    """
+    Return (cycles as fit observations, the configured friction or None) of one bag.
 
-def observations(path, odom_topic: str = '/crawler/odom', clock_offset: float = 0.0):
-    """Return (cycles as fit observations, the configured friction or None) of one bag."""
+    The gait and config come from the bag's own namespace (bag.names), the odometry from
+    `odom_topic`, by default the odom of that namespace.
+    """
+    from crawler_ros.bag.names import namespace_of, topic as ns_topic
     from crawler_ros.bag.reader import read_messages, summary
     from crawler_ros.core import params as schema
     from crawler_ros.core.estimation import CycleTracker
     from crawler_ros.core.schedule import NS
 
     info = summary(path)
+    namespace = namespace_of(info)
+    gait_topic, config_topic = ns_topic(namespace, 'gait'), ns_topic(namespace, 'config')
+    odom_topic = odom_topic or ns_topic(namespace, 'odom')
     names = {t.name for t in info.topics}
     if odom_topic not in names:
         raise BagError(f'bag {info.path} has no {odom_topic} (--odom names the robot odometry '
@@ -44,13 +51,13 @@ def observations(path, odom_topic: str = '/crawler/odom', clock_offset: float = 
     friction, configured = schema.build_friction(schema.DEFAULTS), None
     results = []
     offset = int(round(clock_offset * NS))
-    topics = [odom_topic, GAIT_TOPIC, CONFIG_TOPIC]
+    topics = [odom_topic, gait_topic, config_topic]
     present = [t for t in topics if t in names]
     for topic, _, _, msg in read_messages(info.path, present):
         if topic == odom_topic:
             stamp = int(msg.header.stamp.sec) * NS + int(msg.header.stamp.nanosec) + offset
             results += tracker.add(stamp, float(msg.pose.pose.position.x), friction)
-        elif topic == GAIT_TOPIC:
+        elif topic == gait_topic:
             try:
                 results += tracker.set_gait(json.loads(msg.data), friction)
             except (ValueError, KeyError, TypeError):
@@ -62,7 +69,7 @@ def observations(path, odom_topic: str = '/crawler/odom', clock_offset: float = 
             except (ValueError, TypeError):
                 continue
     if not tracker.epochs:
-        raise BagError(f'bag {info.path} has no usable {GAIT_TOPIC}: the strokes are unknown')
+        raise BagError(f'bag {info.path} has no usable {gait_topic}: the strokes are unknown')
     found = []
     for result in results:
         # the cycle ends at stamp_ns (exact): its epoch began before that
@@ -82,8 +89,8 @@ def add_parser(verbs):
         'bags; 95 %% intervals, residuals, and the stroke that would shrink the widest '
         'interval most. See docs/real-robot.md for what is identifiable.')
     verb.add_argument('bags', nargs='+', metavar='BAG', help='bag directories')
-    verb.add_argument('--odom', default='/crawler/odom', metavar='TOPIC',
-                      help='the odometry topic (default /crawler/odom)')
+    verb.add_argument('--odom', metavar='TOPIC',
+                      help="the odometry topic (default: odom in the bag's namespace)")
     verb.add_argument('--model', choices=('dry', 'newtonian', 'bingham'),
                       help='law to fit (default: the kind of the law configured in the bag)')
     verb.add_argument('--clock-offset', type=float, default=0.0, metavar='S',

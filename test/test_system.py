@@ -87,3 +87,127 @@ def test_run_reports_a_bad_parameter_in_one_line(tmp_path):
                             timeout=60)
     assert result.returncode == 2
     assert result.stderr.count('\n') == 1 and 'delta must be < L' in result.stderr
+
+
+def test_two_crawlers_side_by_side_in_one_domain(simulated, tmp_path):
+    """Each in its namespace: its bag holds only its own robot, its table is exact."""
+    from crawler_ros import bag, harness
+    from crawler_ros.bag.cli import bag_info
+    from crawler_ros.bag.replay import replay
+    robots = {'r1': 'breathing_dry', 'r2': 'composite_stride'}
+    processes = harness.Harness(str(tmp_path), harness.loopback_env())
+    try:
+        for robot, family in robots.items():
+            processes.start(robot, [CRAWLER, 'run', '--namespace', robot, '--cycles', '2',
+                                    '--json', '--bag', str(tmp_path / robot), *sets(family)],
+                            output=True)
+        assert not processes.wait(lambda: all(p.poll() is not None for p in
+                                              processes.processes.values()),
+                                  120.0, 'both runs', ignore=robots)
+    finally:
+        codes = processes.close()
+    assert codes == {'r1': 0, 'r2': 0}, [open(p.log_path).read()[-500:]
+                                         for p in processes.processes.values()]
+    for robot, family in robots.items():
+        run = json.loads(processes.output(robot))
+        expected = [c['displacement'] for c in simulated[family]['cycles']]
+        assert [c['displacement'] for c in run['cycles']] == expected, robot
+        topics = [t.name for t in bag.summary(tmp_path / robot).topics]
+        assert all(t.startswith(f'/{robot}/') for t in topics), topics
+        assert {f'/{robot}/setpoints', f'/{robot}/odom', f'/{robot}/gait'} <= set(topics)
+        info = bag_info(tmp_path / robot)
+        assert info['namespace'] == f'/{robot}' and info['cycles'] == 2, info
+        assert info['gait']['type'] == simulated[family]['params']['gait.type']
+        assert replay(tmp_path / robot).identical
+
+
+def test_a_second_clock_source_is_refused(tmp_path):
+    """One /clock per graph: `crawler run --fast` and a fast simulator refuse a second."""
+    from crawler_ros import harness, system
+    from crawler_ros.nodes.common import SETPOINT_QOS
+    from rosgraph_msgs.msg import Clock
+    from sensor_msgs.msg import JointState
+    listener = harness.Listener('rival_clock')
+    listener.node.create_publisher(Clock, '/clock', 10)
+    processes = harness.Harness(str(tmp_path), harness.loopback_env(), listener)
+    try:
+        result = subprocess.run([CRAWLER, 'run', '--fast', '--cycles', '1', '--no-bag'],
+                                capture_output=True, text=True, timeout=60)
+        assert result.returncode == 2, result.stderr
+        assert result.stderr.count('\n') == 1, result.stderr
+        assert '/clock is already published' in result.stderr
+        assert '/rival_clock' in result.stderr
+        # as the launch file starts it: the simulator exits at its first setpoint
+        harness.params_file(schema_defaults(), str(tmp_path / 'params.yaml'))
+        simulator = next(p for p in system.plan(str(tmp_path / 'params.yaml'), 'r9', fast=True)
+                         if p.executable == 'simulator')
+        process = processes.start('simulator', harness.command(simulator))
+        setpoints = listener.node.create_publisher(JointState, '/r9/setpoints', SETPOINT_QOS)
+        assert not processes.wait(lambda: setpoints.get_subscription_count() > 0, 30.0,
+                                  'the simulator to subscribe')
+        setpoints.publish(JointState(name=['segment_0'], position=[1.0]))
+        assert not processes.wait(lambda: process.poll() is not None, 30.0,
+                                  'the simulator to refuse', ignore=['simulator'])
+        assert process.returncode == 2
+        assert 'one clock per graph' in open(process.log_path).read()
+    finally:
+        processes.close()
+
+
+def schema_defaults():
+    from crawler_ros.core import params as schema
+    return dict(schema.DEFAULTS)
+
+
+def test_the_bag_tools_take_the_namespace_from_the_bag():
+    from types import SimpleNamespace as Info
+    from crawler_ros.bag import BagError
+    from crawler_ros.bag.names import namespace_of
+    string, odom = 'std_msgs/msg/String', 'nav_msgs/msg/Odometry'
+
+    def info(*topics):
+        return Info(path='b', topics=[Info(name=n, msgtype=t) for n, t in topics])
+    assert namespace_of(info(('/r7/gait', string), ('/r7/odom', odom))) == '/r7'
+    assert namespace_of(info(('/a/b/odom', odom))) == '/a/b'
+    assert namespace_of(info(('/gait', string))) == '/'
+    assert namespace_of(info(('/chatter', string))) == '/crawler'
+    with pytest.raises(BagError, match=r'several crawlers \(/r1, /r2\)'):
+        namespace_of(info(('/r1/gait', string), ('/r2/gait', string)))
+
+
+def test_a_stuck_peer_misses_its_deadline_and_a_gone_one_its_lease():
+    """Peers by QoS events: no heartbeat but alive is silent, destroyed is gone."""
+    import time
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from crawler_ros.nodes import common
+    context = rclpy.context.Context()
+    rclpy.init(context=context)
+    executor = SingleThreadedExecutor(context=context)
+
+    def spin_until(condition, seconds):
+        deadline = time.monotonic() + seconds
+        while time.monotonic() < deadline and not condition():
+            executor.spin_once(timeout_sec=0.05)
+        return condition()
+    try:
+        peer = rclpy.create_node('simulator', namespace='/t1', context=context)
+        watcher = rclpy.create_node('estimator', namespace='/t1', context=context)
+        beat = common.heartbeat(peer)
+        watch = common.PeerWatch(watcher, ('simulator',))
+        executor.add_node(peer)
+        executor.add_node(watcher)
+        assert spin_until(lambda: watch.alive['simulator'], 10.0)
+        spin_until(lambda: False, 1.0)
+        assert watch.silent() == [] and watch.gone() == []
+        peer.destroy_timer(beat)   # the process lives (its lease holds), the beat stops
+        began = time.monotonic()
+        assert spin_until(lambda: watch.silent() == ['/t1/simulator'], 3 * common.LEASE)
+        assert time.monotonic() - began >= 0.5 * common.LEASE and watch.gone() == []
+        executor.remove_node(peer)
+        peer.destroy_node()
+        assert spin_until(lambda: watch.gone() == ['/t1/simulator'], 3 * common.LEASE)
+        assert watch.silent() == []
+    finally:
+        executor.shutdown()
+        rclpy.try_shutdown(context=context)

@@ -91,15 +91,16 @@ class Estimator(common.ParameterMixin, common.GracefulNode, Node):
                                               raw=True)
         self.best_effort = None
         self._match_best_effort()
-        self.create_timer(0.1, self._match_best_effort)
+        common.steady_timer(self, 0.1, self._match_best_effort)
         # transient local: the twin's first samples are not lost to a late match
         self.create_subscription(Odometry, 'twin/odom', self._on_twin, common.STATE_QOS,
                                  raw=True)
         self.measured = deque(maxlen=TRAJECTORY)
         self.twin = deque(maxlen=TRAJECTORY)
         self.twin_pending = deque()
-        self.create_timer(1.0, self._publish_diagnostics)
+        common.steady_timer(self, 1.0, self._publish_diagnostics)
         self.peers = common.PeerWatch(self, ('simulator', 'gait_generator'))
+        common.heartbeat(self)
         self.gait_end_ns = None
         self.last_odom_at = self.last_stamp_ns = None
         self.first_odom_at = self.last_closed_at = None
@@ -232,21 +233,22 @@ class Estimator(common.ParameterMixin, common.GracefulNode, Node):
     def _publish_diagnostics(self):
         silent = common.silence(self.last_odom_at, self.last_stamp_ns, self.gait_end_ns)
         stuck = self._stuck()
-        gone = self.peers.gone()
+        gone, quiet = self.peers.gone(), self.peers.silent()
         missed = self.tracker.missed
-        level = common.WARN if missed or silent or gone or stuck else common.OK
+        level = common.WARN if missed or silent or gone or quiet or stuck else common.OK
         reason = self.tracker.obstacle or 'no boundary bracketed yet'
         message = (f'no odometry for {silent:.1f} s' if silent else
                    f'odometry arrives but no cycle closed for {stuck:.1f} s: {reason}'
                    if stuck else
                    f'lost {", ".join(gone)}' if gone else
+                   f'{", ".join(quiet)} silent (heartbeat deadline missed)' if quiet else
                    f'{missed} cycle(s) missed' if missed else
                    f'waiting for a cycle to close: {reason}' if self._waiting() else 'ok')
         values = {'cycles': self.published, 'warnings': self.warned, 'missed_cycles': missed,
                   'resyncs': self.tracker.resyncs, 'reordered': self.tracker.reordered,
                   'runs': len(self.tracker.runs),
                   'friction_source': self.friction_source, 'peers_gone': ' '.join(gone),
-                  'obstacle': self.tracker.obstacle,
+                  'peers_silent': ' '.join(quiet), 'obstacle': self.tracker.obstacle,
                   'best_effort_reader': self.best_effort is not None}
         self.diag_pub.publish(common.diagnostic_array(
             self.get_clock().now().to_msg(),
