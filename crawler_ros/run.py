@@ -210,10 +210,13 @@ def cmd_run(args) -> int:
                                   + cli.header(params, stroke)))
     if recording:
         print(f'bag: {params["recorder.output"]}', file=sys.stderr)
+    # the bag holds every stamped sample up to the last cycle, or the run fails (exit 3)
+    from crawler_ros.bag.completeness import check_run
+    complete = not recording or check_run(params['recorder.output'], not failure, sys.stderr)
     if failure:
         print(f'crawler run: error: {failure} (logs in {work})', file=sys.stderr)
         return 1
-    return 0
+    return 0 if complete else 3
 
 
 def _wait_cycles(watcher, processes, cycles: int, deadline: float) -> str:

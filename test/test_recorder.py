@@ -1,10 +1,11 @@
 """The recorder node in-process: a fresh context, a publisher node, assertions on the bag."""
 
+import json
 import os
 import time
 
 from crawler_ros.nodes.recorder import Recorder, RecorderError
-from diagnostic_msgs.msg import DiagnosticArray
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 import pytest
 import rclpy
 from rclpy.context import Context
@@ -16,6 +17,7 @@ from rosbags.rosbag2 import Reader
 from rosbags.typesys import get_typestore, Stores
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
+import yaml
 
 STORE = get_typestore(Stores.ROS2_JAZZY)
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
@@ -124,3 +126,86 @@ def test_existing_output_is_rejected(context, tmp_path):
     with pytest.raises(RecorderError, match='exists already'):
         Recorder(context=context, parameter_overrides=[
             Parameter('recorder.output', value=str(tmp_path / 'bag'))])
+
+
+class IdleExecutor:
+    """An executor whose turns run a timer, never a subscription (as a busy node's may)."""
+
+    def spin_once(self, timeout_sec=None):
+        time.sleep(0.001)
+
+
+def gait_json(samples: int = 10, period_ns: int = 100_000_000, cycles: int = 0) -> str:
+    step = period_ns // samples
+    return json.dumps({'start_ns': 0, 'first_cycle': 0, 'run': 't', 'cycles': cycles,
+                       'schedule': {'period_ns': period_ns,
+                                    'offsets_ns': list(range(0, period_ns, step))}})
+
+
+def publish_setpoints(pub, stamps):
+    for stamp in stamps:
+        msg = JointState(name=['segment_0'], position=[1.0])
+        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp, 1_000_000_000)
+        pub.publish(msg)
+
+
+def test_wind_down_takes_every_sample_the_readers_hold(context, tmp_path):
+    """A stop with samples still in the readers writes them all, whatever the executor runs."""
+    talker = rclpy.create_node('talker', context=context)
+    pub = talker.create_publisher(JointState, '/crawler/setpoints', RELIABLE)
+    recorder = Recorder(context=context, parameter_overrides=[
+        Parameter('recorder.output', value=str(tmp_path / 'bag'))])
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(talker)  # not the recorder: its readers fill up untaken
+    try:
+        assert spin_until(executor, lambda: pub.get_subscription_count() > 0, 10.0)
+        publish_setpoints(pub, [k * 10_000_000 for k in range(900)])
+        assert pub.wait_for_all_acked(rclpy.duration.Duration(seconds=10.0))
+        assert recorder.writer.counts.get('/crawler/setpoints', 0) == 0
+        recorder.wind_down(IdleExecutor())
+        assert recorder.writer.counts['/crawler/setpoints'] == 900
+    finally:
+        executor.shutdown()
+        recorder.close()
+        talker.destroy_node()
+        recorder.destroy_node()
+
+
+def test_missing_samples_are_reported_on_diagnostics_and_at_exit(
+        context, tmp_path, capfd, monkeypatch):
+    monkeypatch.setenv('CRAWLER_RECORDER_DROP', '/crawler/setpoints:20:7')
+    bag = tmp_path / 'bag'
+    talker = rclpy.create_node('talker', context=context)
+    gait_pub = talker.create_publisher(String, '/crawler/gait', LATCHED)
+    gait_pub.publish(String(data=gait_json()))
+    pub = talker.create_publisher(JointState, '/crawler/setpoints', RELIABLE)
+    recorder = Recorder(context=context, parameter_overrides=[
+        Parameter('recorder.output', value=str(bag))])
+    health = []
+    listener = rclpy.create_node('listener', context=context)
+    listener.create_subscription(DiagnosticArray, '/diagnostics', health.append, 10)
+    executor = SingleThreadedExecutor(context=context)
+    for node in (talker, recorder, listener):
+        executor.add_node(node)
+
+    def values():
+        return {kv.key: kv.value for kv in health[-1].status[0].values} if health else {}
+    try:
+        assert spin_until(executor, lambda: pub.get_subscription_count() > 0, 10.0)
+        assert spin_until(executor, lambda: recorder.timeline, 10.0)
+        publish_setpoints(pub, [k * 10_000_000 for k in range(60)])
+        assert spin_until(executor, lambda: values().get('setpoints_recorded') == '53', 15.0)
+    finally:
+        executor.shutdown()
+        recorder.close()
+        for node in (talker, recorder, listener):
+            node.destroy_node()
+    status = health[-1].status[0]
+    assert status.level == DiagnosticStatus.WARN and '7 scheduled samples missing' in \
+        status.message
+    assert values()['setpoints_missing'] == '7' and values()['missing'] == '7'
+    assert values()['first_gap'].startswith('setpoints 7 from 0.200000000 s to 0.260000000 s')
+    custom = yaml.safe_load((bag / 'metadata.yaml').read_text())[
+        'rosbag2_bagfile_information']['custom_data']
+    assert custom['recorder_missing'] == '7' and custom['recorder_complete'] == 'false'
+    assert 'recorded setpoints: 53 of 60, 7 missing' in capfd.readouterr().err

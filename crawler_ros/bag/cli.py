@@ -110,7 +110,18 @@ def bag_info(path) -> dict:
                 raise BagError(f'{topic} in bag {info.path} is not JSON: '
                                f'{msg.data[:60]!r}') from None
     result['cycles'] = len(cycles)
+    result.update(_completeness(path))
     return result
+
+
+def _completeness(path) -> dict:
+    """Whether the stamped crawler streams hold every sample the gait scheduled."""
+    from crawler_ros.bag import completeness
+    verdict = completeness.check(path)
+    if not verdict.streams:
+        return {'complete': None, 'missing': None, 'streams': {}, 'short': []}
+    return {'complete': verdict.complete, 'missing': verdict.missing if verdict.gait else None,
+            'streams': verdict.to_dict()['streams'], 'short': verdict.lines()}
 
 
 def _qos_text(profiles) -> str:
@@ -165,7 +176,21 @@ def format_info(result: dict) -> str:
                                    if result['config'] is not None
                                    else f'- (no {CONFIG_TOPIC})'))
     lines.append(f'cycles:     {result["cycles"]} (statuses on {PROGRESS_TOPIC})')
+    lines.append('complete:   ' + _complete_text(result))
+    lines += [f'  {line}' for line in result.get('short', [])]
     return '\n'.join(lines)
+
+
+def _complete_text(result: dict) -> str:
+    if result.get('complete') is None:
+        return '- (no stamped crawler streams)'
+    if result['complete']:
+        count = sum(s['received'] for s in result['streams'].values())
+        return (f'yes, every scheduled sample of {", ".join(result["streams"])} '
+                f'({count} messages)')
+    if result['missing'] is None:
+        return f'unknown (no {GAIT_TOPIC}: the schedule is not in the bag)'
+    return f'no, {result["missing"]} scheduled samples missing'
 
 
 def cmd_info(args) -> int:

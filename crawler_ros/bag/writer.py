@@ -88,6 +88,8 @@ class BagWriter:
         self._journal_fd = None
         self._busy = False
         self._closed = False
+        # metadata.yaml's custom_data (string values), besides the writer's name
+        self.custom_data = {}
 
     # -- life cycle ---------------------------------------------------------------------
 
@@ -135,7 +137,8 @@ class BagWriter:
             self._finish(self._open_split())
         self._conform_splits()
         meta.write(self.path, meta.build(self.storage, list(self.topics.values()),
-                                         self.splits, {'writer': 'crawler_ros.bag'}))
+                                         self.splits,
+                                         {**self.custom_data, 'writer': 'crawler_ros.bag'}))
         self._close_journal()
         os.unlink(self.path / JOURNAL)
         shutil.rmtree(self.path / OPEN_DIR, ignore_errors=True)

@@ -9,15 +9,24 @@ message that arrives before the first /clock is stamped 0, sim time not having b
 the system time at which DDS received the message (the executor's latency does not leak
 into the stamps). The bag is split about once a second (see `crawler_ros.bag.writer`), so a
 kill loses about the last second; SIGINT and SIGTERM close it properly.
+
+The stamped crawler streams are followed against the gait's schedule as they are written
+(`crawler_ros.bag.completeness`): every sample missing from the bag is counted on
+/diagnostics and reported at exit, with the stamps of the first gap.
+
+Test hooks (environment): CRAWLER_RECORDER_DROP=<topic>:<first>:<count> leaves out `count`
+messages of a topic from its `first`-th (0-based), as a loss would; CRAWLER_RECORDER_STALL=
+<every>:<seconds> makes the write path sleep `seconds` every `every` seconds (a slow disk).
 """
 
 import functools
+import os
 from pathlib import Path
-import struct
 import sys
 import time
 
 from crawler_ros.bag import BagError, BagWriter
+from crawler_ros.bag import completeness
 from crawler_ros.bag import ros as bag_ros
 from crawler_ros.core import params as schema
 from crawler_ros.nodes import common
@@ -59,11 +68,42 @@ STAMPED_STREAMS = ('setpoints', 'joint_states', 'odom')
 RECORDED_PERIOD = 0.01
 
 
-def header_stamp_ns(data: bytes) -> int:
-    """Return the header stamp of a CDR message that starts with a std_msgs/Header."""
-    order = '<' if data[1] == 1 else '>'
-    sec, nanosec = struct.unpack_from(order + 'iI', data, 4)
-    return sec * 1_000_000_000 + nanosec
+header_stamp_ns = completeness.header_stamp_ns
+# After a stop, the readers are drained until they stay empty this long [s].
+QUIET = 0.3
+
+
+class TestHooks:
+    """Faults injected through the environment (see the module docstring); off by default."""
+
+    def __init__(self, environ=os.environ):
+        self.drop_topic, self.drop_first, self.drop_count = None, 0, 0
+        self.stall_every, self.stall_for, self.stalled_at = 0.0, 0.0, time.monotonic()
+        self.seen = 0
+        drop, stall = environ.get('CRAWLER_RECORDER_DROP'), environ.get('CRAWLER_RECORDER_STALL')
+        try:
+            if drop:
+                topic, first, count = drop.rsplit(':', 2)
+                self.drop_topic, self.drop_first, self.drop_count = topic, int(first), int(count)
+            if stall:
+                every, seconds = stall.split(':')
+                self.stall_every, self.stall_for = float(every), float(seconds)
+        except ValueError:
+            raise RecorderError(f'bad test hook CRAWLER_RECORDER_DROP={drop!r} or '
+                                f'CRAWLER_RECORDER_STALL={stall!r}') from None
+
+    def drop(self, topic: str) -> bool:
+        """Tell whether to leave this message out."""
+        if topic != self.drop_topic:
+            return False
+        self.seen += 1
+        return self.drop_first < self.seen <= self.drop_first + self.drop_count
+
+    def stall(self) -> None:
+        """Sleep now and then, as a disk that stalls would."""
+        if self.stall_every and time.monotonic() - self.stalled_at >= self.stall_every:
+            time.sleep(self.stall_for)
+            self.stalled_at = time.monotonic()
 
 
 class RecorderError(Exception):
@@ -101,11 +141,16 @@ class Recorder(Node):
         self.recording = {}
         self.skipped = {}
         self.lost = 0
+        self.lost_by_topic = {}
         self.write_errors = 0
+        self.hooks = TestHooks()
         self.health_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         # how far the stamped crawler streams are in the bag: fast mode paces on it
         self.recorded_pub = self.create_publisher(Header, '~/recorded', common.LATCHED_QOS)
         self.stamped = {}
+        # what the stamped streams must hold, from the gait: counts what the bag misses
+        self.timeline = completeness.Timeline()
+        self.tracks = {}
         self.recorded_ns = -1
         self.recorded_sent = 0.0
         # Steady-clock timers: with use_sim_time and no /clock, ROS-time timers never fire.
@@ -122,6 +167,9 @@ class Recorder(Node):
             self.latched_known[f'{namespace}/{name}'] = msgtype
             if name in STAMPED_STREAMS:
                 self.stamped[f'{namespace}/{name}'] = -1
+                self.tracks[f'{namespace}/{name}'] = completeness.StreamTrack(
+                    name, self.timeline)
+        self.gait_topic = f'{namespace}/gait'
         self._record('/clock', 'rosgraph_msgs/msg/Clock', None, common.CLOCK_QOS)
         self.discover()
 
@@ -201,7 +249,8 @@ class Recorder(Node):
             bag_ros.message_class(msgtype), topic, functools.partial(self._on_message, topic),
             QoSProfile(history=qos.history, depth=max(qos.depth, 10000),
                        reliability=qos.reliability, durability=DurabilityPolicy.VOLATILE),
-            raw=True)
+            raw=True, event_callbacks=SubscriptionEventCallbacks(
+                message_lost=functools.partial(self._on_lost, topic)))
         self.get_logger().info(f'{topic}: a publisher offers volatile durability, '
                                'recording it volatile')
 
@@ -217,7 +266,6 @@ class Recorder(Node):
         if subscription is not None:
             common.drain(subscription, functools.partial(self._write, topic))
         if topic in self.stamped:
-            self.stamped[topic] = header_stamp_ns(data)
             self._publish_recorded()
 
     def _publish_recorded(self, force: bool = False) -> None:
@@ -233,6 +281,9 @@ class Recorder(Node):
             self.recorded_pub.publish(msg)
 
     def _write(self, topic: str, data: bytes, info) -> None:
+        if self.hooks.drop(topic):
+            return
+        self.hooks.stall()
         clock = self.get_clock()
         if clock.ros_time_is_active:
             stamp = clock.now().nanoseconds
@@ -246,9 +297,19 @@ class Recorder(Node):
             self.write_errors += 1
             self.get_logger().error(f'cannot write {topic}: {error}',
                                     throttle_duration_sec=5.0)
+            return
+        track = self.tracks.get(topic)
+        if track is not None:
+            stamp = header_stamp_ns(data)
+            # `~/recorded` only moves on: a repeat must not take it back
+            self.stamped[topic] = max(self.stamped[topic], stamp)
+            track.feed(stamp)
+        elif topic == self.gait_topic:
+            self.timeline.add_gait_json(completeness.cdr_string(data))
 
     def _on_lost(self, topic: str, event) -> None:
         self.lost += event.total_count_change
+        self.lost_by_topic[topic] = self.lost_by_topic.get(topic, 0) + event.total_count_change
         self.get_logger().warning(f'{event.total_count_change} message(s) lost on {topic}',
                                   throttle_duration_sec=5.0)
 
@@ -260,16 +321,29 @@ class Recorder(Node):
             self.write_errors += 1
             self.get_logger().error(f'cannot close a split: {error}', throttle_duration_sec=5.0)
 
+    def missing(self) -> int:
+        """Count the scheduled samples of the stamped streams missing from the bag so far."""
+        return sum(t.missing for t in self.tracks.values())
+
     def publish_health(self) -> None:
-        """Publish messages written, topics and drops on /diagnostics."""
-        drops = self.lost + self.write_errors
+        """Publish messages written, topics, drops and missing samples on /diagnostics."""
+        missing = self.missing()
+        drops = self.lost + self.write_errors + missing
         level = DiagnosticStatus.WARN if drops or self.skipped else DiagnosticStatus.OK
         message = f'recording to {self.bag}' + (f', {drops} dropped' if drops else '')
+        if missing:
+            message += f' ({missing} scheduled samples missing)'
+        gaps = [f'{t.name} {t.first_gap.text()}' for t in self.tracks.values() if t.first_gap]
         values = {
             'bag': str(self.bag), 'storage': self.writer.storage,
             'messages': self.writer.messages, 'bytes': self.writer.bytes,
             'topics': len(self.recording), 'skipped_topics': len(self.skipped),
             'drops': drops, 'lost': self.lost, 'write_errors': self.write_errors,
+            'missing': missing,
+            **{f'{t.name}_missing': t.missing for t in self.tracks.values()},
+            **{f'{t.name}_recorded': t.received for t in self.tracks.values()},
+            'first_gap': gaps[0] if gaps else '',
+            'lost_topics': ' '.join(f'{k}={v}' for k, v in sorted(self.lost_by_topic.items())),
             'splits': len(self.writer.splits), 'unsplit_messages': self.writer.open_messages,
         }
         msg = DiagnosticArray()
@@ -281,28 +355,56 @@ class Recorder(Node):
         self.health_pub.publish(msg)
 
     def wind_down(self, executor) -> None:
-        """Take what the readers still hold: spin until 0.3 s pass without a message."""
+        """
+        Take what the readers still hold, until they stay empty for QUIET seconds.
+
+        Each reader is drained directly: one executor turn may run a timer instead of a
+        subscription, and a loop that stopped at the first turn without a message would
+        leave samples in the readers (and lose them).
+        """
         deadline = time.monotonic() + DRAIN_LIMIT
+        quiet_since = time.monotonic()
         while time.monotonic() < deadline and self.context.ok():
-            before = self.writer.messages
-            executor.spin_once(timeout_sec=0.3)
-            if self.writer.messages == before:
+            taken = sum(common.drain(subscription, functools.partial(self._write, topic))
+                        for topic, subscription in list(self.recording.items()))
+            now = time.monotonic()
+            if taken:
+                quiet_since = now
+            elif now - quiet_since >= QUIET:
                 break
+            executor.spin_once(timeout_sec=0.02)
 
     def close(self) -> Path:
         """Close the bag (metadata.yaml over every split); idempotent."""
         for topic, (msgtype, qos) in list(self.undeclared.items()):
             self.writer.add_topic(topic, msgtype, [bag_ros.qos_to_rosbags(qos)])  # silent
         self.undeclared.clear()
+        verdict = completeness.conclude(self.timeline, self.tracks, through_end=False)
+        self.writer.custom_data.update({
+            'recorder_complete': str(verdict.complete).lower(),
+            'recorder_missing': verdict.missing, 'recorder_lost': self.lost})
         path = self.writer.close()
-        text = (f'bag closed: {self.bag} ({self.writer.messages} messages, '
-                f'{len(self.writer.topics)} topics)')
+        self._say('info', f'bag closed: {self.bag} ({self.writer.messages} messages, '
+                          f'{len(self.writer.topics)} topics)')
+        for track in self.tracks.values():
+            self._say('info' if not track.missing else 'error', f'recorded {track.line()}')
+        if self.lost:
+            self._say('error', f'{self.lost} sample(s) reported lost by DDS: '
+                               + ', '.join(f'{k} {v}' for k, v in sorted(
+                                   self.lost_by_topic.items())))
+        return path
+
+    def _say(self, level: str, text: str) -> None:
         if self.context.ok():
-            self.get_logger().info(text)
+            # rclpy ties a severity to its call site: one call per severity
+            if level == 'error':
+                self.get_logger().error(text)
+            else:
+                self.get_logger().info(text)
         else:
             # After SIGINT/SIGTERM the context is shut down and /rosout is gone.
-            print(f'[INFO] [{self.get_logger().name}]: {text}', file=sys.stderr, flush=True)
-        return path
+            print(f'[{level.upper()}] [{self.get_logger().name}]: {text}', file=sys.stderr,
+                  flush=True)
 
 
 def choose_qos(publishers) -> QoSProfile:

@@ -1,0 +1,25 @@
+"""`crawler run` checks its bag: a recorder made to drop samples makes it fail (exit 3)."""
+
+import os
+import subprocess
+
+from ament_index_python.packages import get_package_prefix
+
+CRAWLER = os.path.join(get_package_prefix('crawler_ros'), 'lib', 'crawler_ros', 'crawler')
+
+
+def test_a_bag_short_of_setpoints_fails_the_run(tmp_path):
+    bag = tmp_path / 'bag'
+    env = dict(os.environ, CRAWLER_RECORDER_DROP='/crawler/odom:100:25')
+    result = subprocess.run([CRAWLER, 'run', '--fast', '--cycles', '2', '--set',
+                             'gait.rate=100.0', '--bag', str(bag), '--json'],
+                            capture_output=True, text=True, timeout=120, env=env)
+    assert result.returncode == 3, result.stderr
+    lines = [x for x in result.stderr.splitlines() if 'bag incomplete' in x]
+    # one line per short stream; samples 100..124 are stamps 1.00 .. 1.24 s at 100 Hz
+    assert lines == ['crawler run: bag incomplete: /crawler/odom: 176 of 201, 25 missing; '
+                     'first gap: 25 from 1.000000000 s to 1.240000000 s '
+                     '(stamps 1000000000..1240000000 ns)'], result.stderr
+    info = subprocess.run([CRAWLER, 'bag', 'info', str(bag), '--json'], capture_output=True,
+                          text=True, timeout=60)
+    assert '"complete": false' in info.stdout and '"missing": 25' in info.stdout
