@@ -6,7 +6,7 @@ VENV := .venv
 # Keyed on requirements.txt: the venv is (re)installed only when the pins change.
 STAMP := $(VENV)/.requirements.stamp
 
-.PHONY: setup test demo soak paper clean
+.PHONY: setup test demo soak stress paper clean
 
 setup: $(STAMP)
 	$(VENV)/bin/colcon --log-base log build --paths . --build-base build --install-base install
@@ -41,6 +41,13 @@ paper: setup
 SOAK_MINUTES ?= 60
 soak: setup
 	. ./env.sh && python scripts/soak.py --minutes $(SOAK_MINUTES)
+
+# Not part of `make test`: fast-mode and real-time runs under a busy loop per core, a second
+# crawler, a stalling disk and a SIGSTOPped recorder; fails if any bag misses a sample
+# (about 40 min for the default 30 fast + 5 real-time runs; STRESS_ARGS='--fast-runs 5').
+STRESS_ARGS ?=
+stress: setup
+	. ./env.sh && python scripts/stress.py $(STRESS_ARGS)
 
 # Everything `make setup` made, the venv included.
 clean:
