@@ -1,6 +1,9 @@
 """
 The rosbag2 metadata (version 9, as Jazzy writes it) built from what a bag's splits hold.
 
+Also the names of the bag's layout every module shares (storages, metadata.yaml, the
+journal, the open split's directory); like rosbags' metadata, this imports no writer.
+
 Version 9 stores `offered_qos_profiles` in metadata.yaml as a YAML sequence of QoS maps with
 lower-case enum names (rosbag2's yaml.hpp, `version >= 9`); inside the storage files (MCAP
 channel metadata, the sqlite3 `topics` table) the same sequence is a YAML string, which
@@ -24,6 +27,11 @@ STORAGES = {
     'sqlite3': ('.db3', StoragePlugin.SQLITE3),
 }
 METADATA = 'metadata.yaml'
+# The crash-safe layout beside it (crawler_ros.bag.writer): the append-only journal of
+# topics and closed splits, and the directory of the split being written.
+JOURNAL = '.journal.jsonl'
+OPEN_DIR = '.open'
+JOURNAL_FORMAT = 1
 
 
 @dataclass(frozen=True)

@@ -12,7 +12,7 @@ from typing import Iterable, Iterator, Optional, Tuple
 
 from crawler_ros.bag import metadata as meta
 from crawler_ros.bag.errors import BagError
-from crawler_ros.bag.writer import JOURNAL, OPEN_DIR
+from crawler_ros.bag.metadata import JOURNAL, OPEN_DIR
 from rosbags.highlevel import AnyReader, AnyReaderError
 from rosbags.rosbag2 import Reader, ReaderError
 from rosbags.serde import SerdeError

@@ -1,7 +1,7 @@
 """
 Make a killed bag whole again: metadata.yaml rebuilt from every split that reached disk.
 
-The journal (see `crawler_ros.bag.writer`) gives the topics, their offered QoS and the
+The journal (its layout in `crawler_ros.bag.metadata`) gives the topics, their offered QoS and the
 order of the splits; the files themselves are the truth for what they hold: each is read
 through (rosbags' own reader) and one that does not read is left out. The split that was
 open at the kill is salvaged where it can be: an MCAP split keeps the chunks that were
@@ -20,8 +20,9 @@ import struct
 from typing import Optional
 
 from crawler_ros.bag import metadata as meta
+from crawler_ros.bag import rewrite
 from crawler_ros.bag.errors import BagError
-from crawler_ros.bag.writer import JOURNAL, OPEN_DIR
+from crawler_ros.bag.metadata import JOURNAL, OPEN_DIR
 from rosbags.rosbag2 import Reader, Writer
 from rosbags.typesys import get_types_from_msg, get_typestore, Stores
 import yaml
@@ -121,7 +122,7 @@ def repair(path, *, force: bool = False) -> RepairReport:
             topics.setdefault(topic.name, topic)
         if any(split.counts.get(t.name) and t.qos != topics[t.name].qos for t in found):
             try:
-                conform(file, topics)
+                rewrite.conform(file, topics)
             except Exception as error:  # noqa: B902 - as unreadable: the file is left out
                 report.dropped.append(f'{file.name} ({_one_line(error)})')
                 continue
@@ -158,46 +159,6 @@ def _metadata_topics(bag: Path) -> dict:
     except Exception:  # noqa: B902 - missing, torn or foreign: rebuild from the files
         return {}
     return {record.name: record for record in records}
-
-
-def conform(file: Path, topics: dict) -> None:
-    """
-    Rewrite a storage file so that its connections carry the offered QoS of `topics`.
-
-    `topics` maps topic names to TopicRecords (the bag's final word). rosbags reads a
-    file's messages only through connections equal to metadata.yaml's, QoS included, so a
-    split written before a topic's offered QoS was known would otherwise read as empty.
-    The new file replaces the old one atomically; messages keep their order and bytes.
-    """
-    storage = meta.storage_of(file)
-    suffix, plugin = meta.STORAGES[storage]
-    work = file.parent / OPEN_DIR / f'{file.stem}.conform'
-    shutil.rmtree(work, ignore_errors=True)
-    work.parent.mkdir(exist_ok=True)
-    writer = Writer(work, version=meta.VERSION, storage_plugin=plugin)
-    writer.open()
-    typestore = get_typestore(Stores.ROS2_JAZZY)
-    try:
-        with Reader(file) as reader:
-            connections = {}
-            for c in reader.connections:
-                known = topics.get(c.topic)
-                qos = known.qos if known is not None else tuple(c.ext.offered_qos_profiles)
-                rihs01 = c.digest or (known.rihs01 if known is not None else '') or _hash(
-                    c, typestore)
-                connections[c.id] = writer.add_connection(
-                    c.topic, c.msgtype, msgdef=c.msgdef.data, rihs01=rihs01,
-                    serialization_format=c.ext.serialization_format,
-                    offered_qos_profiles=list(qos))
-            for connection, timestamp, data in reader.messages():
-                writer.write(connections[connection.id], timestamp, data)
-    except BaseException:
-        writer.abort()
-        shutil.rmtree(work, ignore_errors=True)
-        raise
-    writer.close()
-    os.replace(work / f'{work.name}{suffix}', file)
-    shutil.rmtree(work, ignore_errors=True)
 
 
 def _empty_split(bag: Path, stem: str, storage: str, topics) -> meta.SplitRecord:
@@ -252,25 +213,13 @@ def _scan(file: Path, typestore) -> tuple:
             counts[connection.topic] = counts.get(connection.topic, 0) + 1
             start = timestamp if start is None else min(start, timestamp)
             end = timestamp if end is None else max(end, timestamp)
-        topics = [meta.TopicRecord(c.topic, c.msgtype, c.digest or _hash(c, typestore),
+        topics = [meta.TopicRecord(c.topic, c.msgtype,
+                                   c.digest or rewrite.connection_hash(c, typestore),
                                    tuple(c.ext.offered_qos_profiles),
                                    c.ext.serialization_format)
                   for c in reader.connections]
     count = sum(counts.values())
     return meta.SplitRecord(file.name, start or 0, end or 0, count, counts), topics
-
-
-def _hash(connection, typestore) -> str:
-    """Return the RIHS01 of a connection's type, from the Jazzy store or its definition."""
-    if connection.msgtype not in typestore.fielddefs and connection.msgdef.data:
-        try:
-            typestore.register(get_types_from_msg(connection.msgdef.data, connection.msgtype))
-        except Exception:  # noqa: B902 - an unparsable definition: no hash then
-            return ''
-    try:
-        return typestore.hash_rihs01(connection.msgtype)
-    except Exception:  # noqa: B902
-        return ''
 
 
 # -- the split that was open at the kill -----------------------------------------------

@@ -22,14 +22,13 @@ import time
 from typing import Callable, Optional, Sequence
 
 from crawler_ros.bag import metadata as meta
+from crawler_ros.bag import recovery, rewrite
 from crawler_ros.bag.errors import BagError
+from crawler_ros.bag.metadata import JOURNAL, JOURNAL_FORMAT, OPEN_DIR
 from rosbags.interfaces import Qos
 from rosbags.rosbag2 import Writer, WriterError
 from rosbags.typesys import get_types_from_msg, get_typestore, Stores, TypesysError
 
-JOURNAL = '.journal.jsonl'
-OPEN_DIR = '.open'
-JOURNAL_FORMAT = 1
 _PRIMITIVES = {'bool', 'byte', 'char', 'float32', 'float64', 'int8', 'uint8', 'int16', 'uint16',
                'int32', 'uint32', 'int64', 'uint64', 'string', 'wstring', 'time', 'duration'}
 
@@ -125,8 +124,7 @@ class BagWriter:
                 except Exception:  # noqa: B902 - then it is torn, repair salvages it
                     self._abort(split)
             self._close_journal()
-            from crawler_ros.bag.recovery import repair
-            repair(self.path)
+            recovery.repair(self.path)
             return self.path
         if split is not None and split.count == 0 and self.splits:
             self._discard(split)
@@ -283,12 +281,11 @@ class BagWriter:
 
     def _conform_splits(self):
         """Rewrite the closed splits that hold a topic's messages under an older QoS."""
-        from crawler_ros.bag.recovery import conform
         for split in self.splits:
             written = self._split_qos.get(split.path, {})
             if any(count and written.get(name, self.topics[name].qos) != self.topics[name].qos
                    for name, count in split.counts.items() if name in self.topics):
-                conform(self.path / split.path, self.topics)
+                rewrite.conform(self.path / split.path, self.topics)
 
     def _discard(self, split: _Split):
         self._abort(split)

@@ -1,0 +1,69 @@
+"""
+Rewriting a storage file in place, apart from writing a bag: connections given new QoS.
+
+rosbags reads a file's messages only through connections equal to metadata.yaml's, QoS
+included; the writer (a topic's offered QoS learnt late) and the repair (a bag whose
+metadata was rebuilt) both bring a file's connections in line with the bag's final word.
+"""
+
+import os
+from pathlib import Path
+import shutil
+
+from crawler_ros.bag import metadata as meta
+from crawler_ros.bag.metadata import OPEN_DIR
+from rosbags.rosbag2 import Reader, Writer
+from rosbags.typesys import get_types_from_msg, get_typestore, Stores
+
+
+def conform(file: Path, topics: dict) -> None:
+    """
+    Rewrite a storage file so that its connections carry the offered QoS of `topics`.
+
+    `topics` maps topic names to TopicRecords (the bag's final word). rosbags reads a
+    file's messages only through connections equal to metadata.yaml's, QoS included, so a
+    split written before a topic's offered QoS was known would otherwise read as empty.
+    The new file replaces the old one atomically; messages keep their order and bytes.
+    """
+    storage = meta.storage_of(file)
+    suffix, plugin = meta.STORAGES[storage]
+    work = file.parent / OPEN_DIR / f'{file.stem}.conform'
+    shutil.rmtree(work, ignore_errors=True)
+    work.parent.mkdir(exist_ok=True)
+    writer = Writer(work, version=meta.VERSION, storage_plugin=plugin)
+    writer.open()
+    typestore = get_typestore(Stores.ROS2_JAZZY)
+    try:
+        with Reader(file) as reader:
+            connections = {}
+            for c in reader.connections:
+                known = topics.get(c.topic)
+                qos = known.qos if known is not None else tuple(c.ext.offered_qos_profiles)
+                rihs01 = (c.digest or (known.rihs01 if known is not None else '')
+                          or connection_hash(c, typestore))
+                connections[c.id] = writer.add_connection(
+                    c.topic, c.msgtype, msgdef=c.msgdef.data, rihs01=rihs01,
+                    serialization_format=c.ext.serialization_format,
+                    offered_qos_profiles=list(qos))
+            for connection, timestamp, data in reader.messages():
+                writer.write(connections[connection.id], timestamp, data)
+    except BaseException:
+        writer.abort()
+        shutil.rmtree(work, ignore_errors=True)
+        raise
+    writer.close()
+    os.replace(work / f'{work.name}{suffix}', file)
+    shutil.rmtree(work, ignore_errors=True)
+
+
+def connection_hash(connection, typestore) -> str:
+    """Return the RIHS01 of a connection's type, from the Jazzy store or its definition."""
+    if connection.msgtype not in typestore.fielddefs and connection.msgdef.data:
+        try:
+            typestore.register(get_types_from_msg(connection.msgdef.data, connection.msgtype))
+        except Exception:  # noqa: B902 - an unparsable definition: no hash then
+            return ''
+    try:
+        return typestore.hash_rihs01(connection.msgtype)
+    except Exception:  # noqa: B902
+        return ''
