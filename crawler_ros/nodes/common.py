@@ -299,7 +299,11 @@ class GracefulNode:
     def wind_down(self, executor):
         for publisher in self.publishers:
             if publisher.qos_profile.reliability == ReliabilityPolicy.RELIABLE:
-                publisher.wait_for_all_acked(self.ACK_TIMEOUT)
+                if not publisher.wait_for_all_acked(self.ACK_TIMEOUT):
+                    # a reader still waits for repairs that this exit takes with it
+                    print(f'[WARN] [{self.get_name()}]: {publisher.topic_name}: not every '
+                          f'sample acknowledged after {self.ACK_TIMEOUT.nanoseconds / 1e9} s; '
+                          'a reader may miss the last ones', flush=True)
 
     def shutdown(self):
         pass
