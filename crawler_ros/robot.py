@@ -19,10 +19,9 @@ The gait generator drives the robot (setpoints, or `--robot-commands TOPIC` as a
 ros2_control command, commands.output); the simulator runs beside it as the twin, on the
 same setpoints, publishing the exact prediction on /crawler/twin/odom and
 /crawler/twin/joint_states; the estimator reads the robot's odometry (remapped onto
-TOPIC) and, per cycle, the RMS deviation from the twin. run.py calls these helpers.
+TOPIC) and, per cycle, the RMS deviation from the twin. The remaps and overrides are the
+system's (system.robot_links); run.py calls these helpers.
 """
-
-from crawler_ros.core import params as schema
 
 
 def add_arguments(run):
@@ -34,43 +33,7 @@ def add_arguments(run):
                      'on TOPIC (commands.output: forward_command unless joint_trajectory)')
 
 
-def node_args(args, params: dict, name: str, recording: bool = False) -> list:
-    """Extra --ros-args of node `name` with a robot in the loop ([] without one)."""
-    if not args.robot_odom:
-        return []
-    if name == 'gait_generator':
-        # the twin, the recorder and the robot (setpoints or a controller) all matched:
-        # a robot matched late would miss the start of the stroke its twin follows
-        wait = ['-p', f'gait.wait_readers:={2 + int(recording)}']
-        return wait + _command_args(args, params)
-    if name == 'estimator':
-        return ['-r', f'odom:={args.robot_odom}']
-    if name == 'simulator':  # the twin
-        return ['-r', '__node:=twin', '-r', 'odom:=twin/odom',
-                '-r', 'joint_states:=twin/joint_states', '-r', 'markers:=twin/markers']
-    return []
-
-
-def _command_args(args, params: dict) -> list:
-    if args.robot_commands:
-        output = params['commands.output']
-        if output in ('setpoints', 'forward_command'):
-            return ['-p', 'commands.output:=forward_command', '-r',
-                    f'commands:={args.robot_commands}']
-        return ['-p', f'commands.output:={output}', '-r',
-                f'joint_trajectory:={args.robot_commands}']
-    return []
-
-
-def check(args):
-    """Refuse what cannot be combined, in one line."""
-    if args.robot_commands and not args.robot_odom:
-        raise schema.ParamError('--robot-commands needs --robot-odom')
-    if args.robot_odom and args.fast:
-        raise schema.ParamError('--robot-odom runs in real time: a robot cannot go --fast')
-
-
-def wait_for_robot(args, watcher, timeout: float = 30.0) -> str:
+def wait_for_robot(args, listener, timeout: float = 30.0, recording: bool = False) -> str:
     """
     Wait until the estimator reports the robot's odometry: '' or what is missing.
 
@@ -79,44 +42,40 @@ def wait_for_robot(args, watcher, timeout: float = 30.0) -> str:
     before it. The estimator's /diagnostics say so (`odometry_samples`), once a second.
     """
     import time
-    from diagnostic_msgs.msg import DiagnosticArray
+    from crawler_ros import system
     if not args.robot_odom:
         return ''
-    seen = []
-
-    def on_diagnostics(msg):
-        for status in msg.status:
-            if status.name.startswith('/crawler/estimator'):
-                values = {kv.key: kv.value for kv in status.values}
-                seen.append(int(values.get('odometry_samples', '0') or 0))
-    subscription = watcher.node.create_subscription(DiagnosticArray, '/diagnostics',
-                                                    on_diagnostics, 10)
-    try:
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            watcher.spin(0.1)
-            if seen and seen[-1] >= 10:
-                return ''
-    finally:
-        watcher.node.destroy_subscription(subscription)
-    return (f'the estimator received no odometry on {args.robot_odom} in {timeout:.0f} s'
-            if not seen or not seen[-1] else
-            f'the estimator received too little odometry on {args.robot_odom}')
-
-
-def odom_topic(args) -> str:
-    return args.robot_odom or '/crawler/odom'
+    listener.watch_diagnostics()
+    name = f'{system.namespace(args.namespace)}/estimator: progress'
+    deadline = time.monotonic() + timeout
+    samples = 0
+    while time.monotonic() < deadline:
+        listener.spin(0.1)
+        counts = [int(values.get('odometry_samples') or 0)
+                  for _, status, _, _, values in listener.statuses if status == name]
+        samples = counts[-1] if counts else 0
+        # the recorder too: it subscribes to the robot's topic when it appears
+        readers = {i.node_name for i in
+                   listener.node.get_subscriptions_info_by_topic(args.robot_odom)}
+        if samples >= 10 and (not recording or 'recorder' in readers):
+            settle = time.monotonic() + 0.5  # the recorder's match to complete
+            while time.monotonic() < settle:
+                listener.spin(0.1)
+            return ''
+    return (f'the estimator received {samples} odometry sample(s) on {args.robot_odom} '
+            f'in {timeout:.0f} s')
 
 
 class TwinWatch:
     """Collects the estimator's crawler/twin and crawler/summary statuses."""
 
-    def __init__(self, watcher):
+    def __init__(self, listener, namespace: str):
         from crawler_ros.nodes.common import PROGRESS_QOS
         from diagnostic_msgs.msg import DiagnosticArray
         self.twin, self.samples, self.summary = {}, {}, {}
-        for topic in ('/crawler/summary', '/crawler/twin/progress'):
-            watcher.node.create_subscription(DiagnosticArray, topic, self._on, PROGRESS_QOS)
+        for leaf in ('summary', 'twin/progress'):
+            listener.node.create_subscription(DiagnosticArray, f'{namespace}/{leaf}', self._on,
+                                              PROGRESS_QOS)
 
     def _on(self, msg):
         for status in msg.status:
@@ -127,13 +86,12 @@ class TwinWatch:
             elif status.name == 'crawler/summary':
                 self.summary = values
 
-    def settle(self, watcher, seconds: float = 5.0):
+    def settle(self, listener, rows: dict, seconds: float = 5.0):
         """Take the last cycles' twin and summary statuses (they follow the progress)."""
         import time
         deadline = time.monotonic() + seconds
-        while time.monotonic() < deadline and not (
-                self.twin and set(watcher.rows) <= set(self.twin)):
-            watcher.spin(0.05)
+        while time.monotonic() < deadline and not (self.twin and set(rows) <= set(self.twin)):
+            listener.spin(0.05)
 
     def document(self) -> dict:
         """Return the keys `--json` adds: twin RMS per cycle, the running summary."""

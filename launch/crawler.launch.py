@@ -12,77 +12,53 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Launch the crawler's four nodes with one params file (native ROS 2 installs)."""
+"""
+Launch one crawler on a native ROS 2 install: its four nodes, optionally rviz2.
+
+What runs, in which order, with which parameters and remaps comes from the installed
+`crawler_ros.system.plan()`, the description `crawler run` starts from too. Arguments:
+namespace, use_sim_time, params_file, log_level, fast, record, rviz (see
+docs/interfaces.md). Example: `ros2 launch crawler_ros crawler.launch.py namespace:=r1`.
+"""
 
 import os
 
 from ament_index_python.packages import get_package_share_directory
+from crawler_ros import system
 from launch import LaunchDescription
-from launch.actions import DeclareLaunchArgument
-from launch.conditions import IfCondition, UnlessCondition
-from launch.substitutions import LaunchConfiguration, PythonExpression
+from launch.actions import DeclareLaunchArgument, OpaqueFunction
+from launch.conditions import IfCondition
+from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
-EXECUTABLES = ('recorder', 'estimator', 'simulator', 'gait_generator')
 
-
-def robot_overrides(name: str, record) -> dict:
-    """Node arguments with robot_odom set (as `crawler run --robot-odom`, robot.py)."""
-    robot = LaunchConfiguration('robot_odom')
-
-    def pick(with_robot: str, without: str):
-        return PythonExpression(["'", with_robot, "' if '", robot, "' else '", without, "'"])
-    if name == 'estimator':
-        return {'remappings': [('odom', PythonExpression(["'", robot, "' or 'odom'"]))]}
-    if name == 'simulator':  # the twin
-        return {'name': pick('twin', 'simulator'),
-                'remappings': [(topic, pick(f'twin/{topic}', topic))
-                               for topic in ('odom', 'joint_states', 'markers')]}
-    if name == 'gait_generator':  # the twin, the robot and the recorder matched first
-        return {'parameters': [{'gait.wait_readers': PythonExpression(
-            ["(2 + ('", record, "'.lower() == 'true')) if '", robot, "' else 1"])}]}
-    return {}
+def _crawler(context, *args, **kwargs):
+    """Resolve the arguments and turn the system's plan into Node actions."""
+    share = get_package_share_directory(system.PACKAGE)
+    value = {name: LaunchConfiguration(name).perform(context)
+             for name, _, _ in system.LAUNCH_ARGUMENTS}
+    params = value['params_file'] or os.path.join(share, 'config', 'crawler.yaml')
+    processes = system.plan(params, value['namespace'], fast=value['fast'],
+                            record=value['record'], use_sim_time=value['use_sim_time'],
+                            log_level=value['log_level'], robot_odom=value['robot_odom'],
+                            robot_commands=value['robot_commands'])
+    # nodes are listed in start order; the gait generator itself waits for its readers
+    actions = [Node(package=system.PACKAGE, executable=p.executable, namespace=p.namespace,
+                    parameters=[p.params_file, p.overrides], remappings=p.remappings,
+                    ros_arguments=['--log-level', p.log_level], output='screen')
+               for p in processes]
+    viewer_sim_time = system.flag(value['fast']) or (
+        value['use_sim_time'] != '' and system.flag(value['use_sim_time']))
+    actions.append(Node(package='rviz2', executable='rviz2', output='screen',
+                        arguments=['-d', os.path.join(share, *system.RVIZ_CONFIG)],
+                        parameters=[{'use_sim_time': viewer_sim_time}],
+                        condition=IfCondition(LaunchConfiguration('rviz'))))
+    return actions
 
 
 def generate_launch_description():
-    default_params = os.path.join(get_package_share_directory('crawler_ros'), 'config',
-                                  'crawler.yaml')
-    params = LaunchConfiguration('params_file')
-    fast = LaunchConfiguration('fast')
-    record = LaunchConfiguration('record')
-    # In fast mode the simulator owns time (/clock); the readers follow it.
-    sim_time = PythonExpression(["'", fast, "'.lower() == 'true'"])
-    commands = LaunchConfiguration('robot_commands')
-    to_robot = PythonExpression(["'", commands, "' != ''"])
-    nodes = []
-    for name in EXECUTABLES:
-        overrides = [{'sim.fast': PythonExpression(["'", fast, "'.lower() == 'true'"])}]
-        if name in ('estimator', 'recorder'):
-            overrides.append({'use_sim_time': sim_time})
-        extra = robot_overrides(name, record)
-        condition = (IfCondition(record) if name == 'recorder' else
-                     UnlessCondition(to_robot) if name == 'gait_generator' else None)
-        nodes.append(Node(package='crawler_ros', executable=name, namespace='crawler',
-                          parameters=[params] + overrides + extra.pop('parameters', []),
-                          output='screen', condition=condition, **extra))
-    # robot_commands: the generator that also sends to a forward_command_controller
-    nodes.append(Node(package='crawler_ros', executable='gait_generator', namespace='crawler',
-                      parameters=[params, overrides[0], {'commands.output': 'forward_command'},
-                                  *robot_overrides('gait_generator', record)['parameters']],
-                      remappings=[('commands', commands)], output='screen',
-                      condition=IfCondition(to_robot)))
     return LaunchDescription([
-        DeclareLaunchArgument('params_file', default_value=default_params,
-                              description='ROS 2 params file for every node'),
-        DeclareLaunchArgument('fast', default_value='false',
-                              description='sim time as fast as the simulator keeps up'),
-        DeclareLaunchArgument('record', default_value='true',
-                              description='record every topic to a bag'),
-        DeclareLaunchArgument('robot_odom', default_value='',
-                              description="a real robot's odometry topic: the estimator reads "
-                              'it, the simulator runs beside it as the twin (twin/odom)'),
-        DeclareLaunchArgument('robot_commands', default_value='',
-                              description='with robot_odom: send the stroke as a '
-                              'forward_command_controller command on this topic'),
-        *nodes,
+        *[DeclareLaunchArgument(name, default_value=default, description=description)
+          for name, default, description in system.LAUNCH_ARGUMENTS],
+        OpaqueFunction(function=_crawler),
     ])

@@ -19,57 +19,53 @@ The four nodes run as processes, in real time at the default 200 setpoints/s (th
 breather of config/crawler.yaml, 0.05 m per cycle by (3.15)), on this test run's own
 ROS domain; a listener here reads /diagnostics and /crawler/progress. The faults are
 applied one after another to the same system, the order of the tests below.
+
+A vanished or stopped peer is reported through its heartbeat's QoS events (a liveliness
+lease of LEASE s, crawler_ros.nodes.common.PeerWatch): the waits for it are a few seconds.
 """
 
+import dataclasses
 import os
 import signal
-import subprocess
 import time
 
+from crawler_ros import harness, system as description
 from crawler_ros.bag import read_raw, repair
 from crawler_ros.core import params as schema
-from crawler_ros.nodes.common import PROGRESS_QOS
-from crawler_ros.run import executable, params_file
-from diagnostic_msgs.msg import DiagnosticArray
+from crawler_ros.nodes.common import LEASE
 import pytest
-import rclpy
-from rclpy.context import Context
-from rclpy.executors import SingleThreadedExecutor
 
-NODES = ('recorder', 'estimator', 'simulator', 'gait_generator')
+NODES = tuple(spec.executable for spec in description.NODES)
 PER_CYCLE = 0.05  # (3.15) for the default breather and dry law
 LOSS_BOUND = 1.5  # a killed recorder loses its open split: about a second, plus slack
+# the lease, a diagnostics period (1 s) and slack for a loaded machine
+NOTICE = LEASE + 4.0
 
 
 class System:
-    """The four node processes and a listener; `restart` replaces one process."""
+    """The four node processes (crawler_ros.harness) and a listener; `start` (re)starts one."""
 
     def __init__(self, work):
         self.work = work
-        self.params = schema.resolve({'gait.cycles': 0, 'recorder.output': ''})
-        self.env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
-        self.processes = {}
+        # the bag keeps /diagnostics too: it tells what each node saw when a test fails
+        self.params = schema.resolve({'gait.cycles': 0, 'recorder.output': '',
+                                      'recorder.topics': '/diagnostics'})
         self.bags = []
-        self.context = Context()
-        rclpy.init(context=self.context)
-        self.node = rclpy.create_node('fault_listener', context=self.context)
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
-        self.statuses = []   # (monotonic time, name, level, message, values)
-        self.progress = []   # (monotonic time, values)
-        self.node.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics,
-                                      100)
-        self.node.create_subscription(DiagnosticArray, '/crawler/progress',
-                                      self._on_progress, PROGRESS_QOS)
+        self.listener = harness.Listener('fault_listener')
+        self.listener.watch_diagnostics()
+        self.listener.watch_progress()
+        self.harness = harness.Harness(work, harness.loopback_env(), self.listener)
+        self.plan = {p.executable: p for p in description.plan('')}
+        self.statuses = self.listener.statuses   # (monotonic time, name, level, message, values)
 
-    def _on_diagnostics(self, msg):
-        for s in msg.status:
-            self.statuses.append((time.monotonic(), s.name, s.level, s.message,
-                                  {kv.key: kv.value for kv in s.values}))
+    @property
+    def progress(self):
+        """(monotonic time, values) of every progress status so far."""
+        return [(t, v) for t, _, v in self.listener.progress]
 
-    def _on_progress(self, msg):
-        for s in msg.status:
-            self.progress.append((time.monotonic(), {kv.key: kv.value for kv in s.values}))
+    @property
+    def node(self):
+        return self.listener.node
 
     def start(self, name):
         params = dict(self.params)
@@ -77,29 +73,19 @@ class System:
             params['recorder.output'] = os.path.join(self.work, f'bag{len(self.bags)}')
             self.bags.append(params['recorder.output'])
         path = os.path.join(self.work, f'{name}.yaml')
-        params_file(params, path)
-        log = open(os.path.join(self.work, f'{name}.log'), 'a')
-        self.processes[name] = subprocess.Popen(
-            [executable(name), '--ros-args', '--params-file', path], stdout=log,
-            stderr=subprocess.STDOUT, env=self.env, start_new_session=True)
-        log.close()
+        harness.params_file(params, path)
+        process = dataclasses.replace(self.plan[name], params_file=path)
+        self.harness.start(name, harness.command(process))
 
     def wait(self, condition, timeout, what):
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            self.executor.spin_once(timeout_sec=0.05)
-            if condition():
-                return
-        raise AssertionError(f'{what}: not within {timeout} s (logs in {self.work})')
+        failure = self.harness.wait(condition, timeout, what, ignore=NODES)
+        assert not failure, f'{failure} (logs in {self.work})'
 
     def alive(self, *names):
-        return all(self.processes[n].poll() is None for n in names)
+        return all(self.harness.processes[n].poll() is None for n in names)
 
     def kill(self, name, sig=signal.SIGKILL):
-        self.processes[name].send_signal(sig)
-        if sig == signal.SIGKILL:
-            self.processes[name].wait(10)
-        return time.monotonic()
+        return self.harness.kill(name, sig)
 
     def cycles_after(self, moment):
         return [v for t, v in self.progress if t > moment]
@@ -108,25 +94,19 @@ class System:
         return any(t > after and name.startswith(f'/crawler/{node}') and level != b'\x00'
                    and words in message for t, name, level, message, _ in self.statuses)
 
+    def reported_gone(self, node, peer, after, gone=True):
+        """Tell whether `node` listed (or, gone=False, no longer listed) `peer` as gone."""
+        return any(t > after and name.startswith(f'/crawler/{node}')
+                   and (f'/crawler/{peer}' in values.get('peers_gone', '').split()) == gone
+                   for t, name, _, _, values in self.statuses)
+
     def latest(self, node, after=0.0):
         found = [v for t, name, _, _, v in self.statuses
                  if t > after and name.startswith(f'/crawler/{node}')]
         return found[-1] if found else None
 
     def close(self):
-        for process in self.processes.values():
-            if process.poll() is None:
-                process.send_signal(signal.SIGCONT)
-                process.send_signal(signal.SIGINT)
-        for process in self.processes.values():
-            try:
-                process.wait(20)
-            except subprocess.TimeoutExpired:
-                process.kill()
-                process.wait()
-        self.executor.shutdown()
-        self.node.destroy_node()
-        rclpy.try_shutdown(context=self.context)
+        self.harness.close(20.0)
 
 
 @pytest.fixture(scope='module')
@@ -135,8 +115,7 @@ def system(tmp_path_factory):
     try:
         for name in NODES[:-1]:
             running.start(name)
-        running.wait(lambda: running.node.count_subscribers('/crawler/setpoints') >= 2
-                     and running.node.count_subscribers('/crawler/odom') >= 2, 30.0,
+        running.wait(lambda: running.harness.matched('/crawler', True), 30.0,
                      'the recorder, estimator and simulator came up')
         running.start('gait_generator')
         running.wait(lambda: len(running.progress) >= 2, 30.0, 'two cycles reported')
@@ -152,10 +131,14 @@ def assert_exact(rows):
 
 def test_sigstop_of_the_simulator_loses_no_setpoint(system):
     stopped = system.kill('simulator', signal.SIGSTOP)
-    system.wait(lambda: system.warned('estimator', 'no odometry', stopped), 10.0,
+    system.wait(lambda: system.warned('estimator', 'no odometry', stopped), NOTICE,
                 'the estimator reports the silence')
-    time.sleep(1.0)
+    # a stopped process asserts no liveliness: its lease runs out
+    system.wait(lambda: system.reported_gone('estimator', 'simulator', stopped), NOTICE,
+                'the estimator reports the simulator gone')
     resumed = system.kill('simulator', signal.SIGCONT)
+    system.wait(lambda: system.reported_gone('estimator', 'simulator', resumed, gone=False),
+                NOTICE, 'the estimator sees the simulator alive again')
     system.wait(lambda: len(system.cycles_after(resumed)) >= 2, 20.0, 'cycles after SIGCONT')
     # reliable QoS held the setpoints sent meanwhile: integrated late, none lost
     system.wait(lambda: system.latest('simulator', resumed + 1.0) is not None
@@ -172,8 +155,10 @@ def test_sigstop_of_the_simulator_loses_no_setpoint(system):
 
 def test_simulator_killed_and_restarted(system):
     killed = system.kill('simulator')
-    system.wait(lambda: system.warned('estimator', 'no odometry', killed), 10.0,
+    system.wait(lambda: system.warned('estimator', 'no odometry', killed), NOTICE,
                 'the estimator reports the missing odometry')
+    system.wait(lambda: system.reported_gone('estimator', 'simulator', killed), NOTICE,
+                'the estimator reports the simulator gone')
     assert system.alive('recorder', 'estimator', 'gait_generator')
     restarted = time.monotonic()
     system.start('simulator')
@@ -189,8 +174,10 @@ def test_simulator_killed_and_restarted(system):
 def test_gait_generator_killed_and_restarted(system):
     before = max(int(v['cycle']) for _, v in system.progress)
     killed = system.kill('gait_generator')
-    system.wait(lambda: system.warned('simulator', 'no setpoint', killed), 10.0,
+    system.wait(lambda: system.warned('simulator', 'no setpoint', killed), NOTICE,
                 'the simulator reports the missing setpoints')
+    system.wait(lambda: system.reported_gone('simulator', 'gait_generator', killed), NOTICE,
+                'the simulator reports the gait generator gone')
     assert system.alive('recorder', 'estimator', 'simulator')
     restarted = time.monotonic()
     system.start('gait_generator')
@@ -205,13 +192,11 @@ def test_gait_generator_killed_and_restarted(system):
 
 def test_estimator_killed_and_restarted(system):
     killed = system.kill('estimator')
-    time.sleep(2.0)
-    assert system.alive('recorder', 'simulator', 'gait_generator')
     try:
-        # its progress stops: the gait generator says so within two cycles or so, and
-        # again once the estimator's DDS lease ends (about 20 s)
-        system.wait(lambda: system.warned('gait_generator', 'estimator', killed), 30.0,
-                    'the gait generator reports the estimator silent or gone')
+        # its heartbeat's lease runs out: the gait generator says so within seconds
+        system.wait(lambda: system.warned('gait_generator', 'lost /crawler/estimator', killed),
+                    NOTICE, 'the gait generator reports the estimator gone')
+        assert system.alive('recorder', 'simulator', 'gait_generator')
     finally:
         restarted = time.monotonic()
         system.start('estimator')

@@ -151,8 +151,10 @@ def robot_run(ros, emulated, cycles=2, bag=None):
     from crawler_ros.nodes.gait_generator import GaitGenerator
     from crawler_ros.nodes.recorder import Recorder
     context, add, spin_until = ros
+    # the robot's odometry is outside the crawler's namespace: recorded as told
     recorder = bag and add(Recorder(context=context, parameter_overrides=[
-        Parameter('recorder.output', value=str(bag))]))
+        Parameter('recorder.output', value=str(bag)),
+        Parameter('recorder.topics', value='/robot/odom')]))
     # a period of 1 s: a loaded machine slows the emulator's sensor; a boundary is judged
     # with samples up to T/4 apart
     gait = [Parameter('gait.period', value=1.0), Parameter('gait.rate', value=100.0),

@@ -96,15 +96,19 @@ def _fail(verb: str, error: Exception) -> int:
 
 def bag_info(path) -> dict:
     """Summarize a bag as a JSON-able dict, with the crawler's gait, parameters, cycles."""
+    from crawler_ros.bag.names import namespace_of, topic as ns_topic
     from crawler_ros.bag.reader import expect_type, read_messages, summary
     info = summary(path)
+    namespace = namespace_of(info)
+    GAIT_TOPIC, CONFIG_TOPIC, PROGRESS_TOPIC = (  # noqa: N806
+        ns_topic(namespace, leaf) for leaf in ('gait', 'config', 'progress'))
     result = {
         'path': str(info.path), 'storage': info.storage, 'files': list(info.files),
         'start_ns': info.start_ns, 'end_ns': info.end_ns, 'duration_s': info.duration_ns / 1e9,
         'messages': info.message_count,
         'topics': [{'name': t.name, 'type': t.msgtype, 'count': t.count,
                     'qos': _qos_text(t.qos)} for t in info.topics],
-        'gait': None, 'config': None, 'cycles': 0,
+        'namespace': namespace, 'gait': None, 'config': None, 'cycles': 0,
     }
     wanted = [name for name, msgtype in ((GAIT_TOPIC, STRING), (CONFIG_TOPIC, STRING),
                                          (PROGRESS_TOPIC, DIAGNOSTIC_ARRAY))
@@ -124,7 +128,18 @@ def bag_info(path) -> dict:
                 raise BagError(f'{topic} in bag {info.path} is not JSON: '
                                f'{msg.data[:60]!r}') from None
     result['cycles'] = len(cycles)
+    result.update(_completeness(path))
     return result
+
+
+def _completeness(path) -> dict:
+    """Whether the stamped crawler streams hold every sample the gait scheduled."""
+    from crawler_ros.bag import completeness
+    verdict = completeness.check(path)
+    if not verdict.streams:
+        return {'complete': None, 'missing': None, 'streams': {}, 'short': []}
+    return {'complete': verdict.complete, 'missing': verdict.missing if verdict.gait else None,
+            'streams': verdict.to_dict()['streams'], 'short': verdict.lines()}
 
 
 def _qos_text(profiles) -> str:
@@ -173,13 +188,29 @@ def format_info(result: dict) -> str:
     for topic in result['topics']:
         lines.append(f'  {topic["name"]:<{width}}  {topic["type"]:<{type_width}}  '
                      f'{topic["count"]:>8}  {topic["qos"]}')
+    namespace = result.get('namespace', '/crawler').rstrip('/')
+    lines.append(f'namespace:  {namespace or "/"}')
     lines.append('stroke:     ' + (_stroke_text(result['gait']) if result['gait'] is not None
-                                   else f'- (no {GAIT_TOPIC})'))
+                                   else f'- (no {namespace}/gait)'))
     lines.append('parameters: ' + (_config_text(result['config'])
                                    if result['config'] is not None
-                                   else f'- (no {CONFIG_TOPIC})'))
-    lines.append(f'cycles:     {result["cycles"]} (statuses on {PROGRESS_TOPIC})')
+                                   else f'- (no {namespace}/config)'))
+    lines.append(f'cycles:     {result["cycles"]} (statuses on {namespace}/progress)')
+    lines.append('complete:   ' + _complete_text(result))
+    lines += [f'  {line}' for line in result.get('short', [])]
     return '\n'.join(lines)
+
+
+def _complete_text(result: dict) -> str:
+    if result.get('complete') is None:
+        return '- (no stamped crawler streams)'
+    if result['complete']:
+        count = sum(s['received'] for s in result['streams'].values())
+        return (f'yes, every scheduled sample of {", ".join(result["streams"])} '
+                f'({count} messages)')
+    if result['missing'] is None:
+        return f'unknown (no {GAIT_TOPIC}: the schedule is not in the bag)'
+    return f'no, {result["missing"]} scheduled samples missing'
 
 
 def cmd_info(args) -> int:

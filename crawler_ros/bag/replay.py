@@ -98,7 +98,7 @@ def _stamp_ns(stamp) -> int:
     return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
 
 
-def replay(path, odom_topic: str = ODOM_TOPIC, clock_offset: float = 0.0) -> Replay:
+def replay(path, odom_topic: Optional[str] = None, clock_offset: float = 0.0) -> Replay:
     """
     Re-run the estimator on a bag and compare with its /crawler/progress.
 
@@ -111,10 +111,14 @@ def replay(path, odom_topic: str = ODOM_TOPIC, clock_offset: float = 0.0) -> Rep
     from crawler_ros.core import params as schema
     from crawler_ros.core.estimation import CycleTracker
 
+    from crawler_ros.bag.names import namespace_of, topic as ns_topic
     info = summary(path)
     bag = info.path
-    types = dict(TYPES)
-    types[odom_topic] = types.pop(ODOM_TOPIC)  # a robot's odometry: `--odom TOPIC`
+    # the crawler's topics under the bag's own namespace (default /crawler)
+    ODOM_TOPIC, GAIT_TOPIC, CONFIG_TOPIC, PROGRESS_TOPIC = (  # noqa: N806
+        ns_topic(namespace_of(info), leaf) for leaf in ('odom', 'gait', 'config', 'progress'))
+    odom_topic = odom_topic or ODOM_TOPIC  # a robot's odometry: `--odom TOPIC`
+    types = dict(zip((odom_topic, GAIT_TOPIC, CONFIG_TOPIC, PROGRESS_TOPIC), TYPES.values()))
     present = {topic: expect_type(info, topic, msgtype) for topic, msgtype in types.items()}
     missing = [t for t in (odom_topic, GAIT_TOPIC, PROGRESS_TOPIC) if not present[t]]
     if missing:
@@ -257,8 +261,8 @@ def add_parser(bag_verbs) -> None:
         'that cannot be replayed.')
     verb.add_argument('bag', metavar='BAG', help='bag directory')
     verb.add_argument('--json', action='store_true', help='print JSON instead of text')
-    verb.add_argument('--odom', default=ODOM_TOPIC, metavar='TOPIC',
-                      help=f'the odometry the estimator read (default {ODOM_TOPIC})')
+    verb.add_argument('--odom', metavar='TOPIC',
+                      help="the odometry the estimator read (default: the bag's odom)")
     verb.add_argument('--clock-offset', type=float, default=0.0, metavar='S',
                       help='the estimator.clock_offset of the run [s]')
     verb.set_defaults(func=cmd_replay)

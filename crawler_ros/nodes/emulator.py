@@ -99,6 +99,7 @@ class Emulator(common.ParameterMixin, common.GracefulNode, Node):
         # the plan: within it a late command is waited for, not taken for a halt
         self.plan = None
         self.create_subscription(String, 'gait', self._on_gait, common.LATCHED_QOS)
+        self.next_sample_ns = self.get_clock().now().nanoseconds + int(NS / self.sensor.rate)
         self.timer = self.create_timer(1.0 / self.sensor.rate, self._measure)
         self.create_timer(1.0, self._publish_diagnostics)
 
@@ -162,14 +163,18 @@ class Emulator(common.ParameterMixin, common.GracefulNode, Node):
         self._flush()
 
     def _measure(self):
-        """One sensor tick: measure now, release after the latency; re-arm jittered."""
+        """Sensor ticks up to now: measured on the sensor's own clock, released late."""
         now = self.get_clock().now().nanoseconds
-        latency = self.rng.uniform(self.sensor.latency_min, self.sensor.latency_max)
-        # a serial link keeps the order: never released before the previous sample
-        self.release_ns = max(now + int(latency * NS), self.release_ns)
-        self.pending.append((self.release_ns, now))
+        # a sensor samples on its own clock: a late timer (a loaded machine) delays the
+        # samples, as a buffered link does, but leaves no gap in them
+        while self.next_sample_ns <= now:
+            latency = self.rng.uniform(self.sensor.latency_min, self.sensor.latency_max)
+            # a serial link keeps the order: never released before the previous sample
+            self.release_ns = max(self.next_sample_ns + int(latency * NS), self.release_ns)
+            self.pending.append((self.release_ns, self.next_sample_ns))
+            self.next_sample_ns += int(self.sensor.next_interval(self.rng) * NS)
         self._flush()  # what is due now goes out: released at a tick, as by a driver's loop
-        self.timer.timer_period_ns = int(self.sensor.next_interval(self.rng) * NS)
+        self.timer.timer_period_ns = max(self.next_sample_ns - now, 1_000_000)
         self.timer.reset()
 
     def _flush(self):

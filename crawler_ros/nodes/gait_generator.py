@@ -69,8 +69,9 @@ class GaitGenerator(common.ParameterMixin, common.GracefulNode, Node):
         self.published = 0
         self.last_ack = time.monotonic()
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
-        self.create_timer(1.0, self._publish_diagnostics)
+        common.steady_timer(self, 1.0, self._publish_diagnostics)
         self.peers = common.PeerWatch(self, ('simulator', 'estimator', 'recorder'))
+        common.heartbeat(self)
         # the estimator answers every cycle: its silence shows long before the DDS lease ends
         self.last_progress_at = None
         self.create_subscription(DiagnosticArray, 'progress', self._on_progress,
@@ -91,7 +92,7 @@ class GaitGenerator(common.ParameterMixin, common.GracefulNode, Node):
             self.recorded_sub = self.create_subscription(Header, 'recorder/recorded',
                                                          self._on_recorded,
                                                          common.LATCHED_QOS)
-            self.timer = self.create_timer(0.01, self._pump)
+            self.timer = common.steady_timer(self, 0.01, self._pump)
         else:
             self.timer = self.create_timer(1.0 / max(self.params['gait.rate'], 1.0),
                                            self._pump)
@@ -164,6 +165,7 @@ class GaitGenerator(common.ParameterMixin, common.GracefulNode, Node):
         """Fast mode: a running recorder is a window behind (a vanished one is not waited for)."""
         if len(self.unrecorded) < RECORDER_WINDOW:
             return False
+        # not its liveliness: a recorder stopped for a while must still get every setpoint
         if self.recorded_sub.get_publisher_count() == 0:
             self.unrecorded.clear()
             return False
@@ -224,9 +226,15 @@ class GaitGenerator(common.ParameterMixin, common.GracefulNode, Node):
         return quiet if quiet > limit and not self.fast else 0.0
 
     def _recorder_unmatched(self) -> bool:
-        """Fast mode: a recorder reads the setpoints but its ~/recorded has not reached us."""
+        """
+        Fast mode: our recorder reads the setpoints but its ~/recorded has not reached us.
+
+        Only the recorder of our own namespace paces us: another crawler's recorder told
+        to record our topics is not waited for.
+        """
         readers = self.get_subscriptions_info_by_topic(self.setpoint_pub.topic_name)
-        recording = any(r.node_name == 'recorder' for r in readers)
+        recording = any(r.node_name == 'recorder' and r.node_namespace == self.get_namespace()
+                        for r in readers)
         return recording and self.recorded_sub.get_publisher_count() == 0
 
     def _history_settled(self) -> bool:
@@ -267,19 +275,20 @@ class GaitGenerator(common.ParameterMixin, common.GracefulNode, Node):
         stalled = (self.fast and self.in_flight and not self.finished
                    and time.monotonic() - self.last_ack > 2.0)
         waiting = not self.started
-        gone = self.peers.gone()
+        gone, silent = self.peers.gone(), self.peers.silent()
         quiet = self._estimator_quiet()
-        level = common.WARN if stalled or waiting or gone or quiet else common.OK
+        level = common.WARN if stalled or waiting or gone or silent or quiet else common.OK
         message = ('no acknowledgement from the simulator for '
                    f'{time.monotonic() - self.last_ack:.1f} s' if stalled else
                    'waiting for a setpoint subscriber' if waiting else
                    f'lost {", ".join(gone)}' if gone else
+                   f'{", ".join(silent)} silent (heartbeat deadline missed)' if silent else
                    f'no progress from the estimator for {quiet:.1f} s' if quiet else
                    'done' if self.finished else 'publishing')
         values = {'published': self.published, 'epoch': self.epoch, 'run': self.run,
                   'cycle': self.first_cycle + self.index // self.schedule.samples,
                   'in_flight': len(self.in_flight), 'finished': self.finished,
-                  'peers_gone': ' '.join(gone)}
+                  'peers_gone': ' '.join(gone), 'peers_silent': ' '.join(silent)}
         self.diag_pub.publish(common.diagnostic_array(
             self.get_clock().now().to_msg(),
             [common.status(f'{self.get_fully_qualified_name()}: setpoints', level, message,
