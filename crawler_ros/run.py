@@ -72,15 +72,20 @@ CLOCK_LOOK = 0.5
 def clock_taken(listener, seconds: float = CLOCK_LOOK) -> str:
     """One /clock per graph: '' if none is published here, else the refusal."""
     deadline = time.monotonic() + seconds
-    while time.monotonic() < deadline:
+    # a publisher's node name may be discovered a moment after the publisher itself
+    named_by = deadline + seconds
+    while True:
         listener.spin(0.05)
+        now = time.monotonic()
         sources = listener.publisher_nodes('/clock')
-        if sources:
+        named = [s for s in sources if '_UNKNOWN_' not in s]
+        if named or (sources and now >= named_by):
             return (f'/clock is already published in ROS domain '
-                    f'{os.environ.get("ROS_DOMAIN_ID", "0")} by {", ".join(sources)}: one '
-                    'clock per graph, so a second fast-mode crawler is refused (use another '
+                    f'{os.environ.get("ROS_DOMAIN_ID", "0")} by {", ".join(named or sources)}: '
+                    'one clock per graph, so a second fast-mode crawler is refused (use another '
                     'ROS_DOMAIN_ID, or real time)')
-    return ''
+        if not sources and now >= deadline:
+            return ''
 
 
 def simulator_refusal(processes) -> str:
