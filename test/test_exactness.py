@@ -73,6 +73,24 @@ def test_resampling_a_linear_history_finer_changes_nothing(seed):
         assert abs(whole - split) <= 1e-12 * scale, (law, whole, split)
 
 
+def test_rounding_noise_on_a_rigid_segment_is_no_rate():
+    # a square wave's rigid neighbours of a kink differ by ~1e-16 m between samples; that
+    # noise made the event split miss the cut where the stick moves (1.7e-5 per cycle)
+    law = Friction(1.0, 0.5)
+    start = np.concatenate([np.full(78, 0.01), [0.019], np.full(21, 0.019)])
+    end = start.copy()
+    end[78] = 0.01
+    clean = integrate_interval(start, end, 0.01, law)
+    noisy_end = end.copy()
+    noisy_end[77] -= 1.0e-16
+    noisy_end[79] -= 1.0e-16
+    assert abs(clean - 0.9 * 0.01) > 1e-6    # the stick moves inside the interval
+    assert integrate_interval(start, noisy_end, 0.01, law) == pytest.approx(clean, rel=1e-12)
+    stroke = SquareWave(1.0, 0.9, 0.35, 1.0, 100)
+    cycles = [run_cycles(Schedule.of(stroke, rate), law, 1)[-1] for rate in (10.0, 997.0)]
+    assert cycles[0] == pytest.approx(cycles[1], rel=1e-12)
+
+
 def test_every_cycle_is_the_same_number():
     # the schedule sends the same table each cycle: cycles agree to the last bit
     law = Friction(1.0, 0.5, 2.0, 0.7)

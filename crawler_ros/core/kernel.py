@@ -52,6 +52,7 @@ SMALL = 24
 ILL_CONDITIONED = 1e-6
 ILL_CONDITIONED_LARGE = 1e-9
 
+NOISE = 8 * 2.220446049250313e-16    # of the body's length: a length change below it is 0
 RELATIVE = 1e-14        # the quadrature's target, relative to max(|integral|, scale * T)
 MAX_PARTS = 200         # the adaptive rule's budget of subdivisions per piece
 
@@ -611,8 +612,16 @@ def _split(m, space, duration, scale, mm, mp):
 def _interval(start, end, duration, tm, tp, mm, mp, rates, space):
     """Displacement [m] of x1 while the lengths move linearly from start to end (N,)."""
     count = len(start)
+    body = 0.0
     for i in range(count):
-        rates[i] = (end[i] - start[i]) / duration
+        body += start[i]
+    # a length change within rounding of the arc-length (a rigid segment's lengths
+    # evaluated at two times) is no rate: such 1e-14 rates made the event split miss
+    # a cut (docs/paper-notes.md, "Rounding noise in rigid segments")
+    noise = NOISE * body
+    for i in range(count):
+        change = end[i] - start[i]
+        rates[i] = change / duration if abs(change) > noise else 0.0
     if count == 1:
         # one segment: F(u, s) = l(s) phi(u), u constant (3.2)
         return single_velocity(rates[0], tm, tp, mm, mp) * duration
