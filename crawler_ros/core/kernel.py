@@ -663,14 +663,17 @@ def integrate_rows(start, end, durations, laws, out):
     """
     Fill out (B,) with the displacement [m] of x1 of each row over its interval.
 
-    start, end: (B, N) lengths [m]; durations: (B,) [s] > 0; laws: (B, 4).
+    start, end: (B, N) lengths [m]; durations: (B,) [s] > 0; laws: (B, 4), or (1, 4)
+    for one law on every row.
     """
     rows, count = start.shape
     space = workspace(count)
     rates = np.empty(count)
+    shared = laws.shape[0] == 1
     for r in range(rows):
-        out[r] = _interval(start[r], end[r], durations[r], laws[r, 0], laws[r, 1],
-                           laws[r, 2], laws[r, 3], rates, space)
+        k = 0 if shared else r
+        out[r] = _interval(start[r], end[r], durations[r], laws[k, 0], laws[k, 1],
+                           laws[k, 2], laws[k, 3], rates, space)
 
 
 @njit

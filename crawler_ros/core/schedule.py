@@ -10,9 +10,11 @@ numbers and agree to the last bit (DESIGN.md, "Time and exactness").
 
 import bisect
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
+from . import kernel
 from .batch import law_array, step
 from .friction import Friction
 
@@ -62,22 +64,32 @@ class Schedule:
             return cycle * self.samples + position
         return None
 
+    @cached_property
+    def intervals(self):
+        """Return a cycle's n intervals: start and end lengths (n, N) [m], durations (n,) [s]."""
+        following = np.roll(self.lengths, -1, axis=0)
+        # stamp_ns(j) for j = 0 .. n: the offsets, then the next cycle's first
+        stamps = np.array(self.offsets_ns + (self.period_ns + self.offsets_ns[0],),
+                          dtype=np.int64)
+        return (np.ascontiguousarray(self.lengths, dtype=float), following,
+                np.diff(stamps) / NS)
+
     def describe(self) -> dict:
         return {'period_ns': self.period_ns, 'offsets_ns': list(self.offsets_ns)}
 
 
 def intervals(schedule: Schedule):
     """Return a cycle's n intervals: start and end lengths (n, N) [m], durations (n,) [s]."""
-    following = np.roll(schedule.lengths, -1, axis=0)
-    # stamp_ns(j) for j = 0 .. n: the offsets, then the next cycle's first
-    stamps = np.array(schedule.offsets_ns + (schedule.period_ns + schedule.offsets_ns[0],),
-                      dtype=np.int64)
-    return schedule.lengths, following, np.diff(stamps) / NS
+    return schedule.intervals
 
 
 def interval_displacements(schedule: Schedule, friction: Friction) -> np.ndarray:
     """Displacement [m] over each of the n setpoint intervals of a cycle (the same every cycle)."""
-    return step(*intervals(schedule), friction)
+    start, end, durations = schedule.intervals
+    out = np.empty(len(durations))
+    # one law for every row: (1, 4) (batch.step checks shapes and fills (n, 4))
+    kernel.integrate_rows(start, end, durations, np.array([friction.law]), out)
+    return out
 
 
 def run_cycles(schedule: Schedule, friction: Friction, cycles: int) -> np.ndarray:
