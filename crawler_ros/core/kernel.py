@@ -265,6 +265,8 @@ def _locate(m, space, s, mm, mp):
     the other side joins its aggregate as a whole.
     """
     f, ix = space
+    # at s = 0 (one balance) the sums weighted by the rates (W1) are never read
+    timed = s != 0.0
     # aggregates per weight set: off the bracket on the negative branch (weight, c),
     # on the positive one, and straddling it throughout (a, b, c)
     nw0 = nc0 = pw0 = pc0 = sa0 = sb0 = sc0 = 0.0
@@ -289,29 +291,30 @@ def _locate(m, space, s, mm, mp):
             if p + f[HI, i] < 0.0:
                 gnw0 += f[W0, i]
                 gnc0 += f[W0, i] * f[NC, i]
-                gnw1 += f[W1, i]
-                gnc1 += f[W1, i] * f[NC, i]
+                if timed:
+                    gnw1 += f[W1, i]
+                    gnc1 += f[W1, i] * f[NC, i]
                 ix[ASIDE, below] = i
                 below += 1
             elif p + f[LO, i] > 0.0:
                 gpw0 += f[W0, i]
                 gpc0 += f[W0, i] * f[PC, i]
-                gpw1 += f[W1, i]
-                gpc1 += f[W1, i] * f[PC, i]
+                if timed:
+                    gpw1 += f[W1, i]
+                    gpc1 += f[W1, i] * f[PC, i]
                 above += 1
                 ix[ASIDE, m - above] = i
             else:
                 if f[LO, i] == f[HI, i]:    # rigid, at rest at p: f jumps here
-                    minus0 += f[W0, i] * (f[NC, i] - mm * p)
-                    plus0 += f[W0, i] * (f[PC, i] - mp * p)
-                    minus1 += f[W1, i] * (f[NC, i] - mm * p)
-                    plus1 += f[W1, i] * (f[PC, i] - mp * p)
+                    minus = f[NC, i] - mm * p
+                    plus = f[PC, i] - mp * p
                 else:
-                    value = (f[MA, i] * p + f[MB, i]) * p + f[MC, i]
-                    minus0 += f[W0, i] * value
-                    plus0 += f[W0, i] * value
-                    minus1 += f[W1, i] * value
-                    plus1 += f[W1, i] * value
+                    minus = plus = (f[MA, i] * p + f[MB, i]) * p + f[MC, i]
+                minus0 += f[W0, i] * minus
+                plus0 += f[W0, i] * plus
+                if timed:
+                    minus1 += f[W1, i] * minus
+                    plus1 += f[W1, i] * plus
                 ix[ACTIVE, rest] = i
                 rest += 1
         pp = p * p
@@ -346,13 +349,15 @@ def _locate(m, space, s, mm, mp):
             if high <= -f[HI, i]:
                 nw0 += f[W0, i]
                 nc0 += f[W0, i] * f[NC, i]
-                nw1 += f[W1, i]
-                nc1 += f[W1, i] * f[NC, i]
+                if timed:
+                    nw1 += f[W1, i]
+                    nc1 += f[W1, i] * f[NC, i]
             elif low >= -f[LO, i]:
                 pw0 += f[W0, i]
                 pc0 += f[W0, i] * f[PC, i]
-                pw1 += f[W1, i]
-                pc1 += f[W1, i] * f[PC, i]
+                if timed:
+                    pw1 += f[W1, i]
+                    pc1 += f[W1, i] * f[PC, i]
             elif -f[HI, i] <= low and high <= -f[LO, i]:
                 sa0 += f[W0, i] * f[MA, i]
                 sb0 += f[W0, i] * f[MB, i]
