@@ -66,6 +66,7 @@ SMALL = 24
 ILL_CONDITIONED = 1e-6
 ILL_CONDITIONED_LARGE = 1e-9
 
+NOISE = 8 * 2.220446049250313e-16    # of the body's length: a length change below it is 0
 RELATIVE = 1e-14        # the quadrature's target, relative to max(|integral|, scale * T)
 MAX_PARTS = 200         # the adaptive rule's budget of subdivisions per piece
 
@@ -278,6 +279,8 @@ def _locate(m, space, s, mm, mp):
     the other side joins its aggregate as a whole.
     """
     f, ix = space
+    # at s = 0 (one balance) the sums weighted by the rates (W1) are never read
+    timed = s != 0.0
     # aggregates per weight set: off the bracket on the negative branch (weight, c),
     # on the positive one, and straddling it throughout (a, b, c)
     nw0 = nc0 = pw0 = pc0 = sa0 = sb0 = sc0 = 0.0
@@ -302,29 +305,30 @@ def _locate(m, space, s, mm, mp):
             if p + f[HI, i] < 0.0:
                 gnw0 += f[W0, i]
                 gnc0 += f[W0, i] * f[NC, i]
-                gnw1 += f[W1, i]
-                gnc1 += f[W1, i] * f[NC, i]
+                if timed:
+                    gnw1 += f[W1, i]
+                    gnc1 += f[W1, i] * f[NC, i]
                 ix[ASIDE, below] = i
                 below += 1
             elif p + f[LO, i] > 0.0:
                 gpw0 += f[W0, i]
                 gpc0 += f[W0, i] * f[PC, i]
-                gpw1 += f[W1, i]
-                gpc1 += f[W1, i] * f[PC, i]
+                if timed:
+                    gpw1 += f[W1, i]
+                    gpc1 += f[W1, i] * f[PC, i]
                 above += 1
                 ix[ASIDE, m - above] = i
             else:
                 if f[LO, i] == f[HI, i]:    # rigid, at rest at p: f jumps here
-                    minus0 += f[W0, i] * (f[NC, i] - mm * p)
-                    plus0 += f[W0, i] * (f[PC, i] - mp * p)
-                    minus1 += f[W1, i] * (f[NC, i] - mm * p)
-                    plus1 += f[W1, i] * (f[PC, i] - mp * p)
+                    minus = f[NC, i] - mm * p
+                    plus = f[PC, i] - mp * p
                 else:
-                    value = (f[MA, i] * p + f[MB, i]) * p + f[MC, i]
-                    minus0 += f[W0, i] * value
-                    plus0 += f[W0, i] * value
-                    minus1 += f[W1, i] * value
-                    plus1 += f[W1, i] * value
+                    minus = plus = (f[MA, i] * p + f[MB, i]) * p + f[MC, i]
+                minus0 += f[W0, i] * minus
+                plus0 += f[W0, i] * plus
+                if timed:
+                    minus1 += f[W1, i] * minus
+                    plus1 += f[W1, i] * plus
                 ix[ACTIVE, rest] = i
                 rest += 1
         pp = p * p
@@ -359,13 +363,15 @@ def _locate(m, space, s, mm, mp):
             if high <= -f[HI, i]:
                 nw0 += f[W0, i]
                 nc0 += f[W0, i] * f[NC, i]
-                nw1 += f[W1, i]
-                nc1 += f[W1, i] * f[NC, i]
+                if timed:
+                    nw1 += f[W1, i]
+                    nc1 += f[W1, i] * f[NC, i]
             elif low >= -f[LO, i]:
                 pw0 += f[W0, i]
                 pc0 += f[W0, i] * f[PC, i]
-                pw1 += f[W1, i]
-                pc1 += f[W1, i] * f[PC, i]
+                if timed:
+                    pw1 += f[W1, i]
+                    pc1 += f[W1, i] * f[PC, i]
             elif -f[HI, i] <= low and high <= -f[LO, i]:
                 sa0 += f[W0, i] * f[MA, i]
                 sb0 += f[W0, i] * f[MB, i]
@@ -625,8 +631,16 @@ def _split(m, space, duration, scale, mm, mp):
 def _interval(start, end, duration, tm, tp, mm, mp, rates, space):
     """Displacement [m] of x1 while the lengths move linearly from start to end (N,)."""
     count = len(start)
+    body = 0.0
     for i in range(count):
-        rates[i] = (end[i] - start[i]) / duration
+        body += start[i]
+    # a length change within rounding of the arc-length (a rigid segment's lengths
+    # evaluated at two times) is no rate: such 1e-14 rates made the event split miss
+    # a cut (docs/paper-notes.md, "Rounding noise in rigid segments")
+    noise = NOISE * body
+    for i in range(count):
+        change = end[i] - start[i]
+        rates[i] = change / duration if abs(change) > noise else 0.0
     if count == 1:
         # one segment: F(u, s) = l(s) phi(u), u constant (3.2)
         return single_velocity(rates[0], tm, tp, mm, mp) * duration
@@ -668,14 +682,17 @@ def integrate_rows(start, end, durations, laws, out):
     """
     Fill out (B,) with the displacement [m] of x1 of each row over its interval.
 
-    start, end: (B, N) lengths [m]; durations: (B,) [s] > 0; laws: (B, 4).
+    start, end: (B, N) lengths [m]; durations: (B,) [s] > 0; laws: (B, 4), or (1, 4)
+    for one law on every row.
     """
     rows, count = start.shape
     space = workspace(count)
     rates = np.empty(count)
+    shared = laws.shape[0] == 1
     for r in range(rows):
-        out[r] = _interval(start[r], end[r], durations[r], laws[r, 0], laws[r, 1],
-                           laws[r, 2], laws[r, 3], rates, space)
+        k = 0 if shared else r
+        out[r] = _interval(start[r], end[r], durations[r], laws[k, 0], laws[k, 1],
+                           laws[k, 2], laws[k, 3], rates, space)
 
 
 @njit
