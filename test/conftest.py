@@ -12,12 +12,15 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Let the tests see the installed crawler_ros, never the source tree."""
+"""Let the tests see the installed crawler_ros, never the source tree; the `ros` fixture."""
 
 import fcntl
 import os
 import sys
 import tempfile
+import time
+
+import pytest
 
 # `python -m pytest` from the repo root puts the root first on sys.path, where the source
 # package would shadow the colcon install that the tests are meant to exercise.
@@ -46,3 +49,36 @@ def _claim_domain():
 
 _DOMAIN, _DOMAIN_LOCK = _claim_domain()
 os.environ['ROS_DOMAIN_ID'] = str(_DOMAIN)
+
+
+@pytest.fixture
+def ros():
+    """
+    Nodes in-process: a fresh rclpy context and executor; (context, add, spin_until).
+
+    `add(node)` spins the node with the others; `spin_until(condition, timeout)` spins until
+    `condition()` holds or the timeout [s] ends, and returns `condition()`.
+    """
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    context = rclpy.context.Context()
+    rclpy.init(context=context)
+    executor = SingleThreadedExecutor(context=context)
+    nodes = []
+
+    def add(node):
+        nodes.append(node)
+        executor.add_node(node)
+        return node
+
+    def spin_until(condition, timeout=10.0):
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline and not condition():
+            executor.spin_once(timeout_sec=0.02)
+        return condition()
+
+    yield context, add, spin_until
+    for node in nodes:
+        node.destroy_node()
+    executor.shutdown()
+    rclpy.try_shutdown(context=context)

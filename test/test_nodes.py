@@ -16,7 +16,6 @@
 
 import json
 import math
-import time
 
 from crawler_ros.core import params as schema
 from crawler_ros.core.schedule import NS, run_cycles, Schedule
@@ -28,7 +27,6 @@ from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Odometry
 import pytest
 import rclpy
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.time import Time
@@ -39,31 +37,6 @@ from std_srvs.srv import Trigger
 RELIABLE = QoSProfile(depth=10000, reliability=ReliabilityPolicy.RELIABLE)
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
-
-
-@pytest.fixture
-def ros():
-    context = rclpy.context.Context()
-    rclpy.init(context=context)
-    executor = SingleThreadedExecutor(context=context)
-    nodes = []
-
-    def add(node):
-        nodes.append(node)
-        executor.add_node(node)
-        return node
-
-    def spin_until(condition, timeout=10.0):
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline and not condition():
-            executor.spin_once(timeout_sec=0.02)
-        return condition()
-
-    yield context, add, spin_until
-    for node in nodes:
-        node.destroy_node()
-    executor.shutdown()
-    rclpy.try_shutdown(context=context)
 
 
 def overrides(**values):

@@ -29,7 +29,6 @@ from nav_msgs.msg import Odometry
 import numpy as np
 import pytest
 import rclpy
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from rclpy.qos import (DurabilityPolicy, qos_profile_sensor_data, QoSProfile,
                        ReliabilityPolicy)
@@ -39,31 +38,6 @@ from std_msgs.msg import String
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
 LAW = Friction(3.0, 1.0)
-
-
-@pytest.fixture
-def ros():
-    context = rclpy.context.Context()
-    rclpy.init(context=context)
-    executor = SingleThreadedExecutor(context=context)
-    nodes = []
-
-    def add(node):
-        nodes.append(node)
-        executor.add_node(node)
-        return node
-
-    def spin_until(condition, timeout=10.0):
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline and not condition():
-            executor.spin_once(timeout_sec=0.02)
-        return condition()
-
-    yield context, add, spin_until
-    for node in nodes:
-        node.destroy_node()
-    executor.shutdown()
-    rclpy.try_shutdown(context=context)
 
 
 def probe(context, add):

@@ -29,7 +29,7 @@ import json
 import math
 import time
 
-from crawler_ros.core import frames
+from crawler_ros.core import frames, kernel
 from crawler_ros.core import params as schema
 from crawler_ros.core.balance import solve_velocity
 from crawler_ros.core.integrate import integrate_interval
@@ -76,6 +76,9 @@ class Simulator(common.ParameterMixin, common.GracefulNode, Node):
         self.fast = self.get_parameter('sim.fast').value
         # fast mode is throughput, not latency: take the setpoints in batches
         self.batch_pause = 0.003 if self.fast else 0.0
+        # load the compiled kernel now (0.2 to 0.5 s from its cache), not at the first
+        # setpoint, where it held the stream that long (a p99 of 200 ms at 1 kHz)
+        kernel.warm()
         self.friction = schema.build_friction(self.crawler_params())
         self.odom_pub = self.create_publisher(Odometry, 'odom', common.STATE_QOS)
         self.joint_pub = self.create_publisher(JointState, 'joint_states', common.STATE_QOS)
