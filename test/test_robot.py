@@ -42,11 +42,13 @@ LAW = Friction(3.0, 1.0)
 
 def probe(context, add):
     node = add(rclpy.create_node('probe', context=context))
-    inbox = {'progress': [], 'diagnostics': [], 'summary': []}
+    inbox = {'progress': [], 'diagnostics': [], 'summary': [], 'identified': []}
     node.create_subscription(DiagnosticArray, '/crawler/progress', inbox['progress'].append,
                              PROGRESS_QOS)
     node.create_subscription(DiagnosticArray, '/crawler/summary', inbox['summary'].append,
                              PROGRESS_QOS)
+    node.create_subscription(DiagnosticArray, '/crawler/identified',
+                             inbox['identified'].append, PROGRESS_QOS)
     node.create_subscription(DiagnosticArray, '/diagnostics', inbox['diagnostics'].append, 10)
     return node, inbox
 
@@ -155,11 +157,16 @@ def robot_run(ros, emulated, cycles=2, bag=None):
     rows = [{kv.key: kv.value for kv in m.status[0].values} for m in inbox['progress']]
     assert spin_until(lambda: len(inbox['summary']) >= cycles)
     summary = {kv.key: kv.value for kv in inbox['summary'][-1].status[0].values}
-    return rows, [m.status[0].level for m in inbox['progress']], summary
+    # the estimator fits on its 1 s tick, once the cycles are in
+    assert spin_until(lambda: inbox['identified'] and {
+        kv.key: kv.value for kv in inbox['identified'][-1].status[0].values}['cycles']
+        == str(cycles), timeout=5.0)
+    identified = {kv.key: kv.value for kv in inbox['identified'][-1].status[0].values}
+    return rows, [m.status[0].level for m in inbox['progress']], summary, identified
 
 
 def test_the_estimator_on_the_emulated_robot_is_within_the_noise(ros):
-    rows, levels, summary = robot_run(ros, {'noise': 1e-4, 'clock_offset': 0.0})
+    rows, levels, summary, _ = robot_run(ros, {'noise': 1e-4, 'clock_offset': 0.0})
     assert [int(r['cycle']) for r in rows] == [1, 2]
     for row in rows:
         error = float(row['measured']) - float(row['predicted'])
@@ -170,15 +177,21 @@ def test_the_estimator_on_the_emulated_robot_is_within_the_noise(ros):
 
 def test_a_substrate_other_than_the_configured_one_is_reported(ros):
     # alpha = 2/3 on the robot: (3.15) gives 0.033 m, the configured alpha = 3/4 0.05 m
-    rows, levels, summary = robot_run(ros, {'tau_minus': 2.0, 'tau_plus': 1.0})
+    rows, levels, summary, identified = robot_run(ros, {'tau_minus': 2.0, 'tau_plus': 1.0})
     assert all(float(r['measured']) == pytest.approx(0.1 / 3.0, abs=1e-3) for r in rows)
     assert set(levels) == {b'\x01'} and summary['agrees'] == 'False'
     assert float(rows[-1]['identified_alpha']) == pytest.approx(2.0 / 3.0, abs=0.01)
+    # live identification (crawler/identified): the robot's substrate, not the configured one
+    assert identified['model'] == 'dry' and identified['cycles'] == '2'
+    low, high = float(identified['tau_minus.low']), float(identified['tau_minus.high'])
+    print('identified tau_minus', identified['tau_minus.value'], [low, high])
+    assert low <= 2.0 / 3.0 <= high and not low <= 0.75 <= high
+    assert float(identified['tau_minus.configured']) == 0.75
 
 
 def test_a_recorded_robot_run_replays_to_the_same_cycles(ros, tmp_path):
     from crawler_ros.bag.replay import replay
-    rows, _, _ = robot_run(ros, {'clock_offset': 5.0, 'seed': 7}, bag=tmp_path / 'bag')
+    rows, _, _, _ = robot_run(ros, {'clock_offset': 5.0, 'seed': 7}, bag=tmp_path / 'bag')
     assert [int(r['cycle']) for r in rows] == [1, 2]
     outcome = replay(tmp_path / 'bag', '/robot/odom', clock_offset=-5.0)
     assert outcome.odometry > 50

@@ -29,6 +29,7 @@ import json
 import math
 import time
 
+from crawler_ros.core import identify
 from crawler_ros.core import params as schema
 from crawler_ros.core.estimation import CycleTracker, within
 from crawler_ros.core.schedule import NS
@@ -49,6 +50,9 @@ SENSOR_QOS = QoSProfile(history=qos_profile_sensor_data.history, depth=1000,
                         reliability=ReliabilityPolicy.BEST_EFFORT,
                         durability=qos_profile_sensor_data.durability)
 TRAJECTORY = 20000  # measured and twin samples kept for the twin's comparison
+# Live identification fits the latest cycles, on the 1 s diagnostics tick (a fit is
+# milliseconds to a fraction of a second: not on the odometry's path)
+IDENTIFY_CYCLES = 200
 
 
 class QuietHistoryReader(common.HistoryReader):
@@ -83,6 +87,12 @@ class Estimator(common.ParameterMixin, common.GracefulNode, Node):
                                                  common.PROGRESS_QOS)
         self.twin_pub = self.create_publisher(DiagnosticArray, 'twin/progress',
                                               common.PROGRESS_QOS)
+        # the substrate identified from the cycles so far (core.identify, as crawler identify)
+        self.identified_pub = self.create_publisher(DiagnosticArray, 'identified',
+                                                    common.PROGRESS_QOS)
+        self.observations = deque(maxlen=IDENTIFY_CYCLES)
+        self.observed = self.identified = 0   # cycles observed, and observed at the last fit
+        self.observed_stamp = None
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.create_subscription(String, 'config', self._on_config, common.LATCHED_QOS)
         self.create_subscription(String, 'gait', self._on_gait, common.LATCHED_QOS)
@@ -211,8 +221,44 @@ class Estimator(common.ParameterMixin, common.GracefulNode, Node):
             self.last_closed_at = time.monotonic()
             self.twin_pending.append((result['cycle'], round(result['t_start'] * NS),
                                       stamp_ns))
+            self._observe(result, stamp_ns, stamp)
         if results:
             self._compare_twin()
+
+    def _observe(self, result: dict, stamp_ns: int, stamp):
+        # the cycle ends at stamp_ns: its epoch began before that
+        begun = [start for start in self.tracker.epochs if start < stamp_ns]
+        if begun:
+            self.observations.append({'params': self.tracker.epochs[max(begun)].params,
+                                      'measured': result['measured'],
+                                      'uncertainty': result.get('uncertainty', -1.0)})
+            self.observed += 1
+            self.observed_stamp = stamp
+
+    def _identify(self):
+        """Fit the law of the friction in force to the cycles observed since the last fit."""
+        if self.observed == self.identified:
+            return
+        self.identified = self.observed
+        model = identify.default_model(self.friction)
+        values = {'model': model, 'cycles': len(self.observations)}
+        try:
+            fit = identify.fit(list(self.observations), model, design=False)
+        except (ValueError, ArithmeticError, np.linalg.LinAlgError) as error:
+            message = f'{model}: not identifiable yet: {error}'
+        else:
+            message = f'{model}, {fit.cycles} cycle(s): ' + ', '.join(
+                f'{name} {entry["value"]:.6g} [{entry["low"]:.6g}, {entry["high"]:.6g}]'
+                for name, entry in fit.law.items())
+            values['residual_rms'] = fit.residual_rms
+            for name, entry in fit.law.items():
+                for key in ('value', 'low', 'high'):
+                    values[f'{name}.{key}'] = entry[key]
+            for name, value in identify.normalised(self.friction).items():
+                values[f'{name}.configured'] = value
+        # information, not a verdict: the progress and the summary judge the cycles
+        status = common.status('crawler/identified', common.OK, message, values)
+        self.identified_pub.publish(common.diagnostic_array(self.observed_stamp, [status]))
 
     def _stuck(self) -> float:
         """Seconds odometry has flowed without closing a cycle (beyond two periods), or 0."""
@@ -233,6 +279,7 @@ class Estimator(common.ParameterMixin, common.GracefulNode, Node):
                          and self.last_stamp_ns >= self.gait_end_ns))
 
     def _publish_diagnostics(self):
+        self._identify()
         silent = common.silence(self.last_odom_at, self.last_stamp_ns, self.gait_end_ns)
         stuck = self._stuck()
         gone, quiet = self.peers.gone(), self.peers.silent()
