@@ -168,6 +168,10 @@ def plan(params_file: str, namespace_: str = DEFAULT_NAMESPACE, fast=False, reco
                      'use_sim_time': uses_sim_time(spec, fast, sim_time)}
         remaps, more = robot_links(spec.executable, robot_odom, robot_commands,
                                    commands_output, recorder_topics, switches['record'])
+        if spec.executable == 'gait_generator' and not robot_odom:
+            # the simulator and our recorder matched first: a recorder matched late would
+            # miss the start of the stroke, or all of it (a bag with no setpoints was seen)
+            more = dict(more, **{'gait.wait_readers': 1 + int(switches['record'])})
         processes.append(Process(spec, chosen, params_file, dict(overrides, **more), log_level,
                                  remaps))
     return processes
