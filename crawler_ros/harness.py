@@ -22,14 +22,41 @@ statuses, the graph); a `Harness` starts executables of the ament index as proce
 that none died, and stops them: the recorder last, so it sees the others' final messages.
 """
 
+import fcntl
 import os
 import signal
 import subprocess
+import tempfile
 import time
 
 from crawler_ros import system
 from crawler_ros.core import params as schema
 import yaml
+
+
+# Test runs and scripts take a ROS domain of 102..231 (shells from env.sh take 1..101).
+DOMAINS = range(102, 232)
+
+
+def claim_domain(seed: int, avoid=()):
+    """
+    Claim a free ROS domain of DOMAINS: (domain, lock), the lock file held while we run.
+
+    Two runs on this machine never share a domain. None if every domain is taken.
+    """
+    for step in range(len(DOMAINS)):
+        domain = DOMAINS[(seed + step) % len(DOMAINS)]
+        if domain in avoid:
+            continue
+        lock = open(os.path.join(tempfile.gettempdir(), f'crawler_ros-domain-{domain}.lock'),
+                    'w')
+        try:
+            fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            lock.close()
+            continue
+        return domain, lock
+    return None
 
 
 def executable(name: str) -> str:

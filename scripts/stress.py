@@ -28,7 +28,6 @@ a loud LOST line per short stream, if anything was lost or a run failed.
 """
 
 import argparse
-import fcntl
 import json
 import os
 import shutil
@@ -38,6 +37,7 @@ import sys
 import tempfile
 import time
 
+from crawler_ros import harness
 from crawler_ros.bag import completeness
 from crawler_ros.run import executable
 
@@ -49,19 +49,10 @@ HOG = 'import time\nend = time.monotonic() + {seconds}\nwhile time.monotonic() <
 
 def claim_domain(avoid=()):
     """Claim a ROS domain of 102..231 with a lock file held while we run (as the tests do)."""
-    for step in range(130):
-        domain = 102 + (os.getpid() * 7 + step) % 130
-        if domain in avoid:
-            continue
-        lock = open(os.path.join(tempfile.gettempdir(), f'crawler_ros-domain-{domain}.lock'),
-                    'w')
-        try:
-            fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:
-            lock.close()
-            continue
-        return domain, lock
-    raise SystemExit('stress: no free ROS domain in 102..231')
+    claimed = harness.claim_domain(os.getpid() * 7, avoid)
+    if claimed is None:
+        raise SystemExit('stress: no free ROS domain in 102..231')
+    return claimed
 
 
 def crawler_run(domain: int, bag: str, fast: bool, cycles: int, rate: float, budget: float,

@@ -14,10 +14,8 @@
 
 """Let the tests see the installed crawler_ros, never the source tree; the `ros` fixture."""
 
-import fcntl
 import os
 import sys
-import tempfile
 import time
 
 import pytest
@@ -34,17 +32,11 @@ os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 
 
 def _claim_domain():
-    for step in range(130):
-        domain = 102 + (os.getpid() + step) % 130
-        lock = open(os.path.join(tempfile.gettempdir(), f'crawler_ros-domain-{domain}.lock'),
-                    'w')
-        try:
-            fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:
-            lock.close()
-            continue
-        return domain, lock
-    raise RuntimeError('no free ROS domain in 102..231 for this test run')
+    from crawler_ros.harness import claim_domain
+    claimed = claim_domain(os.getpid())
+    if claimed is None:
+        raise RuntimeError('no free ROS domain in 102..231 for this test run')
+    return claimed
 
 
 _DOMAIN, _DOMAIN_LOCK = _claim_domain()
