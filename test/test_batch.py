@@ -230,3 +230,22 @@ def test_the_kernel_cache_is_only_used_where_it_can_be_written(tmp_path):
     blocker.write_text('')
     assert not jit._writable(str(blocker / 'cache'))
     assert jit._writable(str(tmp_path / 'cache'))
+
+
+def test_a_batch_split_over_threads_is_the_same_bits(monkeypatch):
+    rng = np.random.default_rng(11)
+    rows = 2 * batch.ROWS_PER_THREAD + 7     # blocks of unequal size
+    start = rng.uniform(0.1, 1.0, (rows, 6))
+    end = start * np.exp(0.3 * rng.normal(size=(rows, 6)))
+    durations = rng.uniform(1e-3, 1e-1, rows)
+    laws = rng.uniform(0.0, 2.0, (rows, 4))
+    monkeypatch.setenv('CRAWLER_THREADS', '1')
+    one = batch.step(start, end, durations, laws)
+    speeds_one = batch.velocities(start, end - start, laws)
+    monkeypatch.setenv('CRAWLER_THREADS', '3')
+    assert batch.threads() == 3
+    assert np.array_equal(batch.step(start, end, durations, laws), one)
+    assert np.array_equal(batch.velocities(start, end - start, laws), speeds_one)
+    monkeypatch.setenv('CRAWLER_THREADS', 'many')
+    with pytest.raises(ValueError, match='CRAWLER_THREADS'):
+        batch.step(start, end, durations, laws)

@@ -19,7 +19,7 @@ import os
 import tempfile
 
 from builtin_interfaces.msg import Time as StampMsg
-from crawler_ros.core import batch, params as schema
+from crawler_ros.core import batch, kernel, params as schema
 from crawler_ros.core.balance import force_bounds, solve_velocity
 from crawler_ros.core.friction import Friction
 from crawler_ros.core.integrate import integrate_interval
@@ -153,6 +153,43 @@ def test_solved_velocity_balances_the_friction(friction, body):
     # the root lies between the extreme breakpoints -max V and -min V
     offsets = point_velocities(rates, 0.0)
     assert -offsets.max() <= u <= -offsets.min(), (u, offsets.min(), offsets.max())
+
+
+@FUZZ
+@given(LAWS, bodies(), st.floats(0.0, 1.0))
+def test_both_brackets_balance_the_body_at_a_time_within_its_interval(friction, body, part):
+    # the kernel's two ways to the root of F(., s) (the walk for up to SMALL elements,
+    # bisection for more) at a time s > 0, where the weights are lengths + s rates
+    lengths, rates = body
+    law = friction.law
+    if kernel.free_side(*law) != 0:
+        reject()    # a free side has no bracket: the extreme breakpoint is the answer
+    shrinking = rates < 0.0
+    reach = (lengths[shrinking] / -rates[shrinking]).min() if shrinking.any() else 1.0
+    s = 0.9 * part * reach
+    space = kernel.workspace(len(rates))
+    m = kernel.elements(lengths, rates, *law, space)
+    now = lengths + s * rates
+    found = []
+    for locate in ((kernel._walk, kernel._bisect) if m <= kernel.SMALL else (kernel._bisect,)):
+        stick, p, low, high, piece = locate(m, space, s, law[2], law[3])
+        assert low == low, locate    # the walk ends within its budget
+        u = p if stick else kernel._piece_root(piece, s, low, high)
+        assert_balances(now, rates, friction, u)
+        if not stick:
+            # a piece is a piece: no breakpoint -V_k inside it
+            offsets = -point_velocities(rates, 0.0)
+            assert not np.any((offsets > low) & (offsets < high)), (low, high)
+        found.append(u)
+    tol, reach = force_tolerance(now, rates, friction, found[0])
+    assert max(found) - min(found) <= 1e-6 * reach + 1e-300 or len(found) == 1 or (
+        _flat_between(now, rates, friction, min(found), max(found), tol))
+
+
+def _flat_between(lengths, rates, friction, a, b, tol):
+    """F is within tol of 0 on [a, b]: two answers that far apart are both right."""
+    return all(abs(x) <= tol for u in np.linspace(a, b, 7)
+               for x in force_ends(lengths, rates, friction, u))
 
 
 @settings(FUZZ, max_examples=100)

@@ -20,7 +20,16 @@ lengths_start[b] to lengths_end[b] over durations[b] on its own friction law, an
 displacement of its left end is returned. Each row goes through the same kernel code as
 a single interval (kernel.integrate_rows), so the results equal integrate_interval row by
 row to the last bit.
+
+Large batches are split over threads: the rows are independent and the compiled kernel
+releases the GIL (jit.py's nogil), so each thread runs kernel.integrate_rows on its own
+block of rows and the bits are the same as in one call. CRAWLER_THREADS sets how many
+(default: the cores this process may run on; 1 turns it off).
 """
+
+from concurrent.futures import ThreadPoolExecutor
+import os
+import threading
 
 import numpy as np
 
@@ -53,6 +62,47 @@ def law_array(frictions, rows: int) -> np.ndarray:
     return laws
 
 
+# Rows per thread below which one thread is as fast: a hand-off to the pool costs tens of
+# microseconds, a row of ten segments about 0.4 us.
+ROWS_PER_THREAD = 2048
+
+_POOL = None
+_POOL_LOCK = threading.Lock()
+
+
+def threads() -> int:
+    """Return the threads a large batch uses: CRAWLER_THREADS, else the usable cores."""
+    wanted = os.environ.get('CRAWLER_THREADS', '')
+    if wanted.strip():
+        try:
+            return max(1, int(wanted))
+        except ValueError:
+            raise ValueError(f'CRAWLER_THREADS={wanted!r}: expected a whole number of threads')
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:     # not on Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def _by_blocks(function, inputs, out) -> None:
+    """Run function(*inputs, out) over blocks of rows, one per thread, into out."""
+    rows = len(out)
+    count = min(threads(), rows // ROWS_PER_THREAD)
+    if count <= 1:
+        function(*inputs, out)
+        return
+    global _POOL
+    with _POOL_LOCK:
+        if _POOL is None or _POOL._max_workers < count:
+            _POOL = ThreadPoolExecutor(count, thread_name_prefix='crawler-batch')
+        pool = _POOL
+    bounds = np.linspace(0, rows, count + 1).astype(int)
+    futures = [pool.submit(function, *(a[lo:hi] for a in inputs), out[lo:hi])
+               for lo, hi in zip(bounds[:-1], bounds[1:])]
+    for future in futures:
+        future.result()
+
+
 def _rows(values) -> np.ndarray:
     return np.ascontiguousarray(np.atleast_2d(np.asarray(values, dtype=float)))
 
@@ -67,7 +117,7 @@ def velocities(lengths, rates, frictions) -> np.ndarray:
     if rates.shape != lengths.shape:
         raise ValueError(f'rates has shape {rates.shape}, lengths {lengths.shape}')
     out = np.empty(lengths.shape[0])
-    kernel.solve_rows(lengths, rates, law_array(frictions, lengths.shape[0]), out)
+    _by_blocks(kernel.solve_rows, (lengths, rates, law_array(frictions, lengths.shape[0])), out)
     return out
 
 
@@ -86,5 +136,5 @@ def step(lengths_start, lengths_end, durations, frictions) -> np.ndarray:
                                                     (rows,)))
     laws = law_array(frictions, rows)
     out = np.empty(rows)
-    kernel.integrate_rows(start, end, duration, laws, out)
+    _by_blocks(kernel.integrate_rows, (start, end, duration, laws), out)
     return out

@@ -29,6 +29,7 @@ not at import: a node that never integrates (the gait generator) does not pay fo
 
 import os
 import tempfile
+import threading
 
 
 def _writable(directory: str) -> bool:
@@ -49,6 +50,7 @@ def _cache_usable() -> bool:
 
 
 _PENDING = []
+_LOCK = threading.Lock()    # the batch calls the kernel from threads
 
 
 class _Lazy:
@@ -63,7 +65,9 @@ class _Lazy:
 
     def __call__(self, *args):
         if self.compiled is None:
-            _compile_all()
+            with _LOCK:
+                if self.compiled is None:
+                    _compile_all()
         return self.compiled(*args)
 
 
@@ -71,9 +75,13 @@ def _compile_all():
     """Wrap every kernel function with numba, and put the wrappers in their modules."""
     import numba
     cache = _cache_usable()
-    for lazy in _PENDING:
-        lazy.compiled = numba.njit(cache=cache, nogil=True, error_model='numpy')(lazy.function)
-        lazy.function.__globals__[lazy.function.__name__] = lazy.compiled
+    wrapped = [numba.njit(cache=cache, nogil=True, error_model='numpy')(lazy.function)
+               for lazy in _PENDING]
+    for lazy, dispatcher in zip(_PENDING, wrapped):
+        lazy.function.__globals__[lazy.function.__name__] = dispatcher
+    # only once every module global is a dispatcher: another thread may call at once
+    for lazy, dispatcher in zip(_PENDING, wrapped):
+        lazy.compiled = dispatcher
 
 
 def njit(function):

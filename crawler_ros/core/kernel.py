@@ -35,18 +35,22 @@ rates are fixed, s is the time from its start, and only the weights move. Runs o
 segments on one V act as one element (their lengths add): a square wave's body of N
 segments is a few elements.
 
-The root. `_locate` brackets it by bisection on the breakpoints themselves (no sort): the
-pivot is a breakpoint of the middle element still active; F(p -) and F(p +) are the
-aggregates of the elements already off the bracket plus a direct sum over the active ones;
-elements that leave the bracket are added to the aggregates of their branch. That is O(N)
-expected work, and the root's piece is summed element by element, never by running sums
+The root. `_locate` finds the piece (or the stick) that holds it, one of two ways. Up to
+SMALL elements it walks (`_walk`): from where the mean velocity is 0, Newton steps over
+the pieces, each a full pass that sums the two pieces beside the current point element by
+element, two or three passes on a body of ten. Beyond, it bisects on the breakpoints
+themselves (`_bisect`, no sort): the pivot is a breakpoint of the middle element still
+active; F(p -) and F(p +) are the aggregates of the elements already off the bracket plus
+a direct sum over the active ones; elements that leave the bracket are added to the
+aggregates of their branch. That is O(N) expected work, where a walk would take O(N) per
+step. Either way the root's piece is summed element by element, never by running sums
 across the body (which cancel).
 
 The integral. An interval is split where the state (a stick at a breakpoint, or a piece)
 changes: F at the stick's two sides, or at the piece's ends, is linear in s, so its zero
 crossings are the cuts. On a stick u is the breakpoint; on a piece u(s) is smooth and is
-integrated by Gauss-Legendre, 8 nodes against 4 and, if that misses 1e-14 relative,
-adaptively 16 against 8.
+integrated by Gauss-Legendre, 4 nodes against 2, then 8 against 4 and, if that misses
+1e-14 relative, adaptively 16 against 8.
 """
 
 import math
@@ -55,8 +59,9 @@ import numpy as np
 
 from .jit import njit
 
-# Bodies of at most this many elements are checked for conditioning at the tighter
-# threshold (ILL_CONDITIONED); larger ones at ILL_CONDITIONED_LARGE.
+# A body of at most this many elements is a few: its root is walked to, not bisected,
+# and its conditioning is checked at the tighter threshold (ILL_CONDITIONED; larger ones
+# at ILL_CONDITIONED_LARGE).
 SMALL = 24
 
 # A moving rate this small against the largest velocity offset makes the polynomials
@@ -73,6 +78,7 @@ MAX_PARTS = 200         # the adaptive rule's budget of subdivisions per piece
 _X16, _W16 = np.polynomial.legendre.leggauss(16)
 _X8, _W8 = np.polynomial.legendre.leggauss(8)
 _X4, _W4 = np.polynomial.legendre.leggauss(4)
+_X2, _W2 = np.polynomial.legendre.leggauss(2)
 
 
 # ----------------------------------------------------------------------------------------
@@ -266,7 +272,23 @@ def _pivot(count, f, ix, low, high):
 @njit
 def _locate(m, space, s, mm, mp):
     """
-    Bracket the root of F(., s) and return its state.
+    Bracket the root of F(., s) and return its state (see `_bisect`).
+
+    A few elements are walked piece by piece (`_walk`: full passes, no index lists);
+    more are bisected. Both answer the same question to rounding; each is fuzzed
+    against the stable `force_bounds` in the tests.
+    """
+    if m <= SMALL:
+        state = _walk(m, space, s, mm, mp)
+        if state[2] == state[2]:
+            return state
+    return _bisect(m, space, s, mm, mp)
+
+
+@njit
+def _bisect(m, space, s, mm, mp):
+    """
+    Bracket the root of F(., s) by bisection on the breakpoints and return its state.
 
     Returns (stick, p, low, high, f): stick True: the root is the breakpoint p and f =
     (F0(p -), F1(p -), F0(p +), F1(p +)); else the root lies on the piece (low, high) and
@@ -397,6 +419,122 @@ def _locate(m, space, s, mm, mp):
 
 
 @njit
+def _terms(f, e, branch, mm, mp):
+    """Element e's terms of a piece (a0, b0, c0, a1, b1, c1): branch -1, +1, or 0 straddling."""
+    w0, w1 = f[W0, e], f[W1, e]
+    if branch < 0:
+        return 0.0, -mm * w0, w0 * f[NC, e], 0.0, -mm * w1, w1 * f[NC, e]
+    if branch > 0:
+        return 0.0, -mp * w0, w0 * f[PC, e], 0.0, -mp * w1, w1 * f[PC, e]
+    return (w0 * f[MA, e], w0 * f[MB, e], w0 * f[MC, e],
+            w1 * f[MA, e], w1 * f[MB, e], w1 * f[MC, e])
+
+
+@njit
+def _add(x, y):
+    return x[0] + y[0], x[1] + y[1], x[2] + y[2], x[3] + y[3], x[4] + y[4], x[5] + y[5]
+
+
+@njit
+def _sides(m, f, s, mm, mp, u):
+    """
+    One pass at u: the pieces of F(., s) just below and just above u, and u's neighbours.
+
+    Returns (minus, plus, below, above, at_break): minus and plus are the piece on each
+    side, (a0, b0, c0, a1, b1, c1) per weight set as `_locate` returns it; below, above:
+    the nearest breakpoints strictly below and above u (-inf, inf if none); at_break: u
+    is one.
+    """
+    # the pieces on both sides are the same sums but for the elements with a breakpoint
+    # at u: those go to the sums of one side each (rare, so apart)
+    both = minus = plus = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    below, above = -math.inf, math.inf
+    at_break = False
+    for e in range(m):
+        lo, hi = f[LO, e], f[HI, e]
+        if u + hi != 0.0 and u + lo != 0.0:
+            branch = -1 if u + hi < 0.0 else 1 if u + lo > 0.0 else 0
+            both = _add(both, _terms(f, e, branch, mm, mp))
+        else:
+            # below u the negative branch if u = -hi, above u the positive one if u = -lo,
+            # else straddling
+            at_break = True
+            minus = _add(minus, _terms(f, e, -1 if u + hi == 0.0 else 0, mm, mp))
+            plus = _add(plus, _terms(f, e, 1 if u + lo == 0.0 else 0, mm, mp))
+        if -hi < u:
+            below = max(below, -hi)
+        elif -hi > u:
+            above = min(above, -hi)
+        if -lo < u:
+            below = max(below, -lo)
+        elif -lo > u:
+            above = min(above, -lo)
+    minus = _add(both, minus)
+    plus = _add(both, plus)
+    return minus, plus, below, above, at_break
+
+
+@njit
+def _at(piece, s, u):
+    """F(u, s) on a piece (a0, b0, c0, a1, b1, c1)."""
+    return (((piece[0] + s * piece[3]) * u + piece[1] + s * piece[4]) * u
+            + piece[2] + s * piece[5])
+
+
+@njit
+def _step(piece, s, low, high):
+    """Return the root of a piece's quadratic continued over [low, high]: the next point."""
+    a = piece[0] + s * piece[3]
+    b = piece[1] + s * piece[4]
+    c = piece[2] + s * piece[5]
+    return root(a, b, c, b * b - 4.0 * a * c, low, high, False, True)
+
+
+@njit
+def _walk(m, space, s, mm, mp):
+    """
+    `_bisect`'s answer by Newton steps over the pieces, each a full pass over the body.
+
+    From where the mean velocity is 0, each step goes to the root of the current piece's
+    quadratic continued beyond it (or to its next breakpoint), passing at least one
+    breakpoint and never leaving the bracket of the signs seen; it ends when the root lies
+    on the piece at hand, in two or three passes on a body of ten. Returns NaN in place
+    of low if it has not ended after a step per breakpoint (the caller bisects then).
+    """
+    f = space[0]
+    total = weighted = 0.0
+    for e in range(m):
+        w = f[W0, e] + s * f[W1, e]
+        total += w
+        weighted += w * 0.5 * (f[LO, e] + f[HI, e])
+    u = -weighted / total if total > 0.0 else 0.0
+    left, right = -math.inf, math.inf    # the root is in [left, right]
+    for _ in range(2 * m + 2):
+        minus, plus, below, above, at_break = _sides(m, f, s, mm, mp, u)
+        if _at(minus, s, u) >= 0.0 and _at(plus, s, u) <= 0.0:
+            if at_break:
+                return True, u, u, u, ((minus[0] * u + minus[1]) * u + minus[2],
+                                       (minus[3] * u + minus[4]) * u + minus[5],
+                                       (plus[0] * u + plus[1]) * u + plus[2],
+                                       (plus[3] * u + plus[4]) * u + plus[5], 0.0, 0.0)
+            return False, 0.0, below, above, plus
+        if _at(plus, s, u) > 0.0:
+            if above == math.inf or _at(plus, s, above) <= 0.0:
+                return False, 0.0, u if at_break else below, above, plus
+            left = above    # F > 0 on (u, above)
+            r = _step(plus, s, above, right)
+            u = r if above < r < right else above
+        else:
+            if below == -math.inf or _at(minus, s, below) >= 0.0:
+                return False, 0.0, below, u if at_break else above, minus
+            right = below
+            r = _step(minus, s, left, below)
+            u = r if left < r < below else below
+    nan = math.nan
+    return False, nan, nan, nan, (nan, nan, nan, nan, nan, nan)
+
+
+@njit
 def _piece_root(f, s, low, high):
     a = f[0] + s * f[3]
     b = f[1] + s * f[4]
@@ -475,14 +613,17 @@ def _verified(lengths, rates, tm, tp, mm, mp, u):
 def _ill_conditioned(m, space):
     """Tell whether a moving rate is tiny against the largest velocity offset (no sort)."""
     f = space[0]
+    # independent reductions without branches (a 30 % share of rigid elements would
+    # mispredict); scale = max |V| from the extreme offsets
     smallest = math.inf
-    largest = scale = 0.0
+    largest = lowest = highest = 0.0
     for e in range(m):
         rate = abs(f[W1, e])
-        if rate > 0.0:
-            smallest = min(smallest, rate)
-            largest = max(largest, rate)
-        scale = max(scale, abs(f[LO, e]), abs(f[HI, e]))
+        smallest = min(smallest, rate if rate > 0.0 else math.inf)
+        largest = max(largest, rate)
+        lowest = min(lowest, f[LO, e])
+        highest = max(highest, f[HI, e])
+    scale = max(highest, -lowest)
     if smallest == math.inf:
         return False
     if m <= SMALL:
@@ -535,14 +676,19 @@ def _gauss(f, low, high, start, stop, nodes, weights):
 @njit
 def _smooth(f, low, high, start, stop, scale):
     """
-    Integral of the piece's root over [start, stop]: Gauss 8 against 4, else adaptive.
+    Integral of the piece's root over [start, stop]: Gauss 4 against 2, then 8 against 4.
 
-    The adaptive rule (16 against 8 nodes) refines the worst part first; u(s) is analytic
-    on a piece, so a few subdivisions reach RELATIVE, and the budget only guards against
-    a pathological piece (then the best estimate is returned).
+    Over a 5 ms setpoint interval u(s) is nearly linear and the 4-node rule is already
+    exact to rounding. Where it is not, the adaptive rule (16 against 8 nodes) refines
+    the worst part first; u(s) is analytic on a piece, so a few subdivisions reach
+    RELATIVE, and the budget only guards against a pathological piece (then the best
+    estimate is returned).
     """
-    g8 = _gauss(f, low, high, start, stop, _X8, _W8)
     g4 = _gauss(f, low, high, start, stop, _X4, _W4)
+    g2 = _gauss(f, low, high, start, stop, _X2, _W2)
+    if abs(g4 - g2) <= RELATIVE * max(abs(g4), scale * (stop - start)):
+        return g4
+    g8 = _gauss(f, low, high, start, stop, _X8, _W8)
     if abs(g8 - g4) <= RELATIVE * max(abs(g8), scale * (stop - start)):
         return g8
     size = 2 * MAX_PARTS + 2
@@ -579,9 +725,8 @@ def _smooth(f, low, high, start, stop, scale):
 
 
 @njit
-def _split(m, space, duration, scale, mm, mp):
+def _split(m, space, duration, scale, mm, mp, stack):
     """Integral of u over [0, duration], split where the state changes."""
-    stack = np.empty((64, 2))
     stack[0, 0], stack[0, 1] = 0.0, duration
     depth = 1
     total = 0.0
@@ -628,41 +773,46 @@ def _split(m, space, duration, scale, mm, mp):
 
 
 @njit
-def _interval(start, end, duration, tm, tp, mm, mp, rates, space):
-    """Displacement [m] of x1 while the lengths move linearly from start to end (N,)."""
-    count = len(start)
+def _interval(starts, ends, row, duration, tm, tp, mm, mp, lengths, rates, space, stack):
+    """
+    Displacement [m] of x1 while the lengths move linearly from starts[row] to ends[row].
+
+    The row is indexed, not sliced: a slice costs numba two atomic reference counts, a
+    fifth of a small body's whole integral. lengths, rates: (N,) scratch.
+    """
+    count = starts.shape[1]
     body = 0.0
     for i in range(count):
-        body += start[i]
+        lengths[i] = starts[row, i]
+        body += lengths[i]
     # a length change within rounding of the arc-length (a rigid segment's lengths
     # evaluated at two times) is no rate: such 1e-14 rates made the event split miss
     # a cut (docs/paper-notes.md, "Rounding noise in rigid segments")
     noise = NOISE * body
+    ratio = ends[row, 0] / lengths[0]
+    breather = True
+    total = scale = 0.0
     for i in range(count):
-        change = end[i] - start[i]
-        rates[i] = change / duration if abs(change) > noise else 0.0
+        change = ends[row, i] - lengths[i]
+        rate = change / duration if abs(change) > noise else 0.0
+        rates[i] = rate
+        total += rate
+        scale += abs(rate)
+        breather = breather and ends[row, i] / lengths[i] == ratio
     if count == 1:
         # one segment: F(u, s) = l(s) phi(u), u constant (3.2)
         return single_velocity(rates[0], tm, tp, mm, mp) * duration
     side = free_side(tm, tp, mm, mp)
-    m = elements(start, rates, tm, tp, mm, mp, space)
     if side != 0:
         # u is the extreme breakpoint, fixed while the rates are
+        m = elements(lengths, rates, tm, tp, mm, mp, space)
         return _extreme(m, space[0], side) * duration
-    ratio = end[0] / start[0]
-    breather = True
-    total = 0.0
-    for i in range(count):
-        breather = breather and end[i] / start[i] == ratio
-        total += rates[i]
     if breather:
         # one scale factor: the velocity is linear along the whole body, which balances
         # as one segment of the total length and rate
         return single_velocity(total, tm, tp, mm, mp) * duration
-    scale = 0.0
-    for i in range(count):
-        scale += abs(rates[i])
-    return _split(m, space, duration, scale + 1e-300, mm, mp)
+    m = elements(lengths, rates, tm, tp, mm, mp, space)
+    return _split(m, space, duration, scale + 1e-300, mm, mp, stack)
 
 
 @njit
@@ -674,7 +824,7 @@ def split(lengths, rates, duration, law):
     scale = 0.0
     for i in range(len(rates)):
         scale += abs(rates[i])
-    return _split(m, space, duration, scale + 1e-300, mm, mp)
+    return _split(m, space, duration, scale + 1e-300, mm, mp, np.empty((64, 2)))
 
 
 @njit
@@ -687,12 +837,14 @@ def integrate_rows(start, end, durations, laws, out):
     """
     rows, count = start.shape
     space = workspace(count)
+    lengths = np.empty(count)
     rates = np.empty(count)
+    stack = np.empty((64, 2))
     shared = laws.shape[0] == 1
     for r in range(rows):
         k = 0 if shared else r
-        out[r] = _interval(start[r], end[r], durations[r], laws[k, 0], laws[k, 1],
-                           laws[k, 2], laws[k, 3], rates, space)
+        out[r] = _interval(start, end, r, durations[r], laws[k, 0], laws[k, 1], laws[k, 2],
+                           laws[k, 3], lengths, rates, space, stack)
 
 
 @njit
