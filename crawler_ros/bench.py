@@ -50,7 +50,7 @@ from crawler_ros import harness
 from crawler_ros.core import params as schema
 from crawler_ros.core import theory
 from crawler_ros.core.balance import solve_velocity
-from crawler_ros.core.batch import step
+from crawler_ros.core.batch import step, threads as batch_threads
 from crawler_ros.core.friction import Friction
 from crawler_ros.core.schedule import batch_cycle_displacements, interval_displacements, Schedule
 from crawler_ros.core.strokes import composite_stride, SquareWave
@@ -241,7 +241,12 @@ def peristaltic_states(rng, crawlers: int, segments: int, dt: float):
 
 
 def bench_batch(quick: bool) -> dict:
-    """B crawlers of N = 10 stepped one interval in one call [segment-steps/s]."""
+    """
+    B crawlers of N = 10 stepped one interval in one call [segment-steps/s].
+
+    With the threads batch.step uses (CRAWLER_THREADS, else every usable core), and at
+    B = 10^4 also on one thread, the kernel's own speed.
+    """
     rng = np.random.default_rng(0)
     segments, dt = 10, 0.005
     out, ms = {}, {}
@@ -253,8 +258,19 @@ def bench_batch(quick: bool) -> dict:
         seconds = _median_time(lambda: step(start, end, durations, laws), repeats)
         out[str(crawlers)] = round(crawlers * segments / seconds)
         ms[str(crawlers)] = round(1e3 * seconds, 3)
+    threads = batch_threads()
+    saved = os.environ.get('CRAWLER_THREADS')
+    os.environ['CRAWLER_THREADS'] = '1'
+    try:
+        seconds = _median_time(lambda: step(start, end, durations, laws), repeats)
+    finally:
+        if saved is None:
+            del os.environ['CRAWLER_THREADS']
+        else:
+            os.environ['CRAWLER_THREADS'] = saved
     return {'segments': segments, 'stroke': 'peristaltic wave, 5 ms step, random laws',
-            'segment_steps_per_s': out, 'ms': ms}
+            'threads': threads, 'segment_steps_per_s': out, 'ms': ms,
+            'one_thread_10000_segment_steps_per_s': round(10000 * segments / seconds)}
 
 
 # ----------------------------------------------------------------------------------------
@@ -553,6 +569,8 @@ def format_figures(figures: dict) -> str:
               '[segment-steps/s]']
     lines += [f'  B = {b:>5}: {v:.3g}   ({batch["ms"][b]} ms per call)'
               for b, v in batch['segment_steps_per_s'].items()]
+    lines.append(f"  ({batch['threads']} threads; B = 10000 on one thread: "
+                 f"{batch['one_thread_10000_segment_steps_per_s']:.3g})")
     lines += ['', 'system']
     system = figures['system']
     if 'skipped' in system:

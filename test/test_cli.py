@@ -73,16 +73,29 @@ def test_params_file_with_unknown_keys_names_them(tmp_path):
     assert 'not valid YAML' in run('simulate', '--params', str(path)).stderr
 
 
+@pytest.fixture(scope='module')
+def listener():
+    from crawler_ros import harness
+    graph = harness.Listener('cli_signal_listener')
+    yield graph
+    graph.close()
+
+
 @pytest.mark.parametrize('node', ['gait_generator', 'simulator', 'estimator', 'recorder'])
 @pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM])
-def test_nodes_stop_cleanly_on_signals(node, sig, tmp_path):
+def test_nodes_stop_cleanly_on_signals(node, sig, tmp_path, listener):
     args = ['--ros-args', '-p', f'recorder.output:={tmp_path / "bag"}'] if (
         node == 'recorder') else []
     process = subprocess.Popen([os.path.join(LIB, node), *args], cwd=tmp_path,
                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
-        time.sleep(2.0)
-        assert process.poll() is None, process.stdout.read()
+        # the signal is sent once the node is in the graph, so its handlers are in place
+        # (a fixed sleep raced the imports on a loaded machine)
+        deadline = time.monotonic() + 60.0
+        while node not in listener.node.get_node_names() and time.monotonic() < deadline:
+            assert process.poll() is None, process.stdout.read()
+            time.sleep(0.1)
+        assert node in listener.node.get_node_names(), f'{node} never joined the graph'
         process.send_signal(sig)
         output, _ = process.communicate(timeout=15)
     finally:
