@@ -22,7 +22,7 @@ general balance of the same body in two halves; every balance against the stable
 `force_bounds`; an interval against its two halves; whole cycles against the schedule.
 """
 
-from crawler_ros.core import batch, jit
+from crawler_ros.core import batch, jit, kernel
 from crawler_ros.core.balance import force_bounds, single_velocity, solve_velocity
 from crawler_ros.core.friction import Friction
 from crawler_ros.core.integrate import general_interval, integrate_interval
@@ -249,3 +249,26 @@ def test_a_batch_split_over_threads_is_the_same_bits(monkeypatch):
     monkeypatch.setenv('CRAWLER_THREADS', 'many')
     with pytest.raises(ValueError, match='CRAWLER_THREADS'):
         batch.step(start, end, durations, laws)
+
+
+def test_read_only_inputs_reuse_the_compiled_kernel():
+    # a bag's bytes (np.frombuffer) and broadcast views are read-only: a type of their own
+    # to numba, which would compile the whole kernel again (tens of seconds)
+    law = Friction(1.0, 0.5, 2.0, 0.7)
+    start = np.array([[0.5, 0.3, 0.2], [0.4, 0.4, 0.2]])
+    end = start * np.array([1.1, 1.0, 0.9])
+    integrate_interval(start[0], end[0], 0.01, law)
+    solve_velocity(start[0], end[0] - start[0], law)
+    batch.step(start, end, np.full(2, 0.01), [law, law])
+    entries = (kernel.integrate_rows, kernel.solve, kernel.split)
+    general_interval(start[0], end[0] - start[0], 0.01, law)
+    before = [len(entry.signatures) for entry in entries]
+
+    def frozen(values):
+        return np.frombuffer(np.asarray(values, dtype=float).tobytes()).reshape(np.shape(values))
+    assert not frozen(start).flags.writeable
+    integrate_interval(frozen(start[0]), frozen(end[0]), 0.01, law)
+    solve_velocity(frozen(start[0]), frozen(end[0] - start[0]), law)
+    general_interval(frozen(start[0]), frozen(end[0] - start[0]), 0.01, law)
+    batch.step(frozen(start), frozen(end), frozen([0.01, 0.02]), frozen([law.law, law.law]))
+    assert [len(entry.signatures) for entry in entries] == before

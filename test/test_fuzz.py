@@ -167,29 +167,31 @@ def test_both_brackets_balance_the_body_at_a_time_within_its_interval(friction, 
     shrinking = rates < 0.0
     reach = (lengths[shrinking] / -rates[shrinking]).min() if shrinking.any() else 1.0
     s = 0.9 * part * reach
-    space = kernel.workspace(len(rates))
-    m = kernel.elements(lengths, rates, *law, space)
+    floats, ints = kernel.workspace(len(rates))
+    m, mean = kernel.elements(lengths, rates, *law, floats)
     now = lengths + s * rates
+    walk = lambda m, f, ix, *args: kernel._walk(m, f, *args, mean)    # noqa: E731
+    # on an ill-conditioned body the polynomial form loses digits near the root, and the
+    # balance checks the root the stable way (_verified): there both ways must agree only
+    stable = not kernel._ill_conditioned(m, floats)
     found = []
-    for locate in ((kernel._walk, kernel._bisect) if m <= kernel.SMALL else (kernel._bisect,)):
-        stick, p, low, high, piece = locate(m, space, s, law[2], law[3])
+    for locate in ((walk, kernel._bisect) if m <= kernel.SMALL else (kernel._bisect,)):
+        stick, p, low, high, piece = locate(m, floats, ints, s, law[2], law[3])
         assert low == low, locate    # the walk ends within its budget
         u = p if stick else kernel._piece_root(piece, s, low, high)
-        assert_balances(now, rates, friction, u)
+        if stable:
+            assert_balances(now, rates, friction, u)
         if not stick:
             # a piece is a piece: no breakpoint -V_k inside it
             offsets = -point_velocities(rates, 0.0)
             assert not np.any((offsets > low) & (offsets < high)), (low, high)
         found.append(u)
-    tol, reach = force_tolerance(now, rates, friction, found[0])
-    assert max(found) - min(found) <= 1e-6 * reach + 1e-300 or len(found) == 1 or (
-        _flat_between(now, rates, friction, min(found), max(found), tol))
-
-
-def _flat_between(lengths, rates, friction, a, b, tol):
-    """F is within tol of 0 on [a, b]: two answers that far apart are both right."""
-    return all(abs(x) <= tol for u in np.linspace(a, b, 7)
-               for x in force_ends(lengths, rates, friction, u))
+    # the same velocity, or two where F is within rounding of 0 between them
+    tol, reach = force_tolerance(now, rates, friction, max(found, key=abs))
+    low, high = min(found), max(found)
+    assert high - low <= 1e-9 * reach or all(
+        abs(x) <= tol for u in np.linspace(low, high, 7)
+        for x in force_ends(now, rates, friction, u)), found
 
 
 @settings(FUZZ, max_examples=100)

@@ -42,8 +42,8 @@ def solve_velocity(lengths, rates, friction: Friction) -> float:
     lengths: (N,) [m] > 0; rates: (N,) [m/s]. Where a side of the law is frictionless
     the zero set of F is a half-line; the velocity then is its finite end.
     """
-    lengths = np.ascontiguousarray(lengths, dtype=float)
-    rates = np.ascontiguousarray(rates, dtype=float)
+    lengths = kernel.array(lengths)
+    rates = kernel.array(rates)
     floats, ints = _scratch(len(rates))
     return kernel.solve(lengths, rates, friction.tau_minus, friction.tau_plus,
                         friction.mu_minus, friction.mu_plus, floats, ints)

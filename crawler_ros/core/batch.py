@@ -53,7 +53,8 @@ def law_array(frictions, rows: int) -> np.ndarray:
         laws = np.array([f.law for f in frictions], dtype=float)
     else:
         laws = np.array(frictions, dtype=float)
-    laws = np.ascontiguousarray(np.broadcast_to(laws, (rows, 4)), dtype=float)
+    # a copy: broadcast_to gives a read-only view, a type of its own to numba (compiled anew)
+    laws = np.array(np.broadcast_to(laws, (rows, 4)), dtype=float)
     if not np.all(np.isfinite(laws)) or np.any(laws < 0.0):
         raise ValueError('friction: every tau and mu must be finite and >= 0')
     if np.any(~laws.any(axis=1)):
@@ -66,8 +67,18 @@ def law_array(frictions, rows: int) -> np.ndarray:
 # microseconds, a row of ten segments about 0.4 us.
 ROWS_PER_THREAD = 2048
 
-_POOL = None
+_POOL = [None, 0]    # the executor and its size, grown on demand
 _POOL_LOCK = threading.Lock()
+
+
+def _pool(workers: int) -> ThreadPoolExecutor:
+    with _POOL_LOCK:
+        if _POOL[1] < workers:
+            if _POOL[0] is not None:
+                _POOL[0].shutdown(wait=False)
+            _POOL[:] = [ThreadPoolExecutor(workers, thread_name_prefix='crawler-batch'),
+                        workers]
+        return _POOL[0]
 
 
 def threads() -> int:
@@ -91,20 +102,20 @@ def _by_blocks(function, inputs, out) -> None:
     if count <= 1:
         function(*inputs, out)
         return
-    global _POOL
-    with _POOL_LOCK:
-        if _POOL is None or _POOL._max_workers < count:
-            _POOL = ThreadPoolExecutor(count, thread_name_prefix='crawler-batch')
-        pool = _POOL
+    pool = _pool(count - 1)
     bounds = np.linspace(0, rows, count + 1).astype(int)
+    blocks = [(lo, hi) for lo, hi in zip(bounds[:-1], bounds[1:])]
+    # the caller takes the last block itself: one hand-off fewer to wait for
     futures = [pool.submit(function, *(a[lo:hi] for a in inputs), out[lo:hi])
-               for lo, hi in zip(bounds[:-1], bounds[1:])]
+               for lo, hi in blocks[:-1]]
+    lo, hi = blocks[-1]
+    function(*(a[lo:hi] for a in inputs), out[lo:hi])
     for future in futures:
         future.result()
 
 
 def _rows(values) -> np.ndarray:
-    return np.ascontiguousarray(np.atleast_2d(np.asarray(values, dtype=float)))
+    return kernel.array(np.atleast_2d(np.asarray(values, dtype=float)))
 
 
 def velocities(lengths, rates, frictions) -> np.ndarray:
@@ -132,8 +143,7 @@ def step(lengths_start, lengths_end, durations, frictions) -> np.ndarray:
     rows = start.shape[0]
     if end.shape != start.shape:
         raise ValueError(f'lengths_end has shape {end.shape}, lengths_start {start.shape}')
-    duration = np.ascontiguousarray(np.broadcast_to(np.asarray(durations, dtype=float),
-                                                    (rows,)))
+    duration = np.array(np.broadcast_to(np.asarray(durations, dtype=float), (rows,)))
     laws = law_array(frictions, rows)
     out = np.empty(rows)
     _by_blocks(kernel.integrate_rows, (start, end, duration, laws), out)

@@ -36,8 +36,8 @@ def integrate_interval(start_lengths, end_lengths, duration: float,
 
     start_lengths, end_lengths: (N,) [m] > 0; duration [s] > 0.
     """
-    start = np.ascontiguousarray(start_lengths, dtype=float).reshape(1, -1)
-    end = np.ascontiguousarray(end_lengths, dtype=float).reshape(1, -1)
+    start = kernel.array(start_lengths).reshape(1, -1)
+    end = kernel.array(end_lengths).reshape(1, -1)
     out = np.empty(1)
     kernel.integrate_rows(start, end, np.array([float(duration)]),
                           np.array([friction.law]), out)
@@ -46,6 +46,5 @@ def integrate_interval(start_lengths, end_lengths, duration: float,
 
 def general_interval(start_lengths, rates, duration: float, friction: Friction) -> float:
     """Return the event-split integral [m], without the constant-velocity shortcuts."""
-    return float(kernel.split(np.ascontiguousarray(start_lengths, dtype=float),
-                              np.ascontiguousarray(rates, dtype=float), float(duration),
+    return float(kernel.split(kernel.array(start_lengths), kernel.array(rates), float(duration),
                               np.array(friction.law)))

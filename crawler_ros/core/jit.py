@@ -56,8 +56,9 @@ _LOCK = threading.Lock()    # the batch calls the kernel from threads
 class _Lazy:
     """A kernel function until its first call; then its module holds the compiled one."""
 
-    def __init__(self, function):
+    def __init__(self, function, options):
         self.function = function
+        self.options = options
         self.compiled = None
         self.__doc__ = function.__doc__
         self.__name__ = function.__name__
@@ -75,8 +76,8 @@ def _compile_all():
     """Wrap every kernel function with numba, and put the wrappers in their modules."""
     import numba
     cache = _cache_usable()
-    wrapped = [numba.njit(cache=cache, nogil=True, error_model='numpy')(lazy.function)
-               for lazy in _PENDING]
+    wrapped = [numba.njit(cache=cache, nogil=True, error_model='numpy', **lazy.options)(
+        lazy.function) for lazy in _PENDING]
     for lazy, dispatcher in zip(_PENDING, wrapped):
         lazy.function.__globals__[lazy.function.__name__] = dispatcher
     # only once every module global is a dispatcher: another thread may call at once
@@ -86,4 +87,14 @@ def _compile_all():
 
 def njit(function):
     """Compile `function` in nopython mode at its first call, cached on disk where possible."""
-    return _Lazy(function)
+    return _Lazy(function, {})
+
+
+def inline(function):
+    """
+    njit, and inline into every caller (numba's IR inlining).
+
+    numba compiles each function apart and calls it through a pointer: a helper of a few
+    lines called per element (a piece's terms, a root) then costs more than its work.
+    """
+    return _Lazy(function, {'inline': 'always'})

@@ -57,7 +57,7 @@ import math
 
 import numpy as np
 
-from .jit import njit
+from .jit import inline, njit
 
 # A body of at most this many elements is a few: its root is walked to, not bisected,
 # and its conditioning is checked at the tighter threshold (ILL_CONDITIONED; larger ones
@@ -75,10 +75,17 @@ NOISE = 8 * 2.220446049250313e-16    # of the body's length: a length change bel
 RELATIVE = 1e-14        # the quadrature's target, relative to max(|integral|, scale * T)
 MAX_PARTS = 200         # the adaptive rule's budget of subdivisions per piece
 
-_X16, _W16 = np.polynomial.legendre.leggauss(16)
-_X8, _W8 = np.polynomial.legendre.leggauss(8)
-_X4, _W4 = np.polynomial.legendre.leggauss(4)
-_X2, _W2 = np.polynomial.legendre.leggauss(2)
+
+def _rule(nodes: int):
+    """Return Gauss-Legendre nodes and weights as tuples: constants to numba, not arrays."""
+    x, w = np.polynomial.legendre.leggauss(nodes)
+    return tuple(float(v) for v in x), tuple(float(v) for v in w)
+
+
+_X16, _W16 = _rule(16)
+_X8, _W8 = _rule(8)
+_X4, _W4 = _rule(4)
+_X2, _W2 = _rule(2)
 
 
 # ----------------------------------------------------------------------------------------
@@ -86,7 +93,7 @@ _X2, _W2 = np.polynomial.legendre.leggauss(2)
 # ----------------------------------------------------------------------------------------
 
 
-@njit
+@inline
 def free_side(tm, tp, mm, mp):
     """+1: no resistance to motion towards +x; -1: none towards -x; 0: both resist."""
     if tp == 0.0 and mp == 0.0:
@@ -96,7 +103,7 @@ def free_side(tm, tp, mm, mp):
     return 0
 
 
-@njit
+@inline
 def coefficients(lo, hi, tm, tp, mm, mp):
     """
     Return phi's branches on velocities u + [lo, hi]: nc, pc, (ma, mb, mc).
@@ -114,7 +121,7 @@ def coefficients(lo, hi, tm, tp, mm, mp):
     return nc, pc, 0.0, 0.0, 0.0
 
 
-@njit
+@inline
 def root(a, b, c, square, low, high, outer, ends):
     """
     Return the root of F = a u^2 + b u + c on [low, high], where F decreases.
@@ -197,15 +204,17 @@ W0, W1, LO, HI, NC, PC, MA, MB, MC = range(9)
 ACTIVE, ASIDE = 0, 1
 
 
-@njit
-def elements(lengths, rates, tm, tp, mm, mp, space):
+@inline
+def elements(lengths, rates, tm, tp, mm, mp, f):
     """
-    Fill `space` with the body's elements and return how many there are.
+    Fill the workspace's floats f with the body's elements; return their count and `mean`.
 
     A moving segment is one element; a run of rigid ones is one at the V it rests on,
-    its weight the run's length (lo = hi, w1 = 0). V accumulates left to right.
+    its weight the run's length (lo = hi, w1 = 0). V accumulates left to right. mean:
+    the weights and the weighted mid-range offsets summed, per weight set (sum w0, sum
+    w1, sum w0 mid, sum w1 mid), from which `_walk` starts (a few elements only; zeros
+    for more).
     """
-    f, _ = space
     m = 0
     v = 0.0
     run = -1.0
@@ -226,10 +235,17 @@ def elements(lengths, rates, tm, tp, mm, mp, space):
     if run >= 0.0:
         f[W0, m], f[W1, m], f[LO, m], f[HI, m] = run, 0.0, v, v
         m += 1
+    total0 = total1 = weighted0 = weighted1 = 0.0
     for e in range(m):
         nc, pc, ma, mb, mc = coefficients(f[LO, e], f[HI, e], tm, tp, mm, mp)
         f[NC, e], f[PC, e], f[MA, e], f[MB, e], f[MC, e] = nc, pc, ma, mb, mc
-    return m
+        if m <= SMALL:
+            middle = 0.5 * (f[LO, e] + f[HI, e])
+            total0 += f[W0, e]
+            total1 += f[W1, e]
+            weighted0 += f[W0, e] * middle
+            weighted1 += f[W1, e] * middle
+    return m, (total0, total1, weighted0, weighted1)
 
 
 @njit
@@ -269,8 +285,8 @@ def _pivot(count, f, ix, low, high):
     return picks[4]
 
 
-@njit
-def _locate(m, space, s, mm, mp):
+@inline
+def _locate(m, f, ix, s, mm, mp, mean):
     """
     Bracket the root of F(., s) and return its state (see `_bisect`).
 
@@ -279,14 +295,14 @@ def _locate(m, space, s, mm, mp):
     against the stable `force_bounds` in the tests.
     """
     if m <= SMALL:
-        state = _walk(m, space, s, mm, mp)
+        state = _walk(m, f, s, mm, mp, mean)
         if state[2] == state[2]:
             return state
-    return _bisect(m, space, s, mm, mp)
+    return _bisect(m, f, ix, s, mm, mp)
 
 
 @njit
-def _bisect(m, space, s, mm, mp):
+def _bisect(m, f, ix, s, mm, mp):
     """
     Bracket the root of F(., s) by bisection on the breakpoints and return its state.
 
@@ -300,7 +316,6 @@ def _bisect(m, space, s, mm, mp):
     in `active`. Once F(p -) and F(p +) say on which side of p the root is, the group on
     the other side joins its aggregate as a whole.
     """
-    f, ix = space
     # at s = 0 (one balance) the sums weighted by the rates (W1) are never read
     timed = s != 0.0
     # aggregates per weight set: off the bracket on the negative branch (weight, c),
@@ -418,7 +433,7 @@ def _bisect(m, space, s, mm, mp):
                                    sa1, sb1 - mm * nw1 - mp * pw1, sc1 + nc1 + pc1)
 
 
-@njit
+@inline
 def _terms(f, e, branch, mm, mp):
     """Element e's terms of a piece (a0, b0, c0, a1, b1, c1): branch -1, +1, or 0 straddling."""
     w0, w1 = f[W0, e], f[W1, e]
@@ -430,12 +445,12 @@ def _terms(f, e, branch, mm, mp):
             w1 * f[MA, e], w1 * f[MB, e], w1 * f[MC, e])
 
 
-@njit
+@inline
 def _add(x, y):
     return x[0] + y[0], x[1] + y[1], x[2] + y[2], x[3] + y[3], x[4] + y[4], x[5] + y[5]
 
 
-@njit
+@inline
 def _sides(m, f, s, mm, mp, u):
     """
     One pass at u: the pieces of F(., s) just below and just above u, and u's neighbours.
@@ -474,14 +489,14 @@ def _sides(m, f, s, mm, mp, u):
     return minus, plus, below, above, at_break
 
 
-@njit
+@inline
 def _at(piece, s, u):
     """F(u, s) on a piece (a0, b0, c0, a1, b1, c1)."""
     return (((piece[0] + s * piece[3]) * u + piece[1] + s * piece[4]) * u
             + piece[2] + s * piece[5])
 
 
-@njit
+@inline
 def _step(piece, s, low, high):
     """Return the root of a piece's quadratic continued over [low, high]: the next point."""
     a = piece[0] + s * piece[3]
@@ -490,8 +505,8 @@ def _step(piece, s, low, high):
     return root(a, b, c, b * b - 4.0 * a * c, low, high, False, True)
 
 
-@njit
-def _walk(m, space, s, mm, mp):
+@inline
+def _walk(m, f, s, mm, mp, mean):
     """
     `_bisect`'s answer by Newton steps over the pieces, each a full pass over the body.
 
@@ -501,13 +516,8 @@ def _walk(m, space, s, mm, mp):
     on the piece at hand, in two or three passes on a body of ten. Returns NaN in place
     of low if it has not ended after a step per breakpoint (the caller bisects then).
     """
-    f = space[0]
-    total = weighted = 0.0
-    for e in range(m):
-        w = f[W0, e] + s * f[W1, e]
-        total += w
-        weighted += w * 0.5 * (f[LO, e] + f[HI, e])
-    u = -weighted / total if total > 0.0 else 0.0
+    total = mean[0] + s * mean[1]
+    u = -(mean[2] + s * mean[3]) / total if total > 0.0 else 0.0
     left, right = -math.inf, math.inf    # the root is in [left, right]
     for _ in range(2 * m + 2):
         minus, plus, below, above, at_break = _sides(m, f, s, mm, mp, u)
@@ -534,7 +544,7 @@ def _walk(m, space, s, mm, mp):
     return False, nan, nan, nan, (nan, nan, nan, nan, nan, nan)
 
 
-@njit
+@inline
 def _piece_root(f, s, low, high):
     a = f[0] + s * f[3]
     b = f[1] + s * f[4]
@@ -610,9 +620,8 @@ def _verified(lengths, rates, tm, tp, mm, mp, u):
 
 
 @njit
-def _ill_conditioned(m, space):
+def _ill_conditioned(m, f):
     """Tell whether a moving rate is tiny against the largest velocity offset (no sort)."""
-    f = space[0]
     # independent reductions without branches (a 30 % share of rigid elements would
     # mispredict); scale = max |V| from the extreme offsets
     smallest = math.inf
@@ -641,20 +650,20 @@ def solve(lengths, rates, tm, tp, mm, mp, floats, ints):
     frictionless the zero set of F is a half-line; the velocity then is its finite end
     (the least motion that balances).
     """
-    return _solve(lengths, rates, tm, tp, mm, mp, (floats, ints))
+    return _solve(lengths, rates, tm, tp, mm, mp, floats, ints)
 
 
 @njit
-def _solve(lengths, rates, tm, tp, mm, mp, space):
+def _solve(lengths, rates, tm, tp, mm, mp, f, ix):
     if len(rates) == 1:
         return single_velocity(rates[0], tm, tp, mm, mp)
-    m = elements(lengths, rates, tm, tp, mm, mp, space)
+    m, mean = elements(lengths, rates, tm, tp, mm, mp, f)
     side = free_side(tm, tp, mm, mp)
     if side != 0:
-        return _extreme(m, space[0], side)
-    stick, p, low, high, f = _locate(m, space, 0.0, mm, mp)
-    u = p if stick else _piece_root(f, 0.0, low, high)
-    if _ill_conditioned(m, space):
+        return _extreme(m, f, side)
+    stick, p, low, high, piece = _locate(m, f, ix, 0.0, mm, mp, mean)
+    u = p if stick else _piece_root(piece, 0.0, low, high)
+    if _ill_conditioned(m, f):
         return _verified(lengths, rates, tm, tp, mm, mp, u)
     return u
 
@@ -664,7 +673,7 @@ def _solve(lengths, rates, tm, tp, mm, mp, space):
 # ----------------------------------------------------------------------------------------
 
 
-@njit
+@inline
 def _gauss(f, low, high, start, stop, nodes, weights):
     half = 0.5 * (stop - start)
     total = 0.0
@@ -724,8 +733,8 @@ def _smooth(f, low, high, start, stop, scale):
     return total
 
 
-@njit
-def _split(m, space, duration, scale, mm, mp, stack):
+@inline
+def _split(m, mean, f, ix, duration, scale, mm, mp, stack):
     """Integral of u over [0, duration], split where the state changes."""
     stack[0, 0], stack[0, 1] = 0.0, duration
     depth = 1
@@ -736,17 +745,18 @@ def _split(m, space, duration, scale, mm, mp, stack):
         if not stop > start:
             continue
         mid = 0.5 * (start + stop)
-        stick, p, low, high, f = _locate(m, space, mid, mm, mp)
+        stick, p, low, high, piece = _locate(m, f, ix, mid, mm, mp, mean)
         # F at the stick's two sides, or at the piece's ends: linear in s
         if stick:
-            checks = ((f[0], f[1]), (f[2], f[3]))
+            checks = ((piece[0], piece[1]), (piece[2], piece[3]))
         else:
             lo_end = low if low != -math.inf else 0.0
             hi_end = high if high != math.inf else 0.0
-            checks = (((f[0] * lo_end + f[1]) * lo_end + f[2],
-                       ((f[3] * lo_end + f[4]) * lo_end + f[5]) if low != -math.inf else 0.0),
-                      ((f[0] * hi_end + f[1]) * hi_end + f[2],
-                       ((f[3] * hi_end + f[4]) * hi_end + f[5]) if high != math.inf else 0.0))
+            a0, b0, c0, a1, b1, c1 = piece
+            checks = (((a0 * lo_end + b0) * lo_end + c0,
+                       ((a1 * lo_end + b1) * lo_end + c1) if low != -math.inf else 0.0),
+                      ((a0 * hi_end + b0) * hi_end + c0,
+                       ((a1 * hi_end + b1) * hi_end + c1) if high != math.inf else 0.0))
         before, after = start, stop
         for f0, f1 in checks:
             if f1 != 0.0:
@@ -758,10 +768,10 @@ def _split(m, space, duration, scale, mm, mp, stack):
                         after = min(after, t)
         if stick:
             total += p * (after - before)
-        elif f[3] == 0.0 and f[4] == 0.0 and f[5] == 0.0:
-            total += _piece_root(f, mid, low, high) * (after - before)   # F does not move
+        elif piece[3] == 0.0 and piece[4] == 0.0 and piece[5] == 0.0:
+            total += _piece_root(piece, mid, low, high) * (after - before)   # F does not move
         else:
-            total += _smooth(f, low, high, before, after, scale)
+            total += _smooth(piece, low, high, before, after, scale)
         if depth + 2 > len(stack):
             bigger = np.empty((2 * len(stack), 2))
             bigger[:depth] = stack[:depth]
@@ -772,8 +782,8 @@ def _split(m, space, duration, scale, mm, mp, stack):
     return total
 
 
-@njit
-def _interval(starts, ends, row, duration, tm, tp, mm, mp, lengths, rates, space, stack):
+@inline
+def _interval(starts, ends, row, duration, tm, tp, mm, mp, lengths, rates, f, ix, stack):
     """
     Displacement [m] of x1 while the lengths move linearly from starts[row] to ends[row].
 
@@ -805,26 +815,26 @@ def _interval(starts, ends, row, duration, tm, tp, mm, mp, lengths, rates, space
     side = free_side(tm, tp, mm, mp)
     if side != 0:
         # u is the extreme breakpoint, fixed while the rates are
-        m = elements(lengths, rates, tm, tp, mm, mp, space)
-        return _extreme(m, space[0], side) * duration
+        m, _ = elements(lengths, rates, tm, tp, mm, mp, f)
+        return _extreme(m, f, side) * duration
     if breather:
         # one scale factor: the velocity is linear along the whole body, which balances
         # as one segment of the total length and rate
         return single_velocity(total, tm, tp, mm, mp) * duration
-    m = elements(lengths, rates, tm, tp, mm, mp, space)
-    return _split(m, space, duration, scale + 1e-300, mm, mp, stack)
+    m, mean = elements(lengths, rates, tm, tp, mm, mp, f)
+    return _split(m, mean, f, ix, duration, scale + 1e-300, mm, mp, stack)
 
 
 @njit
 def split(lengths, rates, duration, law):
     """Return the event-split integral [m] alone, without the constant-velocity shortcuts."""
     tm, tp, mm, mp = law[0], law[1], law[2], law[3]
-    space = workspace(len(rates))
-    m = elements(lengths, rates, tm, tp, mm, mp, space)
+    floats, ints = workspace(len(rates))
+    m, mean = elements(lengths, rates, tm, tp, mm, mp, floats)
     scale = 0.0
     for i in range(len(rates)):
         scale += abs(rates[i])
-    return _split(m, space, duration, scale + 1e-300, mm, mp, np.empty((64, 2)))
+    return _split(m, mean, floats, ints, duration, scale + 1e-300, mm, mp, np.empty((64, 2)))
 
 
 @njit
@@ -836,7 +846,7 @@ def integrate_rows(start, end, durations, laws, out):
     for one law on every row.
     """
     rows, count = start.shape
-    space = workspace(count)
+    floats, ints = workspace(count)
     lengths = np.empty(count)
     rates = np.empty(count)
     stack = np.empty((64, 2))
@@ -844,16 +854,27 @@ def integrate_rows(start, end, durations, laws, out):
     for r in range(rows):
         k = 0 if shared else r
         out[r] = _interval(start, end, r, durations[r], laws[k, 0], laws[k, 1], laws[k, 2],
-                           laws[k, 3], lengths, rates, space, stack)
+                           laws[k, 3], lengths, rates, floats, ints, stack)
 
 
 @njit
 def solve_rows(lengths, rates, laws, out):
     """Fill out (B,) with the balanced velocity [m/s] of each row (B, N) on its law (B, 4)."""
-    space = workspace(lengths.shape[1])
+    floats, ints = workspace(lengths.shape[1])
     for r in range(lengths.shape[0]):
         out[r] = _solve(lengths[r], rates[r], laws[r, 0], laws[r, 1], laws[r, 2], laws[r, 3],
-                        space)
+                        floats, ints)
+
+
+def array(values) -> np.ndarray:
+    """
+    Return values as float64, C-contiguous and writable: the types the cache holds.
+
+    numba types a read-only array (a broadcast view, np.frombuffer over a bag's bytes)
+    apart from a writable one, and would compile the whole kernel again for it.
+    """
+    out = np.ascontiguousarray(values, dtype=float)
+    return out if out.flags.writeable else out.copy()
 
 
 def warm():

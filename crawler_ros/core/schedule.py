@@ -85,7 +85,7 @@ class Schedule:
         # stamp_ns(j) for j = 0 .. n: the offsets, then the next cycle's first
         stamps = np.array(self.offsets_ns + (self.period_ns + self.offsets_ns[0],),
                           dtype=np.int64)
-        return (np.ascontiguousarray(self.lengths, dtype=float), following,
+        return (kernel.array(self.lengths), kernel.array(following),
                 np.diff(stamps) / NS)
 
     def describe(self) -> dict:
