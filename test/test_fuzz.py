@@ -168,12 +168,12 @@ def test_both_brackets_balance_the_body_at_a_time_within_its_interval(friction, 
     reach = (lengths[shrinking] / -rates[shrinking]).min() if shrinking.any() else 1.0
     s = 0.9 * part * reach
     floats, ints = kernel.workspace(len(rates))
-    m, mean = kernel.elements(lengths, rates, *law, floats)
+    m, mean, spread = kernel.elements(lengths, rates, *law, floats)
     now = lengths + s * rates
     walk = lambda m, f, ix, *args: kernel._walk(m, f, *args, mean)    # noqa: E731
     # on an ill-conditioned body the polynomial form loses digits near the root, and the
     # balance checks the root the stable way (_verified): there both ways must agree only
-    stable = not kernel._ill_conditioned(m, floats)
+    stable = not kernel._ill_conditioned(m, spread)
     found = []
     for locate in ((walk, kernel._bisect) if m <= kernel.SMALL else (kernel._bisect,)):
         stick, p, low, high, piece = locate(m, floats, ints, s, law[2], law[3])

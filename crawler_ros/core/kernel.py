@@ -207,17 +207,19 @@ ACTIVE, ASIDE = 0, 1
 @inline
 def elements(lengths, rates, tm, tp, mm, mp, f):
     """
-    Fill the workspace's floats f with the body's elements; return their count and `mean`.
+    Fill the workspace's floats f with the body's elements; return (count, mean, spread).
 
     A moving segment is one element; a run of rigid ones is one at the V it rests on,
     its weight the run's length (lo = hi, w1 = 0). V accumulates left to right. mean:
     the weights and the weighted mid-range offsets summed, per weight set (sum w0, sum
     w1, sum w0 mid, sum w1 mid), from which `_walk` starts (a few elements only; zeros
-    for more).
+    for more). spread: the least and the largest |rate| of a moving segment, the lowest
+    and the highest V, for `_ill_conditioned` (in this pass, where they cost nothing).
     """
     m = 0
     v = 0.0
     run = -1.0
+    smallest, largest, lowest, highest = math.inf, 0.0, 0.0, 0.0
     for i in range(len(rates)):
         rate = rates[i]
         if rate == 0.0:
@@ -228,6 +230,10 @@ def elements(lengths, rates, tm, tp, mm, mp, f):
             m += 1
             run = -1.0
         after = v + rate
+        smallest = min(smallest, abs(rate))
+        largest = max(largest, abs(rate))
+        lowest = min(lowest, after)
+        highest = max(highest, after)
         f[W0, m], f[W1, m] = lengths[i], rate
         f[LO, m], f[HI, m] = min(v, after), max(v, after)
         m += 1
@@ -245,7 +251,7 @@ def elements(lengths, rates, tm, tp, mm, mp, f):
             total1 += f[W1, e]
             weighted0 += f[W0, e] * middle
             weighted1 += f[W1, e] * middle
-    return m, (total0, total1, weighted0, weighted1)
+    return m, (total0, total1, weighted0, weighted1), (smallest, largest, lowest, highest)
 
 
 @njit
@@ -620,21 +626,12 @@ def _verified(lengths, rates, tm, tp, mm, mp, u):
 
 
 @njit
-def _ill_conditioned(m, f):
-    """Tell whether a moving rate is tiny against the largest velocity offset (no sort)."""
-    # independent reductions without branches (a 30 % share of rigid elements would
-    # mispredict); scale = max |V| from the extreme offsets
-    smallest = math.inf
-    largest = lowest = highest = 0.0
-    for e in range(m):
-        rate = abs(f[W1, e])
-        smallest = min(smallest, rate if rate > 0.0 else math.inf)
-        largest = max(largest, rate)
-        lowest = min(lowest, f[LO, e])
-        highest = max(highest, f[HI, e])
-    scale = max(highest, -lowest)
+def _ill_conditioned(m, spread):
+    """Tell whether a moving rate is tiny against the largest velocity offset."""
+    smallest, largest, lowest, highest = spread
     if smallest == math.inf:
         return False
+    scale = max(highest, -lowest)
     if m <= SMALL:
         return smallest < ILL_CONDITIONED * max(scale, largest)
     return smallest < ILL_CONDITIONED_LARGE * scale
@@ -657,13 +654,13 @@ def solve(lengths, rates, tm, tp, mm, mp, floats, ints):
 def _solve(lengths, rates, tm, tp, mm, mp, f, ix):
     if len(rates) == 1:
         return single_velocity(rates[0], tm, tp, mm, mp)
-    m, mean = elements(lengths, rates, tm, tp, mm, mp, f)
+    m, mean, spread = elements(lengths, rates, tm, tp, mm, mp, f)
     side = free_side(tm, tp, mm, mp)
     if side != 0:
         return _extreme(m, f, side)
     stick, p, low, high, piece = _locate(m, f, ix, 0.0, mm, mp, mean)
     u = p if stick else _piece_root(piece, 0.0, low, high)
-    if _ill_conditioned(m, f):
+    if _ill_conditioned(m, spread):
         return _verified(lengths, rates, tm, tp, mm, mp, u)
     return u
 
@@ -815,13 +812,13 @@ def _interval(starts, ends, row, duration, tm, tp, mm, mp, lengths, rates, f, ix
     side = free_side(tm, tp, mm, mp)
     if side != 0:
         # u is the extreme breakpoint, fixed while the rates are
-        m, _ = elements(lengths, rates, tm, tp, mm, mp, f)
+        m, _, _ = elements(lengths, rates, tm, tp, mm, mp, f)
         return _extreme(m, f, side) * duration
     if breather:
         # one scale factor: the velocity is linear along the whole body, which balances
         # as one segment of the total length and rate
         return single_velocity(total, tm, tp, mm, mp) * duration
-    m, mean = elements(lengths, rates, tm, tp, mm, mp, f)
+    m, mean, _ = elements(lengths, rates, tm, tp, mm, mp, f)
     return _split(m, mean, f, ix, duration, scale + 1e-300, mm, mp, stack)
 
 
@@ -830,7 +827,7 @@ def split(lengths, rates, duration, law):
     """Return the event-split integral [m] alone, without the constant-velocity shortcuts."""
     tm, tp, mm, mp = law[0], law[1], law[2], law[3]
     floats, ints = workspace(len(rates))
-    m, mean = elements(lengths, rates, tm, tp, mm, mp, floats)
+    m, mean, _ = elements(lengths, rates, tm, tp, mm, mp, floats)
     scale = 0.0
     for i in range(len(rates)):
         scale += abs(rates[i])
