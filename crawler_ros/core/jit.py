@@ -16,7 +16,7 @@
 The compiler of the kernel: numba's njit, with an on-disk cache where one can be written.
 
 `make setup` warms the cache (kernel.warm), so a node loads the compiled kernel instead of
-compiling it (about 0.15 s instead of several seconds). The cache sits in the installed
+compiling it (about 0.17 s instead of about 35 s of CPU). The cache sits in the installed
 package's __pycache__ (numba checks the source's time stamp and size, so an edited kernel
 is recompiled, never loaded stale); where that is read-only numba's user-wide cache
 (NUMBA_CACHE_DIR, else ~/.cache) is used, and where neither can be written the kernel is
