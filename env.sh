@@ -51,6 +51,10 @@ _crawler_prepend PATH "$_crawler_prefix/bin"
 # DDS discovery stays on loopback, on a domain of this shell's own unless one is chosen.
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 export RMW_IMPLEMENTATION=rmw_fastrtps_cpp
+# The Fast DDS profile (announcements every 0.5 s: a late participant is discovered at once;
+# docs/reliability.md, Discovery). Fast DDS 2.14 reads the FASTRTPS_ name, 3.x the FASTDDS_ one.
+export FASTRTPS_DEFAULT_PROFILES_FILE="$_crawler_repo/config/fastdds.xml"
+export FASTDDS_DEFAULT_PROFILES_FILE="$_crawler_repo/config/fastdds.xml"
 if [ -z "${ROS_DOMAIN_ID:-}" ]; then
     ROS_DOMAIN_ID=$(( ($(id -u) + $$) % 101 + 1 ))
     export ROS_DOMAIN_ID

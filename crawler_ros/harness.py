@@ -29,7 +29,7 @@ import subprocess
 import tempfile
 import time
 
-from crawler_ros import system
+from crawler_ros import dds, system
 from crawler_ros.core import params as schema
 import yaml
 
@@ -85,7 +85,7 @@ def params_file(params: dict, path: str):
 
 def loopback_env(domain: str = None) -> dict:
     """Return this process's environment with DDS on loopback (and a domain if none is set)."""
-    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    env = dds.use_profile(dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST'))
     if domain is not None:
         env['ROS_DOMAIN_ID'] = str(domain)
     env.setdefault('ROS_DOMAIN_ID', '0')
@@ -105,6 +105,7 @@ class Listener:
         from rclpy.executors import SingleThreadedExecutor
         self.rclpy = rclpy
         self.context = rclpy.context.Context()
+        dds.use_profile()  # Fast DDS reads it once, at this process's first participant
         rclpy.init(context=self.context)
         self.node = rclpy.create_node(name, context=self.context)
         self.executor = SingleThreadedExecutor(context=self.context)

@@ -26,7 +26,7 @@ import os
 from ament_index_python.packages import get_package_share_directory
 from crawler_ros import system
 from launch import LaunchDescription
-from launch.actions import DeclareLaunchArgument, OpaqueFunction
+from launch.actions import DeclareLaunchArgument, OpaqueFunction, SetEnvironmentVariable
 from launch.conditions import IfCondition
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
@@ -57,7 +57,11 @@ def _crawler(context, *args, **kwargs):
 
 
 def generate_launch_description():
+    # the Fast DDS profile (docs/reliability.md, Discovery); one chosen already is kept
+    profile = os.path.join(get_package_share_directory(system.PACKAGE), 'config', 'fastdds.xml')
     return LaunchDescription([
+        *[SetEnvironmentVariable(name, os.environ.get(name, profile))
+          for name in ('FASTRTPS_DEFAULT_PROFILES_FILE', 'FASTDDS_DEFAULT_PROFILES_FILE')],
         *[DeclareLaunchArgument(name, default_value=default, description=description)
           for name, default, description in system.LAUNCH_ARGUMENTS],
         OpaqueFunction(function=_crawler),

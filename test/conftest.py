@@ -31,6 +31,15 @@ sys.path[:] = [p for p in sys.path if os.path.abspath(p or os.curdir) != _SOURCE
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 
 
+def _use_profile():
+    # the shipped Fast DDS profile (config/fastdds.xml), before our first participant
+    from crawler_ros import dds
+    dds.use_profile()
+
+
+_use_profile()
+
+
 def _claim_domain():
     from crawler_ros.harness import claim_domain
     claimed = claim_domain(os.getpid())

@@ -58,7 +58,9 @@ def launch_file(monkeypatch):
     modules = {
         'launch': {'LaunchDescription': Action},
         'launch.actions': {'DeclareLaunchArgument': type('DeclareLaunchArgument', (Action,), {}),
-                           'OpaqueFunction': type('OpaqueFunction', (Action,), {})},
+                           'OpaqueFunction': type('OpaqueFunction', (Action,), {}),
+                           'SetEnvironmentVariable': type('SetEnvironmentVariable', (Action,),
+                                                          {})},
         'launch.conditions': {'IfCondition': IfCondition},
         'launch.substitutions': {'LaunchConfiguration': LaunchConfiguration},
         'launch_ros': {},
@@ -96,6 +98,18 @@ def test_the_launch_file_declares_every_argument(launch_file):
                                        'log_level', 'fast', 'record', 'rviz', 'robot_odom',
                                        'robot_commands'])
     assert declared['namespace'] == 'crawler' and declared['rviz'] == 'false'
+
+
+def test_the_launch_file_points_fast_dds_to_the_shipped_profile(launch_file, monkeypatch):
+    for name in ('FASTRTPS_DEFAULT_PROFILES_FILE', 'FASTDDS_DEFAULT_PROFILES_FILE'):
+        monkeypatch.delenv(name, raising=False)
+    entities = launch_file.generate_launch_description().args[0]
+    chosen = {e.args[0]: e.args[1] for e in entities
+              if type(e).__name__ == 'SetEnvironmentVariable'}
+    profile = os.path.join(SHARE, 'config', 'fastdds.xml')
+    assert chosen == {'FASTRTPS_DEFAULT_PROFILES_FILE': profile,
+                      'FASTDDS_DEFAULT_PROFILES_FILE': profile}
+    assert os.path.isfile(profile)
 
 
 def as_command(node) -> list:

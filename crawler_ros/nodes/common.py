@@ -20,6 +20,7 @@ import math
 import signal
 import time
 
+from crawler_ros import dds
 from crawler_ros.core import params as schema
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
@@ -383,6 +384,7 @@ class GracefulNode:
 
 def spin_node(node_class, args=None, **kwargs):
     """Run a node: SIGINT and SIGTERM end it cleanly, without a traceback."""
+    dds.use_profile()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     stop = StopRequest()
     node = None

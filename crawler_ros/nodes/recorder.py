@@ -41,6 +41,7 @@ from pathlib import Path
 import sys
 import time
 
+from crawler_ros import dds
 from crawler_ros.bag import BagError, BagWriter
 from crawler_ros.bag import completeness
 from crawler_ros.bag import ros as bag_ros
@@ -457,6 +458,7 @@ def choose_qos(publishers) -> QoSProfile:
 
 def main(args=None) -> int:
     """Run the recorder until SIGINT or SIGTERM, then drain its readers and close the bag."""
+    dds.use_profile()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     stop = common.StopRequest()  # a second signal while closing changes nothing
     node = None
