@@ -63,7 +63,9 @@ WAVE = {'epsilon': 0.5, 'width': 0.25, 'speed': 1.0}
 TARGETS = {'balance_10_us': 2.0, 'balance_10000_us': 100.0, 'breathing_ms': 0.05,
            'breathing_error': 1e-9, 'square_wave_1000_ms': 20.0,
            'square_wave_1000_error': 1e-3, 'batch_10000_segment_steps_per_s': 5e7,
-           'fast_setpoints_per_s': 5000.0, 'fast_lost_in_bag': 0, 'latency_1000_p99_ms': 5.0}
+           'fast_setpoints_per_s': 5000.0, 'fast_lost_in_bag': 0, 'latency_1000_p99_ms': 3.0,
+           'latency_1000_max_ms': 20.0, 'latency_1000_lost': 0}
+LATENCY_SECONDS = 10.0  # a real-time run of the latency bench (issue 13: five of 10 s at 1 kHz)
 
 
 # The numpy core that kernel.py replaced (commit a6cbcd5), measured by `crawler bench --json`
@@ -115,8 +117,8 @@ def run(quick: bool = False) -> dict:
         figures['system'] = {'skipped': 'quick'}
     else:
         figures['system'] = {'fast': _guarded(bench_fast_mode),
-                             'latency': {str(rate): _guarded(bench_latency, rate)
-                                         for rate in (200, 1000)}}
+                             'latency': {str(rate): _guarded(bench_latency, rate, repeats)
+                                         for rate, repeats in ((200, 3), (1000, 5))}}
     figures['recorder'] = {'writer': _guarded(bench_writer, quick),
                            'node': ({'skipped': 'quick'} if quick
                                     else _guarded(bench_recorder_node))}
@@ -340,62 +342,106 @@ def _start(processes, name: str, params: dict):
     processes.start_node(name, ['--params-file', path])
 
 
-def bench_latency(rate: int, repeats: int = 3) -> dict:
-    """Run `_latency_once` `repeats` times: the medians, and each run's p99."""
-    runs = [_latency_once(rate) for _ in range(repeats)]
+def bench_latency(rate: int, repeats: int = 3, seconds: float = LATENCY_SECONDS) -> dict:
+    """Run `_latency_once` `repeats` times: the medians, and each run's p99, max and loss."""
+    runs = [_latency_once(rate, seconds) for _ in range(repeats)]
     middle = sorted(runs, key=lambda r: r['p99_ms'])[repeats // 2]
     return dict(middle, repeats=repeats, p99_ms_runs=sorted(r['p99_ms'] for r in runs),
+                max_ms_runs=sorted(r['max_ms'] for r in runs),
+                lost_runs=[r['lost'] for r in runs],
                 p50_ms=float(np.median([r['p50_ms'] for r in runs])))
 
 
-def _latency_once(rate: int) -> dict:
+def _stamp(data) -> int:
+    """Return the header stamp [ns] of a raw message (after the 4-byte CDR encapsulation, LE)."""
+    sec = int.from_bytes(data[4:8], 'little', signed=True)
+    return sec * 1_000_000_000 + int.from_bytes(data[8:12], 'little')
+
+
+def _spread(values_ns) -> dict:
+    values = np.asarray(values_ns, dtype=float) * 1e-6
+    return {'p50_ms': round(float(np.percentile(values, 50)), 3),
+            'p99_ms': round(float(np.percentile(values, 99)), 3),
+            'max_ms': round(float(values.max()), 3)}
+
+
+def _latency_once(rate: int, seconds: float = LATENCY_SECONDS) -> dict:
     """
     Real time: setpoint stamp to odometry receive time, simulator and gait generator.
 
-    The receive time is DDS's (the message info of a raw subscription), so this process's
-    own executor does not add to it; the stamp is read from the CDR header (after the
-    4-byte encapsulation: int32 sec, uint32 nanosec, little endian here).
+    The times are DDS's (the message info of raw subscriptions: the writer's source
+    timestamp, the reader's received timestamp), so this process's own executor does not
+    add to them. The hops, per setpoint: `gait` (stamp to the generator's write),
+    `to_reader` (that write to its arrival here, as at the simulator: a reader of the
+    same writer), `simulator` (that arrival to the simulator's odometry write: its wake-up,
+    check, integration and publish), `to_listener` (the odometry's write to its arrival).
     """
-    from crawler_ros.nodes.common import STATE_QOS
+    from crawler_ros.nodes.common import drain, SETPOINT_QOS, STATE_QOS
     from nav_msgs.msg import Odometry
-    seconds = 4.0
+    from sensor_msgs.msg import JointState
     params = schema.resolve({'gait.rate': float(rate), 'gait.cycles': int(seconds)})
-    latencies = []
+    odom, setpoints = {}, {}
     listener = harness.Listener('crawler_bench')
 
-    def delay(data, info):
-        sec = int.from_bytes(data[4:8], 'little', signed=True)
-        nanosec = int.from_bytes(data[8:12], 'little')
-        received = info.get('received_timestamp') or time.time_ns()
-        return received - (sec * 1_000_000_000 + nanosec)
-    listener.node.create_subscription(Odometry, '/crawler/odom',
-                                      lambda data, info: latencies.append(delay(data, info)),
-                                      STATE_QOS, raw=True)
+    def keep(into):
+        def take(data, info):
+            into[_stamp(data)] = (info.get('source_timestamp') or 0,
+                                  info.get('received_timestamp') or time.time_ns())
+
+        def on_message(data, info):
+            take(data, info)
+            drain(subscriptions[id(into)], take)  # what else is there: one executor turn
+        return on_message
+    subscriptions = {
+        id(odom): listener.node.create_subscription(Odometry, '/crawler/odom', keep(odom),
+                                                    STATE_QOS, raw=True),
+        id(setpoints): listener.node.create_subscription(
+            JointState, '/crawler/setpoints', keep(setpoints), SETPOINT_QOS, raw=True)}
+    expected = int(round(seconds * rate)) + 1
     with tempfile.TemporaryDirectory(prefix='crawler-bench-') as work:
         processes = harness.Harness(work, _crawler_env(), listener)
         try:
             _start(processes, 'simulator', params)
-            failure = processes.wait(lambda: listener.subscribers('/crawler/setpoints') >= 1
+            failure = processes.wait(lambda: listener.subscribers('/crawler/setpoints') >= 2
                                      and listener.publishers('/crawler/odom') >= 1, 30.0,
                                      'the simulator to come up')
             if failure:
                 raise RuntimeError(failure)
             _start(processes, 'gait_generator', params)
-            expected = int(round(seconds * rate)) + 1
-            processes.wait(lambda: len(latencies) >= expected, seconds + 20.0,
-                           'the odometry')
+            processes.wait(lambda: len(odom) >= expected, seconds + 20.0, 'the odometry')
         finally:
             processes.close(10.0)
-    values = np.array(latencies[rate // 4:], dtype=float) * 1e-6   # after a warm-up
-    if not len(values):
+    stamps = sorted(odom)[rate // 4:]   # after a warm-up
+    if not stamps:
         raise RuntimeError('no odometry received')
-    return {'rate': rate, 'received': len(latencies), 'expected': expected,
-            'p50_ms': round(float(np.percentile(values, 50)), 3),
-            'p99_ms': round(float(np.percentile(values, 99)), 3),
-            'max_ms': round(float(values.max()), 3),
-            # the delay at the start and the end of the run: a growing one falls behind
-            'first_s_p50_ms': round(float(np.percentile(values[:rate], 50)), 3),
-            'last_s_p50_ms': round(float(np.percentile(values[-rate:], 50)), 3)}
+    total = [odom[k][1] - k for k in stamps]
+    both = [k for k in stamps if k in setpoints and odom[k][0] and setpoints[k][0]]
+    hops = {'gait': [setpoints[k][0] - k for k in both],
+            'to_reader': [setpoints[k][1] - setpoints[k][0] for k in both],
+            'simulator': [odom[k][0] - setpoints[k][1] for k in both],
+            'to_listener': [odom[k][1] - odom[k][0] for k in both]}
+    values = np.array(total, dtype=float) * 1e-6
+    worst = stamps[int(np.argmax(total))]
+    return dict(_spread(total), rate=rate, seconds=seconds, received=len(odom),
+                expected=expected, lost=max(0, expected - len(odom)),
+                # the delay at the start and the end of the run: a growing one falls behind
+                first_s_p50_ms=round(float(np.percentile(values[:rate], 50)), 3),
+                last_s_p50_ms=round(float(np.percentile(values[-rate:], 50)), 3),
+                hops={name: _spread(v) for name, v in hops.items() if v},
+                worst=_worst(worst, odom, setpoints))
+
+
+def _worst(stamp, odom, setpoints) -> dict:
+    """Return the hops of the slowest setpoint [ms]: where its delay went."""
+    sp = setpoints.get(stamp)
+    od = odom[stamp]
+    if sp is None or not sp[0] or not od[0]:
+        return {'total_ms': round((od[1] - stamp) * 1e-6, 3)}
+    return {'total_ms': round((od[1] - stamp) * 1e-6, 3),
+            'gait_ms': round((sp[0] - stamp) * 1e-6, 3),
+            'to_reader_ms': round((sp[1] - sp[0]) * 1e-6, 3),
+            'simulator_ms': round((od[0] - sp[1]) * 1e-6, 3),
+            'to_listener_ms': round((od[1] - od[0]) * 1e-6, 3)}
 
 
 # ----------------------------------------------------------------------------------------
@@ -521,6 +567,14 @@ def targets(figures: dict) -> dict:
     if 'p99_ms' in fast_hz:
         rows['latency_1000_p99_ms'] = (fast_hz['p99_ms'], TARGETS['latency_1000_p99_ms'],
                                        '<=')
+    if 'max_ms_runs' in fast_hz:
+        # every run, not the median one: the issue's bound holds for each of the five
+        rows['latency_1000_p99_ms'] = (max(fast_hz['p99_ms_runs']),
+                                       TARGETS['latency_1000_p99_ms'], '<=')
+        rows['latency_1000_max_ms'] = (max(fast_hz['max_ms_runs']),
+                                       TARGETS['latency_1000_max_ms'], '<=')
+        rows['latency_1000_lost'] = (sum(fast_hz['lost_runs']), TARGETS['latency_1000_lost'],
+                                     '<=')
     out = {}
     for key, (value, bound, sense) in rows.items():
         met = value is not None and (value <= bound if sense == '<=' else value >= bound)
@@ -569,9 +623,13 @@ def format_figures(figures: dict) -> str:
             lines.append(f'  latency at {rate} Hz: ' + (row.get('error') or (
                 f"p50 {row['p50_ms']:.3g} ms, p99 {row['p99_ms']} ms (median of "
                 f"{row['repeats']} runs: {', '.join(str(v) for v in row['p99_ms_runs'])}), "
-                f"max {row['max_ms']} ms ({row['received']} of {row['expected']} odometry; "
-                f"p50 over the first second {row['first_s_p50_ms']} ms, the last "
-                f"{row['last_s_p50_ms']} ms)")))
+                f"max {row['max_ms']} ms (runs: {', '.join(str(v) for v in row['max_ms_runs'])})"
+                f", lost {sum(row['lost_runs'])} ({row['received']} of {row['expected']} "
+                f"odometry in the median run, {row['seconds']:g} s; p50 over the first "
+                f"second {row['first_s_p50_ms']} ms, the last {row['last_s_p50_ms']} ms); "
+                'hops p50/p99: ' + ', '.join(
+                    f"{name} {hop['p50_ms']}/{hop['p99_ms']}"
+                    for name, hop in row.get('hops', {}).items()))))
     lines += ['', 'recorder']
     writer = figures['recorder']['writer']
     if 'error' in writer:

@@ -18,18 +18,23 @@ Starts the four nodes as `crawler run` does (crawler_ros.system's plan, through
 crawler_ros.harness; this shell's ROS_DOMAIN_ID, loopback discovery), samples each
 process's resident memory every --every seconds from /proc, and prints the growth per process at the end. Exit 1 if a
 node died, a cycle was missed, or a process grew by more than --max-growth MiB after
-the first sample (the warm-up: imports, DDS buffers, the first bag split).
+the first sample (the warm-up: imports, DDS buffers, the first bag split). It also takes
+the latency from each setpoint's stamp to DDS's receipt of its odometry here (as
+`crawler bench` does) and fails if, after the first --latency-warm-up seconds, any is
+above --max-latency-ms.
 """
 
 import argparse
+from array import array
 import os
 import sys
 import tempfile
 import time
 
-from crawler_ros import harness, system
+from crawler_ros import bench, harness, system
 from crawler_ros.core import params as schema
 from crawler_ros.core.schedule import Schedule
+import numpy as np
 
 
 def rss_mib(pid: int) -> float:
@@ -50,6 +55,10 @@ def main(argv=None) -> int:
     parser.add_argument('--warm-up', type=float, default=120.0,
                         help='seconds before the reference sample (the estimator fills '
                         'its bounded odometry buffer in 100 s at 1 kHz)')
+    parser.add_argument('--max-latency-ms', type=float, default=20.0,
+                        help='bound on the stamp-to-odometry latency (issue 13: 20 ms)')
+    parser.add_argument('--latency-warm-up', type=float, default=5.0,
+                        help='seconds of odometry left out of the latency (start-up)')
     args = parser.parse_args(argv)
     params = schema.resolve({'gait.rate': args.rate, 'gait.cycles': 0})
     work = tempfile.mkdtemp(prefix='crawler-soak-')
@@ -57,6 +66,7 @@ def main(argv=None) -> int:
     harness.params_file(params, os.path.join(work, 'params.yaml'))
     listener = harness.Listener('crawler_soak')
     rows = listener.watch_progress(system.DEFAULT_NAMESPACE)
+    latencies = watch_latency(listener)
     processes = harness.Harness(work, harness.loopback_env(), listener)
     samples = {}
     failure = ''
@@ -88,6 +98,8 @@ def main(argv=None) -> int:
           f'{60.0 * args.minutes:.0f} s (one cycle per {params["gait.period"]:g} s); worst '
           f'relative error against the closed form {max(errors, default=float("nan")):.2g}; '
           f'exit codes {codes}')
+    failure = failure or _latency_check(latencies, int(args.latency_warm_up * args.rate),
+                                        args.max_latency_ms)
     samples_per_cycle = Schedule.of(schema.build_stroke(params), args.rate).samples
     failure = failure or _bag_check(params['recorder.output'],
                                     max(cycles, default=0) * samples_per_cycle + 1)
@@ -104,6 +116,36 @@ def main(argv=None) -> int:
         return 1
     print(f'soak: ok (logs and bag in {work})')
     return 0
+
+
+def watch_latency(listener) -> array:
+    """Collect stamp-to-receipt delays [ns] of /crawler/odom (DDS's received timestamp)."""
+    from crawler_ros.nodes.common import drain, STATE_QOS
+    from nav_msgs.msg import Odometry
+    latencies = array('q')
+
+    def on_odom(data, info):
+        latencies.append(info['received_timestamp'] - bench._stamp(data))
+
+    def on_message(data, info):
+        on_odom(data, info)
+        drain(subscription, on_odom)  # a burst in one executor turn: we must keep up
+    subscription = listener.node.create_subscription(Odometry, '/crawler/odom', on_message,
+                                                     STATE_QOS, raw=True)
+    return latencies
+
+
+def _latency_check(latencies, skip: int, bound_ms: float) -> str:
+    """Print the latency after the warm-up; '' if its max is within bound_ms."""
+    values = np.frombuffer(latencies, dtype=np.int64)[skip:] * 1e-6
+    if not len(values):
+        return 'no odometry received after the warm-up'
+    late = int((values > bound_ms).sum())
+    print(f'latency, stamp to odometry receipt, {len(values)} samples after the first '
+          f'{skip}: p50 {np.percentile(values, 50):.3f} ms, p99 '
+          f'{np.percentile(values, 99):.3f} ms, p99.9 {np.percentile(values, 99.9):.3f} ms, '
+          f'max {values.max():.3f} ms; {late} above {bound_ms:g} ms')
+    return f'latency max {values.max():.1f} ms > {bound_ms:g} ms' if late else ''
 
 
 def _bag_check(path: str, expected: int) -> str:

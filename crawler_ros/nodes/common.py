@@ -17,6 +17,7 @@
 import functools
 import json
 import math
+import os
 import signal
 import time
 
@@ -346,9 +347,25 @@ class StopRequest:
         self.requested = True
 
 
+def make_executor(node):
+    """
+    Return the node's executor: rclpy's EventsExecutor where the node asks, else single.
+
+    The real-time path (the gait generator and the simulator in real time) sets
+    `events_executor`: the EventsExecutor (rclpy.experimental, C++) dispatches a message
+    or a timer without rebuilding a wait set, which takes about half the CPU and a third
+    of the wake-up delay of the SingleThreadedExecutor at 1 kHz (docs/benchmarks.md).
+    CRAWLER_EXECUTOR=single in the environment keeps every node on the single one.
+    """
+    if getattr(node, 'events_executor', False) and os.environ.get('CRAWLER_EXECUTOR') != 'single':
+        from rclpy.experimental import EventsExecutor
+        return EventsExecutor(context=node.context)
+    return SingleThreadedExecutor(context=node.context)
+
+
 def spin_until_stopped(node, stop: StopRequest):
     """Spin until a stop is requested or the context ends."""
-    executor = SingleThreadedExecutor(context=node.context)
+    executor = make_executor(node)
     executor.add_node(node)
     # a node that need not answer at once lets messages gather between its wake-ups: one
     # executor round trip then takes a batch (drain) instead of a message
