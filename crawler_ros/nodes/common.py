@@ -349,15 +349,16 @@ class StopRequest:
 
 def make_executor(node):
     """
-    Return the node's executor: rclpy's EventsExecutor where the node asks, else single.
+    Return the node's executor: the SingleThreadedExecutor, or an experiment's.
 
-    The real-time path (the gait generator and the simulator in real time) sets
-    `events_executor`: the EventsExecutor (rclpy.experimental, C++) dispatches a message
-    or a timer without rebuilding a wait set, which takes about half the CPU and a third
-    of the wake-up delay of the SingleThreadedExecutor at 1 kHz (docs/benchmarks.md).
-    CRAWLER_EXECUTOR=single in the environment keeps every node on the single one.
+    CRAWLER_EXECUTOR=events (an experiment, off by default) puts the real-time path (the
+    gait generator and the simulator in real time: `events_executor`) on rclpy's
+    EventsExecutor (rclpy.experimental, C++): a message or a timer without a wait set
+    rebuilt, about 30 % less CPU and half the wake-up delay at 1 kHz. It is not the
+    default: under it test_faults failed 3 of 5 (peers killed not reported gone by the
+    simulator and the gait generator; docs/benchmarks.md).
     """
-    if getattr(node, 'events_executor', False) and os.environ.get('CRAWLER_EXECUTOR') != 'single':
+    if getattr(node, 'events_executor', False) and os.environ.get('CRAWLER_EXECUTOR') == 'events':
         from rclpy.experimental import EventsExecutor
         return EventsExecutor(context=node.context)
     return SingleThreadedExecutor(context=node.context)

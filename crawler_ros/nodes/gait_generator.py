@@ -58,7 +58,7 @@ class GaitGenerator(common.ParameterMixin, common.GracefulNode, Node):
         self.fast = self.get_parameter('sim.fast').value
         # fast mode is throughput, not latency: take the setpoints in batches
         self.batch_pause = 0.003 if self.fast else 0.0
-        self.events_executor = not self.fast  # the real-time path (common.make_executor)
+        self.events_executor = not self.fast  # CRAWLER_EXECUTOR=events (common.make_executor)
         self.gait_pub = self.create_publisher(String, 'gait', common.LATCHED_QOS)
         self.setpoint_pub = self.create_publisher(JointState, 'setpoints',
                                                   common.SETPOINT_QOS)

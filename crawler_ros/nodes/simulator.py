@@ -76,7 +76,7 @@ class Simulator(common.ParameterMixin, common.GracefulNode, Node):
         self.fast = self.get_parameter('sim.fast').value
         # fast mode is throughput, not latency: take the setpoints in batches
         self.batch_pause = 0.003 if self.fast else 0.0
-        self.events_executor = not self.fast  # the real-time path (common.make_executor)
+        self.events_executor = not self.fast  # CRAWLER_EXECUTOR=events (common.make_executor)
         # load the compiled kernel now (0.2 to 0.5 s from its cache), not at the first
         # setpoint, where it held the stream that long (a p99 of 200 ms at 1 kHz)
         kernel.warm()
