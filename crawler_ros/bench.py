@@ -424,6 +424,7 @@ def _latency_once(rate: int, seconds: float = LATENCY_SECONDS) -> dict:
     worst = stamps[int(np.argmax(total))]
     return dict(_spread(total), rate=rate, seconds=seconds, received=len(odom),
                 expected=expected, lost=max(0, expected - len(odom)),
+                over_20_ms=int((values > 20.0).sum()),
                 # the delay at the start and the end of the run: a growing one falls behind
                 first_s_p50_ms=round(float(np.percentile(values[:rate], 50)), 3),
                 last_s_p50_ms=round(float(np.percentile(values[-rate:], 50)), 3),

@@ -98,11 +98,13 @@ def main(argv=None) -> int:
           f'{60.0 * args.minutes:.0f} s (one cycle per {params["gait.period"]:g} s); worst '
           f'relative error against the closed form {max(errors, default=float("nan")):.2g}; '
           f'exit codes {codes}')
-    failure = failure or _latency_check(latencies, int(args.latency_warm_up * args.rate),
-                                        args.max_latency_ms)
     samples_per_cycle = Schedule.of(schema.build_stroke(params), args.rate).samples
-    failure = failure or _bag_check(params['recorder.output'],
-                                    max(cycles, default=0) * samples_per_cycle + 1)
+    # every check prints its figures; the first failure is the one reported
+    checks = [_latency_check(latencies, int(args.latency_warm_up * args.rate),
+                             args.max_latency_ms),
+              _bag_check(params['recorder.output'],
+                         max(cycles, default=0) * samples_per_cycle + 1)]
+    failure = failure or next((c for c in checks if c), '')
     reference = next((i for i, t in enumerate(times) if t >= args.warm_up), 0)
     for name, values in samples.items():
         warm = values[min(reference, len(values) - 1)]
