@@ -19,6 +19,7 @@ import dataclasses
 import json
 import sys
 
+from crawler_ros import dds
 from crawler_ros.core import params as schema
 
 
@@ -119,6 +120,7 @@ def _extensions():
 def main(argv=None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    dds.use_profile()  # every verb's DDS participants (bag play, run, bench): the profile
     try:
         return args.func(args)
     except schema.ParamError as error:

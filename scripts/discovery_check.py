@@ -1,4 +1,3 @@
-#!/usr/bin/env python3
 # Copyright 2026 crawler_ros maintainers
 #
 # Licensed under the Apache License, Version 2.0 (the "License");
