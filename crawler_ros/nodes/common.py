@@ -17,9 +17,11 @@
 import functools
 import json
 import math
+import os
 import signal
 import time
 
+from crawler_ros import dds
 from crawler_ros.core import params as schema
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
@@ -345,9 +347,26 @@ class StopRequest:
         self.requested = True
 
 
+def make_executor(node):
+    """
+    Return the node's executor: the SingleThreadedExecutor, or an experiment's.
+
+    CRAWLER_EXECUTOR=events (an experiment, off by default) puts the real-time path (the
+    gait generator and the simulator in real time: `events_executor`) on rclpy's
+    EventsExecutor (rclpy.experimental, C++): a message or a timer without a wait set
+    rebuilt, about 30 % less CPU and half the wake-up delay at 1 kHz. It is not the
+    default: under it test_faults failed 3 of 5 (peers killed not reported gone by the
+    simulator and the gait generator; docs/benchmarks.md).
+    """
+    if getattr(node, 'events_executor', False) and os.environ.get('CRAWLER_EXECUTOR') == 'events':
+        from rclpy.experimental import EventsExecutor
+        return EventsExecutor(context=node.context)
+    return SingleThreadedExecutor(context=node.context)
+
+
 def spin_until_stopped(node, stop: StopRequest):
     """Spin until a stop is requested or the context ends."""
-    executor = SingleThreadedExecutor(context=node.context)
+    executor = make_executor(node)
     executor.add_node(node)
     # a node that need not answer at once lets messages gather between its wake-ups: one
     # executor round trip then takes a batch (drain) instead of a message
@@ -383,6 +402,7 @@ class GracefulNode:
 
 def spin_node(node_class, args=None, **kwargs):
     """Run a node: SIGINT and SIGTERM end it cleanly, without a traceback."""
+    dds.use_profile()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     stop = StopRequest()
     node = None
