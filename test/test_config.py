@@ -23,7 +23,8 @@ from crawler_ros.core.theory import predict
 import pytest
 
 SHARE = get_package_share_directory('crawler_ros')
-PRESETS = sorted(f for f in os.listdir(os.path.join(SHARE, 'config')) if f != 'crawler.yaml')
+PRESETS = sorted(f for f in os.listdir(os.path.join(SHARE, 'config'))
+                 if f.endswith('.yaml') and f != 'crawler.yaml')
 
 
 def test_the_default_config_is_the_schema():
