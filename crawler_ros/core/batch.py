@@ -27,7 +27,6 @@ block of rows and the bits are the same as in one call. CRAWLER_THREADS sets how
 (default: the cores this process may run on; 1 turns it off).
 """
 
-from concurrent.futures import ThreadPoolExecutor
 import os
 import threading
 
@@ -52,33 +51,24 @@ def law_array(frictions, rows: int) -> np.ndarray:
     if len(frictions) and isinstance(frictions[0], Friction):
         laws = np.array([f.law for f in frictions], dtype=float)
     else:
-        laws = np.array(frictions, dtype=float)
-    # a copy: broadcast_to gives a read-only view, a type of its own to numba (compiled anew)
-    laws = np.array(np.broadcast_to(laws, (rows, 4)), dtype=float)
-    if not np.all(np.isfinite(laws)) or np.any(laws < 0.0):
+        laws = np.array(frictions, dtype=float)    # a copy: the caller's stays theirs
+    if laws.shape != (rows, 4):
+        # a copy: broadcast_to gives a read-only view, a type of its own to numba
+        laws = np.array(np.broadcast_to(laws, (rows, 4)))
+    # one pass for both (a NaN fails >= 0 too)
+    if not (laws >= 0.0).all() or not np.isfinite(laws.max(initial=0.0)):
         raise ValueError('friction: every tau and mu must be finite and >= 0')
-    if np.any(~laws.any(axis=1)):
+    # a row of non-negative numbers is all zero iff it sums to 0 (a matrix product: numpy's
+    # reductions along rows of four are slow)
+    if not (laws @ np.ones(4) > 0.0).all():
         raise ValueError('friction: tau_minus, tau_plus, mu_minus, mu_plus are all zero '
                          '(no interaction with the substrate, footnote 1)')
     return laws
 
 
-# Rows per thread below which one thread is as fast: a hand-off to the pool costs tens of
+# Rows per thread below which one thread is as fast: starting a thread costs tens of
 # microseconds, a row of ten segments about 0.4 us.
 ROWS_PER_THREAD = 2048
-
-_POOL = [None, 0]    # the executor and its size, grown on demand
-_POOL_LOCK = threading.Lock()
-
-
-def _pool(workers: int) -> ThreadPoolExecutor:
-    with _POOL_LOCK:
-        if _POOL[1] < workers:
-            if _POOL[0] is not None:
-                _POOL[0].shutdown(wait=False)
-            _POOL[:] = [ThreadPoolExecutor(workers, thread_name_prefix='crawler-batch'),
-                        workers]
-        return _POOL[0]
 
 
 def threads() -> int:
@@ -102,16 +92,26 @@ def _by_blocks(function, inputs, out) -> None:
     if count <= 1:
         function(*inputs, out)
         return
-    pool = _pool(count - 1)
     bounds = np.linspace(0, rows, count + 1).astype(int)
     blocks = [(lo, hi) for lo, hi in zip(bounds[:-1], bounds[1:])]
-    # the caller takes the last block itself: one hand-off fewer to wait for
-    futures = [pool.submit(function, *(a[lo:hi] for a in inputs), out[lo:hi])
-               for lo, hi in blocks[:-1]]
-    lo, hi = blocks[-1]
-    function(*(a[lo:hi] for a in inputs), out[lo:hi])
-    for future in futures:
-        future.result()
+    # threads of this call only, none left idle after it: a process forked while a pool
+    # thread waits (multiprocessing, as flake8 runs) can deadlock in the child
+    errors = []
+
+    def run(lo, hi):
+        try:
+            function(*(a[lo:hi] for a in inputs), out[lo:hi])
+        except BaseException as error:    # re-raised in the caller below
+            errors.append(error)
+    workers = [threading.Thread(target=run, args=block, name='crawler-batch')
+               for block in blocks[:-1]]
+    for worker in workers:
+        worker.start()
+    run(*blocks[-1])    # the caller takes the last block itself
+    for worker in workers:
+        worker.join()
+    if errors:
+        raise errors[0]
 
 
 def _rows(values) -> np.ndarray:
