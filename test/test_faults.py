@@ -174,13 +174,15 @@ def test_simulator_killed_and_restarted(system):
 def test_gait_generator_killed_and_restarted(system):
     before = max(int(v['cycle']) for _, v in system.progress)
     killed = system.kill('gait_generator')
-    system.wait(lambda: system.warned('simulator', 'no setpoint', killed), NOTICE,
-                'the simulator reports the missing setpoints')
-    system.wait(lambda: system.reported_gone('simulator', 'gait_generator', killed), NOTICE,
-                'the simulator reports the gait generator gone')
-    assert system.alive('recorder', 'estimator', 'simulator')
-    restarted = time.monotonic()
-    system.start('gait_generator')
+    try:
+        system.wait(lambda: system.warned('simulator', 'no setpoint', killed), NOTICE,
+                    'the simulator reports the missing setpoints')
+        system.wait(lambda: system.reported_gone('simulator', 'gait_generator', killed),
+                    NOTICE, 'the simulator reports the gait generator gone')
+        assert system.alive('recorder', 'estimator', 'simulator')
+    finally:   # the later tests need it, whatever failed here
+        restarted = time.monotonic()
+        system.start('gait_generator')
     system.wait(lambda: len(system.cycles_after(restarted)) >= 2, 30.0,
                 'cycles after the restart')
     rows = system.cycles_after(restarted)

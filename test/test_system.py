@@ -175,6 +175,42 @@ def test_the_bag_tools_take_the_namespace_from_the_bag():
         namespace_of(info(('/r1/gait', string), ('/r2/gait', string)))
 
 
+def test_a_peer_that_matched_and_never_asserted_liveliness_is_gone_after_a_lease():
+    """A writer matched, not alive yet, is not gone within a lease of its match; then it is."""
+    import time
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.qos import LivelinessPolicy
+    from crawler_ros.nodes import common
+    from std_msgs.msg import Empty
+    context = rclpy.context.Context()
+    rclpy.init(context=context)
+    executor = SingleThreadedExecutor(context=context)
+    try:
+        peer = rclpy.create_node('simulator', namespace='/t2', context=context)
+        watcher = rclpy.create_node('estimator', namespace='/t2', context=context)
+        # MANUAL_BY_TOPIC satisfies the watcher's AUTOMATIC request; never published, it
+        # asserts nothing: a peer killed before its first assertion reached us
+        silent_qos = common.ALIVE_QOS
+        silent_qos = type(silent_qos)(**{**{k: getattr(silent_qos, k) for k in (
+            'history', 'depth', 'reliability', 'durability', 'deadline',
+            'liveliness_lease_duration')}, 'liveliness': LivelinessPolicy.MANUAL_BY_TOPIC})
+        peer.create_publisher(Empty, common.ALIVE_TOPIC, silent_qos)
+        watch = common.PeerWatch(watcher, ('simulator',))
+        executor.add_node(watcher)
+        deadline = time.monotonic() + 10.0
+        while 'simulator' not in watch.matched_at and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.05)
+        matched = watch.matched_at['simulator']
+        assert watch.gone() == [] and not watch.alive['simulator']
+        while time.monotonic() < matched + common.LEASE + 0.5:
+            executor.spin_once(timeout_sec=0.05)
+        assert watch.gone() == ['/t2/simulator'] and 'simulator' not in watch.seen
+    finally:
+        executor.shutdown()
+        rclpy.try_shutdown(context=context)
+
+
 def test_a_stuck_peer_misses_its_deadline_and_a_gone_one_its_lease():
     """Peers by QoS events: no heartbeat but alive is silent, destroyed is gone."""
     import time

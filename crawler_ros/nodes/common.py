@@ -264,7 +264,10 @@ class PeerWatch:
     The crawler's peer nodes in our namespace, by their heartbeats' QoS events.
 
     A peer is gone once its liveliness was lost (killed, stopped) or its writer unmatched,
-    and silent while its heartbeat misses the deadline (alive, but its executor stuck);
+    or once its writer matched and asserted no liveliness within a lease: a peer killed
+    soon after we started (its first assertion can come a second or more after the match,
+    more after a restart) was never alive to us, and would otherwise never be reported.
+    It is silent while its heartbeat misses the deadline (alive, but its executor stuck);
     a restarted peer is alive again at its first liveliness assertion.
     """
 
@@ -273,7 +276,8 @@ class PeerWatch:
         namespace = node.get_namespace().rstrip('/')
         self.names = {peer: f'{namespace}/{peer}' for peer in self.peers}
         self.alive = dict.fromkeys(self.peers, 0)   # writers alive now
-        self.seen = set()
+        self.seen = set()                            # asserted liveliness once
+        self.matched_at = {}                         # peer -> monotonic time of its match
         self.missed_at = {}                          # peer -> monotonic time of a miss
         self.readers = [node.create_subscription(
             Empty, f'{self.names[peer]}/_alive', lambda msg: None, ALIVE_QOS,
@@ -295,10 +299,14 @@ class PeerWatch:
     def _on_matched(self, peer, event):
         if event.current_count == 0:
             self.alive[peer] = 0
+        elif event.current_count_change > 0:
+            self.matched_at[peer] = time.monotonic()
 
     def gone(self) -> list:
-        """Return the peers seen once and not alive now, as fully qualified names."""
-        return [self.names[p] for p in self.peers if p in self.seen and not self.alive[p]]
+        """Return the peers known (seen, or matched a lease ago) and not alive now, by name."""
+        known_since = time.monotonic() - LEASE
+        return [self.names[p] for p in self.peers if not self.alive[p]
+                and (p in self.seen or self.matched_at.get(p, math.inf) < known_since)]
 
     def silent(self) -> list:
         """Return the peers alive whose heartbeat missed its deadline within a lease."""
