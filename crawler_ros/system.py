@@ -28,7 +28,7 @@ exits with a one-line error; `crawler run --fast` checks before it starts anythi
 from dataclasses import dataclass, field
 import re
 
-from crawler_ros.core.params import ParamError
+from crawler_ros.core.params import load_file, ParamError
 
 PACKAGE = 'crawler_ros'
 DEFAULT_NAMESPACE = '/crawler'
@@ -140,13 +140,14 @@ def _yaml(value) -> str:
 def plan(params_file: str, namespace_: str = DEFAULT_NAMESPACE, fast=False, record=True,
          use_sim_time=None, log_level: str = 'info', robot_odom: str = '',
          robot_commands: str = '', commands_output: str = 'setpoints',
-         recorder_topics: str = '') -> list:
+         recorder_topics: str = None) -> list:
     """
     Return the processes of one crawler, in start order (stage 0, then stage 1).
 
     `use_sim_time` None or '' follows `fast`. The overrides each node gets on top of the
     params file: `sim.fast` and `use_sim_time`. `robot_odom`: a real robot in the loop
-    (robot_links), real time only.
+    (robot_links), real time only. `recorder_topics`: the recorder's own extra topics, to
+    which the robot's are added; None reads them from the params file (the launch file).
     """
     fast = flag(fast)
     if robot_commands and not robot_odom:
@@ -159,6 +160,10 @@ def plan(params_file: str, namespace_: str = DEFAULT_NAMESPACE, fast=False, reco
         raise ParamError(f'log level must be one of {", ".join(LOG_LEVELS)}, '
                          f'got {log_level!r}')
     switches = {'record': flag(record)}
+    if recorder_topics is None:
+        # read only when they are extended: a plan without a robot needs no readable file
+        recorder_topics = (load_file(params_file).get('recorder.topics', '')
+                           if robot_odom and switches['record'] else '')
     chosen = namespace(namespace_)
     processes = []
     for spec in sorted(NODES, key=lambda s: s.stage):

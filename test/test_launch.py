@@ -146,8 +146,10 @@ def test_launch_and_crawler_run_start_the_same_processes(launch_file, fast, name
                                              and node.kwargs['executable'] != 'simulator')
 
 
-def test_launch_with_a_robot_starts_what_crawler_run_starts(launch_file):
-    params = '/tmp/params.yaml'
+def test_launch_with_a_robot_starts_what_crawler_run_starts(launch_file, tmp_path):
+    params = str(tmp_path / 'params.yaml')
+    with open(params, 'w') as stream:
+        stream.write("/**:\n  ros__parameters:\n    recorder:\n      topics: /imu /tf\n")
     _, nodes = launched(launch_file, params_file=params, robot_odom='/robot/odom',
                         robot_commands='/forward_position_controller/commands')
     run = [harness.command(p) for p in system.plan(
@@ -157,6 +159,10 @@ def test_launch_with_a_robot_starts_what_crawler_run_starts(launch_file):
     assert remaps['estimator'] == {'odom': '/robot/odom'}
     assert remaps['simulator']['odom'] == 'twin/odom' and remaps['simulator']['__node'] == 'twin'
     assert remaps['gait_generator'] == {'commands': '/forward_position_controller/commands'}
+    # the params file's own topics are kept, the robot's added to them
+    recorder = next(n for n in nodes if n.kwargs['executable'] == 'recorder')
+    assert recorder.kwargs['parameters'][1]['recorder.topics'] == (
+        '/imu /tf /robot/odom /forward_position_controller/commands')
     with pytest.raises(ParamError):
         launched(launch_file, robot_odom='/robot/odom', fast='true')
 
