@@ -33,12 +33,10 @@ from typing import Optional
 from crawler_ros.bag.errors import BagError
 import numpy as np
 
-ODOM_TOPIC, JOINTS_TOPIC = '/crawler/odom', '/crawler/joint_states'
-GAIT_TOPIC, CONFIG_TOPIC = '/crawler/gait', '/crawler/config'
-PROGRESS_TOPIC = '/crawler/progress'
-TYPES = {ODOM_TOPIC: 'nav_msgs/msg/Odometry', JOINTS_TOPIC: 'sensor_msgs/msg/JointState',
-         GAIT_TOPIC: 'std_msgs/msg/String', CONFIG_TOPIC: 'std_msgs/msg/String',
-         PROGRESS_TOPIC: 'diagnostic_msgs/msg/DiagnosticArray'}
+# the crawler's topics a report reads, by their names under the bag's namespace
+TYPES = {'odom': 'nav_msgs/msg/Odometry', 'joint_states': 'sensor_msgs/msg/JointState',
+         'gait': 'std_msgs/msg/String', 'config': 'std_msgs/msg/String',
+         'progress': 'diagnostic_msgs/msg/DiagnosticArray'}
 DEFAULT_TOLERANCE = 0.01
 NS = 1_000_000_000
 # Up to this many segments the lengths are drawn as lines as well.
@@ -65,6 +63,7 @@ class Run:
     cycles: dict = field(default_factory=dict)
     cycles_source: str = ''
     replay: str = ''
+    topics: dict = field(default_factory=dict)    # name in TYPES -> topic in the bag
 
     @property
     def gait(self) -> Optional[dict]:
@@ -128,20 +127,21 @@ def load(path) -> Run:
     info = summary(path)
     run = Run(info.path, info.storage, info.duration_ns / 1e9, info.message_count)
     # the crawler's topics under the bag's own namespace (default /crawler)
-    names = [ns_topic(namespace_of(info), t.rsplit('/', 1)[1]) for t in globals()['TYPES']]
-    ODOM_TOPIC, JOINTS_TOPIC, GAIT_TOPIC, CONFIG_TOPIC, PROGRESS_TOPIC = names  # noqa: N806
-    TYPES = dict(zip(names, globals()['TYPES'].values()))  # noqa: N806
-    topics = [t for t, msgtype in TYPES.items() if expect_type(info, t, msgtype)]
-    if ODOM_TOPIC not in topics and JOINTS_TOPIC not in topics:
-        raise BagError(f'bag {run.bag} has neither {ODOM_TOPIC} nor {JOINTS_TOPIC}: '
+    namespace = namespace_of(info)
+    run.topics = {name: ns_topic(namespace, name) for name in TYPES}
+    odom_topic, joints_topic = run.topics['odom'], run.topics['joint_states']
+    present = [run.topics[name] for name, msgtype in TYPES.items()
+               if expect_type(info, run.topics[name], msgtype)]
+    if odom_topic not in present and joints_topic not in present:
+        raise BagError(f'bag {run.bag} has neither {odom_topic} nor {joints_topic}: '
                        'nothing to plot')
     odom, joints, statuses = [], [], {}
-    for topic, _, _, msg in read_messages(run.bag, topics):
-        if topic == ODOM_TOPIC:
+    for topic, _, _, msg in read_messages(run.bag, present):
+        if topic == odom_topic:
             odom.append((_stamp_ns(msg.header.stamp), float(msg.pose.pose.position.x)))
-        elif topic == JOINTS_TOPIC:
+        elif topic == joints_topic:
             joints.append((_stamp_ns(msg.header.stamp), np.asarray(msg.position, float)))
-        elif topic == PROGRESS_TOPIC:
+        elif topic == run.topics['progress']:
             for status in msg.status:
                 values = {kv.key: kv.value for kv in status.values}
                 values['level'] = int(status.level)
@@ -154,7 +154,7 @@ def load(path) -> Run:
                 continue  # malformed: the nodes ignore it too
             if not isinstance(document, dict):
                 continue
-            if topic == GAIT_TOPIC:
+            if topic == run.topics['gait']:
                 run.gaits.append(document)
             else:
                 run.config = document  # the last one was in force at the end
@@ -172,7 +172,7 @@ def load(path) -> Run:
 
 
 def _cycles(run: Run, statuses: dict) -> None:
-    """Take the cycles from /crawler/progress, else from a replay of the estimator."""
+    """Take the cycles from the recorded progress, else from a replay of the estimator."""
     from crawler_ros.bag import replay
     try:
         outcome = replay.replay(run.bag)
@@ -184,10 +184,11 @@ def _cycles(run: Run, statuses: dict) -> None:
                       f'{len(outcome.differences)} value(s) differ from what the estimator '
                       f'published (see `crawler bag replay {run.bag}`)')
     if statuses:
-        run.cycles, run.cycles_source = statuses, f'{PROGRESS_TOPIC}, recorded live'
+        run.cycles, run.cycles_source = statuses, f'{run.topics["progress"]}, recorded live'
     elif outcome is not None and outcome.replayed:
         run.cycles = outcome.replayed
-        run.cycles_source = f'replayed offline from {ODOM_TOPIC} (no {PROGRESS_TOPIC})'
+        run.cycles_source = (f'replayed offline from {run.topics["odom"]} '
+                             f'(no {run.topics["progress"]})')
     else:
         run.cycles_source = 'none'
 
@@ -241,12 +242,12 @@ def plot_x1(run: Run, path: Path) -> None:
     _mark_cycles(ax, run)
     ax.set_xlabel("time since the gait's start [s]")
     ax.set_ylabel('x₁ [m]')
-    ax.set_title(f'Left end x₁(t) from {ODOM_TOPIC}\n{_title(run)}', fontsize=10)
+    ax.set_title(f'Left end x₁(t) from {run.topics["odom"]}\n{_title(run)}', fontsize=10)
     ax.grid(True, alpha=0.3)
     if len(t):
         ax.legend(loc='best', fontsize=8)
     else:
-        ax.text(0.5, 0.5, f'no {ODOM_TOPIC} in the bag', transform=ax.transAxes,
+        ax.text(0.5, 0.5, f'no {run.topics["odom"]} in the bag', transform=ax.transAxes,
                 ha='center')
     figure.savefig(path, dpi=120)
 
@@ -262,8 +263,8 @@ def plot_body(run: Run, path: Path) -> None:
     params = run.params
     reference = params['body.length'] / max(segments, 1)
     if not segments:
-        axes[0].text(0.5, 0.5, f'no {JOINTS_TOPIC} in the bag', transform=axes[0].transAxes,
-                     ha='center')
+        axes[0].text(0.5, 0.5, f'no {run.topics["joint_states"]} in the bag',
+                     transform=axes[0].transAxes, ha='center')
     index = 0
     if segments and lines:
         ax = axes[index]
@@ -274,7 +275,8 @@ def plot_body(run: Run, path: Path) -> None:
                    label=f'l_ref = L/N = {reference:g} m')
         _mark_cycles(ax, run)
         ax.set_ylabel('segment length [m]')
-        ax.set_title(f'Segment lengths from {JOINTS_TOPIC}\n{_title(run)}', fontsize=10)
+        ax.set_title(f'Segment lengths from {run.topics["joint_states"]}\n{_title(run)}',
+                     fontsize=10)
         ax.grid(True, alpha=0.3)
         ax.legend(loc='best', fontsize=8, framealpha=0.9)
     if segments and picture:
@@ -291,7 +293,7 @@ def plot_body(run: Run, path: Path) -> None:
         _mark_cycles(ax, run, label=False, colour='0.15')
         ax.set_ylabel('segment i (0 = left end)')
         if not lines:
-            ax.set_title(f'Body strain over time from {JOINTS_TOPIC}\n{_title(run)}',
+            ax.set_title(f'Body strain over time from {run.topics["joint_states"]}\n{_title(run)}',
                          fontsize=10)
         else:
             ax.set_title('Strain l_i / l_ref - 1 over time', fontsize=10)
@@ -370,14 +372,14 @@ def _stroke_lines(run: Run) -> list:
         lines.append(f'- {len(run.gaits)} gait epochs (the stroke changed during the run); '
                      'the last one is shown')
     if not gait:
-        lines.append(f'- no {GAIT_TOPIC} in the bag: the parameters are the defaults')
+        lines.append(f'- no {run.topics["gait"]} in the bag: the parameters are the defaults')
     return lines
 
 
 def _friction_lines(run: Run) -> list:
     params = run.params
-    source = (f'{CONFIG_TOPIC} (the simulator)' if run.config is not None else
-              f'defaults (no {CONFIG_TOPIC} in the bag)')
+    source = (f'{run.topics["config"]} (the simulator)' if run.config is not None else
+              f'defaults (no {run.topics["config"]} in the bag)')
     return [f'From {source}.', '',
             '| τ₋ [N/m] | τ₊ [N/m] | μ₋ [N s/m²] | μ₊ [N s/m²] |',
             '|---:|---:|---:|---:|',

@@ -337,12 +337,13 @@ def diagnostics(ns: int, values: dict):
     return T['diagnostic_msgs/msg/DiagnosticArray'](header=header(ns), status=[status])
 
 
-def make_bag(path, cycles: int = 2, tamper=None, gait: bool = True, config=None):
+def make_bag(path, cycles: int = 2, tamper=None, gait: bool = True, config=None,
+             namespace: str = '/crawler'):
     """
     Write a bag as a run would leave it: config, gait, odometry, progress.
 
     The progress is what the estimator's tracker makes of the odometry; `tamper(cycle,
-    values)` may change it before it is written.
+    values)` may change it before it is written. The topics are under `namespace`.
     """
     params = schema.resolve({'gait.rate': 20.0, 'gait.cycles': cycles})
     stroke, friction = schema.build_stroke(params), schema.build_friction(params)
@@ -355,25 +356,25 @@ def make_bag(path, cycles: int = 2, tamper=None, gait: bool = True, config=None)
         k: v for k, v in params.items() if k.startswith(('body', 'friction'))}
     writer = BagWriter(path).open()
     string = T['std_msgs/msg/String']
-    for topic, msgtype in (('/crawler/config', 'std_msgs/msg/String'),
-                           ('/crawler/gait', 'std_msgs/msg/String'),
-                           ('/crawler/odom', 'nav_msgs/msg/Odometry'),
-                           ('/crawler/progress', 'diagnostic_msgs/msg/DiagnosticArray')):
-        writer.add_topic(topic, msgtype, LATCHED)
-    writer.write('/crawler/config', 0, serialize(string(data=json.dumps(config))))
+    topic = {name: f'{namespace}/{name}' for name in ('config', 'gait', 'odom', 'progress')}
+    for name, msgtype in (('config', 'std_msgs/msg/String'), ('gait', 'std_msgs/msg/String'),
+                          ('odom', 'nav_msgs/msg/Odometry'),
+                          ('progress', 'diagnostic_msgs/msg/DiagnosticArray')):
+        writer.add_topic(topic[name], msgtype, LATCHED)
+    writer.write(topic['config'], 0, serialize(string(data=json.dumps(config))))
     if gait:
-        writer.write('/crawler/gait', 0, serialize(string(data=json.dumps(description))))
+        writer.write(topic['gait'], 0, serialize(string(data=json.dumps(description))))
     tracker = CycleTracker()
     tracker.set_gait(description, friction)
     for k, value in enumerate(x):
         stamp = schedule.stamp_ns(k)
-        writer.write('/crawler/odom', stamp, serialize(odometry(stamp, float(value))))
+        writer.write(topic['odom'], stamp, serialize(odometry(stamp, float(value))))
         for result in tracker.add(stamp, float(value), friction):
             values = {key: v if isinstance(v, str) else repr(v) for key, v in result.items()
                       if key != 'stamp_ns'}
             if tamper is not None:
                 tamper(result['cycle'], values)
-            writer.write('/crawler/progress', stamp, serialize(diagnostics(stamp, values)))
+            writer.write(topic['progress'], stamp, serialize(diagnostics(stamp, values)))
     writer.close()
     return path
 
@@ -439,6 +440,15 @@ def test_report_of_a_small_bag_without_joint_states(tmp_path, capsys):
         assert (out / name).read_bytes().startswith(PNG_SIGNATURE)
     readme = (out / 'README.md').read_text()
     assert 'tolerance 0.05' in readme and 'identical' in readme
+
+
+def test_report_of_a_namespaced_bag_names_its_own_topics(tmp_path, capsys):
+    bag = make_bag(tmp_path / 'bag', namespace='/r7')
+    assert cli.main(['report', str(bag)]) == 0
+    capsys.readouterr()
+    readme = (bag / 'report' / 'README.md').read_text()
+    assert '/r7/progress, recorded live' in readme and 'identical' in readme
+    assert '/crawler/' not in readme
 
 
 # -- the writer: a topic's offered QoS learnt after its first messages ---------------------
