@@ -149,7 +149,7 @@ def test_launch_and_crawler_run_start_the_same_processes(launch_file, fast, name
 def test_launch_with_a_robot_starts_what_crawler_run_starts(launch_file, tmp_path):
     params = str(tmp_path / 'params.yaml')
     with open(params, 'w') as stream:
-        stream.write("/**:\n  ros__parameters:\n    recorder:\n      topics: /imu /tf\n")
+        stream.write('/**:\n  ros__parameters:\n    recorder:\n      topics: /imu /tf\n')
     _, nodes = launched(launch_file, params_file=params, robot_odom='/robot/odom',
                         robot_commands='/forward_position_controller/commands')
     run = [harness.command(p) for p in system.plan(

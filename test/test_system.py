@@ -247,3 +247,42 @@ def test_a_stuck_peer_misses_its_deadline_and_a_gone_one_its_lease():
     finally:
         executor.shutdown()
         rclpy.try_shutdown(context=context)
+
+
+def test_a_spinning_node_freezes_what_it_made_at_start_up_out_of_the_collector():
+    """A full collection then traverses only what came after the start (no 30 ms stall)."""
+    import gc
+    import types
+    import rclpy
+    from rclpy.node import Node
+    from crawler_ros.nodes import common
+
+    class Quiet(Node):
+
+        def wind_down(self, executor):
+            pass
+    context = rclpy.context.Context()
+    rclpy.init(context=context)
+    node = Quiet('frozen', namespace='/t3', context=context)
+    before = gc.get_freeze_count()
+    try:
+        common.spin_until_stopped(node, types.SimpleNamespace(requested=True))
+        assert gc.get_freeze_count() > before + 1000
+    finally:
+        gc.unfreeze()   # this test process goes on collecting as before
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
+
+
+def test_the_collectors_pauses_are_counted():
+    import gc
+    from crawler_ros.nodes import common
+    pauses = common.CollectorPauses.watch()
+    assert common.CollectorPauses.watch() is pauses    # one per process
+    before = pauses.values()
+    gc.collect(0)
+    gc.collect()
+    after = pauses.values()
+    assert after['gc_collections'] >= before['gc_collections'] + 2
+    assert after['gc_full'] >= before['gc_full'] + 1
+    assert after['gc_longest_ms'] > 0.0

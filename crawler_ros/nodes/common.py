@@ -15,6 +15,7 @@
 """What every crawler node shares: parameters from the core's schema, QoS, main()."""
 
 import functools
+import gc
 import json
 import math
 import os
@@ -372,6 +373,37 @@ def make_executor(node):
     return SingleThreadedExecutor(context=node.context)
 
 
+class CollectorPauses:
+    """The garbage collector's pauses in this process, by gc.callbacks: one per process."""
+
+    _instance = None
+
+    def __init__(self):
+        self.collections = self.full = 0
+        self.longest_ms = 0.0
+        self._started = None
+        gc.callbacks.append(self._on_phase)
+
+    @classmethod
+    def watch(cls) -> 'CollectorPauses':
+        if cls._instance is None:
+            cls._instance = cls()
+        return cls._instance
+
+    def _on_phase(self, phase, info):
+        if phase == 'start':
+            self._started = time.perf_counter()
+        elif self._started is not None:
+            self.collections += 1
+            self.full += info['generation'] == 2
+            self.longest_ms = max(self.longest_ms, 1e3 * (time.perf_counter() - self._started))
+
+    def values(self) -> dict:
+        """`gc_collections`, `gc_full` (of the oldest generation), `gc_longest_ms`."""
+        return {'gc_collections': self.collections, 'gc_full': self.full,
+                'gc_longest_ms': round(self.longest_ms, 3)}
+
+
 def spin_until_stopped(node, stop: StopRequest):
     """Spin until a stop is requested or the context ends."""
     executor = make_executor(node)
@@ -379,6 +411,14 @@ def spin_until_stopped(node, stop: StopRequest):
     # a node that need not answer at once lets messages gather between its wake-ups: one
     # executor round trip then takes a batch (drain) instead of a message
     batch = getattr(node, 'batch_pause', 0.0)
+    # a full garbage collection traverses every object: about 120 000 in the simulator
+    # once started (numba, rclpy, numpy), 32 to 43 ms. The steady loop of the real-time
+    # nodes triggers none (0 in 60 s at 1 kHz: they free what they allocate), but a node
+    # that grows (history, a new gait) would stall that long; what exists now lives as
+    # long as the node, and frozen it is never traversed again
+    gc.collect()
+    gc.freeze()
+    CollectorPauses.watch()    # the pauses from here on (diagnostics `gc_*`)
     try:
         while not stop.requested and node.context.ok():
             executor.spin_once(timeout_sec=0.1)

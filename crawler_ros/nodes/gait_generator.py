@@ -289,7 +289,8 @@ class GaitGenerator(common.ParameterMixin, common.GracefulNode, Node):
         values = {'published': self.published, 'epoch': self.epoch, 'run': self.run,
                   'cycle': self.first_cycle + self.index // self.schedule.samples,
                   'in_flight': len(self.in_flight), 'finished': self.finished,
-                  'peers_gone': ' '.join(gone), 'peers_silent': ' '.join(silent)}
+                  'peers_gone': ' '.join(gone), 'peers_silent': ' '.join(silent),
+                  **common.CollectorPauses.watch().values()}
         self.diag_pub.publish(common.diagnostic_array(
             self.get_clock().now().to_msg(),
             [common.status(f'{self.get_fully_qualified_name()}: setpoints', level, message,

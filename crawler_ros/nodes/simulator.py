@@ -292,7 +292,7 @@ class Simulator(common.ParameterMixin, common.GracefulNode, Node):
                    f'{", ".join(quiet)} silent (heartbeat deadline missed)' if quiet else
                    'ok' if level == common.OK else self.last_reason)
         values = dict(self.counts, dropped=dropped, x1=self.x1, peers_gone=' '.join(gone),
-                      peers_silent=' '.join(quiet))
+                      peers_silent=' '.join(quiet), **common.CollectorPauses.watch().values())
         self.diag_pub.publish(common.diagnostic_array(
             self.get_clock().now().to_msg(),
             [common.status(f'{self.get_fully_qualified_name()}: setpoints', level, message,
