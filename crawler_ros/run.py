@@ -24,6 +24,7 @@ the JSON of `simulate`).
 
 import json
 import os
+import shutil
 import signal
 import sys
 import tempfile
@@ -159,7 +160,7 @@ def cmd_run(args) -> int:
             signal.signal(sig, handler)
     refusal = simulator_refusal(system_)
     if refusal:
-        print(f'crawler run: error: {refusal}', file=sys.stderr)
+        print(f'crawler run: error: {refusal} (logs in {work})', file=sys.stderr)
         return 2
     failure = failure or next(iter(system_.failures()), '')
     table = [tables.cycle_row(c, float(v['t_start']), float(v['t_end']),
@@ -184,4 +185,9 @@ def cmd_run(args) -> int:
     if failure:
         print(f'crawler run: error: {failure} (logs in {work})', file=sys.stderr)
         return 1
-    return 0 if complete else 3
+    if not complete:
+        print(f'crawler run: the nodes\' logs are in {work}', file=sys.stderr)
+        return 3
+    # a run that went well leaves nothing behind: its logs and params file are for failures
+    shutil.rmtree(work, ignore_errors=True)
+    return 0

@@ -81,10 +81,14 @@ def recorded(request, tmp_path_factory):
     """Record `crawler run --cycles 3 --fast` into a bag; return the bag and what it holds."""
     storage = request.param
     bag = tmp_path_factory.mktemp(f'run_{storage}') / 'bag'
+    scratch = tmp_path_factory.mktemp(f'tmp_{storage}')
     result = subprocess.run([CRAWLER, 'run', '--cycles', str(CYCLES), '--fast', '--json',
                              '--bag', str(bag), '--storage', storage],
-                            capture_output=True, text=True, timeout=60)
+                            capture_output=True, text=True, timeout=60,
+                            env=dict(os.environ, TMPDIR=str(scratch)))
     assert result.returncode == 0, result.stdout + result.stderr
+    # a run that went well leaves no logs behind
+    assert not [p for p in scratch.iterdir() if p.name.startswith('crawler-run-')]
     streams = {}
     for topic, _, _, msg in read_messages(bag):
         streams.setdefault(topic, []).append(msg)

@@ -24,7 +24,9 @@ CRAWLER = os.path.join(get_package_prefix('crawler_ros'), 'lib', 'crawler_ros', 
 
 def test_a_bag_short_of_setpoints_fails_the_run(tmp_path):
     bag = tmp_path / 'bag'
-    env = dict(os.environ, CRAWLER_RECORDER_DROP='/crawler/odom:100:25')
+    scratch = tmp_path / 'tmp'
+    scratch.mkdir()
+    env = dict(os.environ, CRAWLER_RECORDER_DROP='/crawler/odom:100:25', TMPDIR=str(scratch))
     result = subprocess.run([CRAWLER, 'run', '--fast', '--cycles', '2', '--set',
                              'gait.rate=100.0', '--bag', str(bag), '--json'],
                             capture_output=True, text=True, timeout=120, env=env)
@@ -34,6 +36,9 @@ def test_a_bag_short_of_setpoints_fails_the_run(tmp_path):
     assert lines == ['crawler run: bag incomplete: /crawler/odom: 176 of 201, 25 missing; '
                      'first gap: 25 from 1.000000000 s to 1.240000000 s '
                      '(stamps 1000000000..1240000000 ns)'], result.stderr
+    # the nodes' logs are kept for a run that failed, and named
+    kept = [p.name for p in scratch.iterdir() if p.name.startswith('crawler-run-')]
+    assert len(kept) == 1 and f"logs are in {scratch / kept[0]}" in result.stderr
     info = subprocess.run([CRAWLER, 'bag', 'info', str(bag), '--json'], capture_output=True,
                           text=True, timeout=60)
     assert '"complete": false' in info.stdout and '"missing": 25' in info.stdout
