@@ -186,7 +186,7 @@ def cmd_run(args) -> int:
         print(f'crawler run: error: {failure} (logs in {work})', file=sys.stderr)
         return 1
     if not complete:
-        print(f'crawler run: the nodes\' logs are in {work}', file=sys.stderr)
+        print(f'crawler run: the logs are in {work}', file=sys.stderr)
         return 3
     # a run that went well leaves nothing behind: its logs and params file are for failures
     shutil.rmtree(work, ignore_errors=True)

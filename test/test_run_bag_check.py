@@ -38,7 +38,7 @@ def test_a_bag_short_of_setpoints_fails_the_run(tmp_path):
                      '(stamps 1000000000..1240000000 ns)'], result.stderr
     # the nodes' logs are kept for a run that failed, and named
     kept = [p.name for p in scratch.iterdir() if p.name.startswith('crawler-run-')]
-    assert len(kept) == 1 and f"logs are in {scratch / kept[0]}" in result.stderr
+    assert len(kept) == 1 and f'logs are in {scratch / kept[0]}' in result.stderr
     info = subprocess.run([CRAWLER, 'bag', 'info', str(bag), '--json'], capture_output=True,
                           text=True, timeout=60)
     assert '"complete": false' in info.stdout and '"missing": 25' in info.stdout
