@@ -17,6 +17,7 @@
 import json
 import os
 import time
+import types
 
 from crawler_ros.nodes.recorder import Recorder, RecorderError
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
@@ -224,3 +225,19 @@ def test_missing_samples_are_reported_on_diagnostics_and_at_exit(
         'rosbag2_bagfile_information']['custom_data']
     assert custom['recorder_missing'] == '7' and custom['recorder_complete'] == 'false'
     assert 'recorded setpoints: 53 of 60, 7 missing' in capfd.readouterr().err
+
+
+@pytest.mark.parametrize('topic, level', [('/crawler/markers', 'WARN'),
+                                          ('/crawler/odom', 'ERROR')])
+def test_samples_lost_by_dds_are_said_at_exit_an_error_only_on_a_stamped_stream(
+        context, tmp_path, capfd, topic, level):
+    recorder = Recorder(context=context, parameter_overrides=[
+        Parameter('recorder.output', value=str(tmp_path / 'bag'))])
+    try:
+        recorder._on_lost(topic, types.SimpleNamespace(total_count_change=3))
+    finally:
+        recorder.close()
+        recorder.destroy_node()
+    said = [line for line in capfd.readouterr().err.splitlines()
+            if 'reported lost by DDS' in line]
+    assert len(said) == 1 and said[0].startswith(f'[{level}]') and f'{topic} 3' in said[0]

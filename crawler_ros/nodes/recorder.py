@@ -422,9 +422,12 @@ class Recorder(Node):
         for track in self.tracks.values():
             self._say('info' if not track.missing else 'error', f'recorded {track.line()}')
         if self.lost:
-            self._say('error', f'{self.lost} sample(s) reported lost by DDS: '
-                               + ', '.join(f'{k} {v}' for k, v in sorted(
-                                   self.lost_by_topic.items())))
+            # a keep-last writer of another topic (markers: depth 10) overwrites what a
+            # lagging reader has not taken yet: a gap in that topic, not in a stamped stream
+            streams = any(topic in self.tracks for topic in self.lost_by_topic)
+            self._say('error' if streams else 'warn',
+                      f'{self.lost} sample(s) reported lost by DDS: '
+                      + ', '.join(f'{k} {v}' for k, v in sorted(self.lost_by_topic.items())))
         return path
 
     def _say(self, level: str, text: str) -> None:
@@ -432,6 +435,8 @@ class Recorder(Node):
             # rclpy ties a severity to its call site: one call per severity
             if level == 'error':
                 self.get_logger().error(text)
+            elif level == 'warn':
+                self.get_logger().warning(text)
             else:
                 self.get_logger().info(text)
         else:
