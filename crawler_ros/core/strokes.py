@@ -289,9 +289,14 @@ class SquareWave(Stroke):
     def _lengths(self, t):
         front = self.speed * np.asarray(t)[..., None]
         low, high = self._edges[:-1], self._edges[1:]
-        covered = np.clip(np.minimum(high, front) - np.maximum(low, front - self.width),
-                          0.0, None)
-        return (high - low) + self.epsilon * covered
+        # in place, two (times, N) arrays instead of six: at N = 1000 over a cycle those
+        # are 11 MB each, and fresh ones cost page faults (50 to 96 ms a call, not 12)
+        covered = np.minimum(high, front)
+        covered -= np.maximum(low, front - self.width)
+        np.maximum(covered, 0.0, out=covered)
+        covered *= self.epsilon
+        covered += high - low
+        return covered
 
     def _rates(self, t):
         front = self.speed * np.asarray(t)[..., None]
