@@ -380,6 +380,24 @@ STICKY = [(Friction(1.0, 1.0, 0.5, 0.5), 0.5), (Friction(1.0, 1.0, 0.5, 0.5), -0
           (Friction(0.0, 1.0, 3.0, 0.0), 0.3)]
 
 
+@pytest.mark.parametrize('n', [1, 7, 1000])
+def test_square_wave_lengths_are_the_covered_fraction_of_each_segment(n):
+    """Section 4's lengths, l_i = L/N + epsilon |covered part of segment i|, to the bit."""
+    eps, delta = -0.3, 0.25
+    stroke = SquareWave(L, eps, delta, 1.0, n)
+    edges = np.linspace(0.0, L, n + 1)
+
+    def expected(t):
+        front = np.asarray(t)[..., None]   # c = 1
+        covered = np.clip(np.minimum(edges[1:], front) - np.maximum(edges[:-1], front - delta),
+                          0.0, None)
+        return (edges[1:] - edges[:-1]) + eps * covered
+    times = np.concatenate([np.linspace(0.0, stroke.period, 400, endpoint=False),
+                            stroke.kinks()])
+    assert np.array_equal(stroke.lengths(times), expected(times))
+    assert np.array_equal(stroke.lengths(0.4), expected(0.4))
+
+
 @pytest.mark.parametrize('friction, eps', STICKY, ids=[f'{law_id(f)}_{e}' for f, e in STICKY])
 @pytest.mark.parametrize('fraction', [0.2, 0.6, 0.95])
 def test_stick_slip_exact_on_n_segments(friction, eps, fraction):
