@@ -39,6 +39,7 @@ figures recorded in NUMPY_BASELINE before it was deleted).
 """
 
 import json
+import math
 import os
 import platform
 import statistics
@@ -124,6 +125,8 @@ def run(quick: bool = False) -> dict:
                                     else _guarded(bench_recorder_node))}
     figures['targets'] = targets(figures)
     figures['speed_up'] = baseline_ratios(figures)
+    figures['machine']['reference_ms'] = [figures['machine']['reference_ms'][0],
+                                          reference_ms()]
     return figures
 
 
@@ -146,7 +149,25 @@ def machine() -> dict:
         pass
     return {'cpu': model, 'cores': os.cpu_count(), 'python': platform.python_version(),
             'numpy': np.__version__, 'system': f'{platform.system()} {platform.release()}',
-            'load_average': [round(x, 2) for x in os.getloadavg()]}
+            'load_average': [round(x, 2) for x in os.getloadavg()],
+            'reference_ms': [reference_ms()]}
+
+
+def reference_ms() -> float:
+    """
+    Time a fixed pure-Python loop [ms], the least of five: the host's speed now.
+
+    Taken before and after the figures (`machine.reference_ms`): a shared virtual machine's
+    speed moves by tens of percent within minutes, and the same kernel's figures with it.
+    """
+    best = math.inf
+    for _ in range(5):
+        began = time.perf_counter()
+        total = 0
+        for i in range(200_000):
+            total += i * i
+        best = min(best, time.perf_counter() - began)
+    return round(1e3 * best, 3)
 
 
 def _median_time(function, repeats: int, inner: int = 1) -> float:
@@ -610,7 +631,9 @@ def _g(value) -> str:
 def format_figures(figures: dict) -> str:
     m = figures['machine']
     lines = [f"crawler bench{' --quick' if figures['quick'] else ''}: {m['cpu']}, "
-             f"{m['cores']} cores, Python {m['python']}, numpy {m['numpy']}", '',
+             f"{m['cores']} cores, Python {m['python']}, numpy {m['numpy']}",
+             'host speed, a fixed Python loop before and after [ms]: '
+             + ', '.join(_g(v) for v in m['reference_ms']), '',
              'force balance (solve_velocity), Bingham law, 30 % rigid [us]']
     lines += [f'  N = {n:>5}: {_g(us)}' for n, us in figures['balance']['us'].items()]
     lines += ['', 'one cycle at 200 setpoints/s: simulate path [ms], batch [ms], '

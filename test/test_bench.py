@@ -35,7 +35,9 @@ def test_quick_bench_has_the_figures():
                             'recorder', 'targets', 'speed_up'}
     assert figures['quick'] is True
     assert set(figures['machine']) == {'cpu', 'cores', 'python', 'numpy', 'system',
-                                       'load_average'}
+                                       'load_average', 'reference_ms'}
+    assert len(figures['machine']['reference_ms']) == 2
+    assert all(v > 0.0 for v in figures['machine']['reference_ms'])
     assert set(figures['balance']['us']) == {'1', '10', '100', '1000', '10000'}
     assert all(v > 0.0 for v in figures['balance']['us'].values())
     assert set(figures['cycles']) == {'breathing_1', 'constant_length', 'composite_stride',
