@@ -157,8 +157,11 @@ def _block_cycles(pending, laws, out) -> None:
     members = [index for index, _ in pending]
     parts = [part for _, part in pending]
     owners = np.concatenate([np.full(len(p[2]), index) for index, p in zip(members, parts)])
-    steps = step(np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts]),
-                 np.concatenate([p[2] for p in parts]), laws[owners])
+    # one stroke (a large body fills a block alone): its arrays as they are, not copies
+    # (at N = 1000 two of 11 MB, whose fresh pages cost more than the copying)
+    start, end, durations = parts[0] if len(parts) == 1 else (
+        np.concatenate([p[k] for p in parts]) for k in range(3))
+    steps = step(start, end, durations, laws[owners])
     offset = 0
     for index, p in zip(members, parts):
         n = len(p[2])
