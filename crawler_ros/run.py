@@ -115,13 +115,17 @@ def cmd_run(args) -> int:
     stroke, friction = schema.build_stroke(params), schema.build_friction(params)
     prediction = cli.prediction_dict(stroke, friction)
     work = tempfile.mkdtemp(prefix='crawler-run-')
-    params_file(params, os.path.join(work, 'params.yaml'))
-    plan = system.plan(os.path.join(work, 'params.yaml'), namespace, fast=args.fast,
-                       record=recording, log_level=args.log_level,
-                       robot_odom=args.robot_odom or '',
-                       robot_commands=args.robot_commands or '',
-                       commands_output=params['commands.output'],
-                       recorder_topics=params['recorder.topics'])
+    try:
+        params_file(params, os.path.join(work, 'params.yaml'))
+        plan = system.plan(os.path.join(work, 'params.yaml'), namespace, fast=args.fast,
+                           record=recording, log_level=args.log_level,
+                           robot_odom=args.robot_odom or '',
+                           robot_commands=args.robot_commands or '',
+                           commands_output=params['commands.output'],
+                           recorder_topics=params['recorder.topics'])
+    except BaseException:   # bad input (exit 2): nothing ran, nothing to keep
+        shutil.rmtree(work, ignore_errors=True)
+        raise
     budget = args.timeout or (30.0 + (2.0 if args.fast else 1.5) * cycles * stroke.period)
     deadline = time.monotonic() + budget
     listener = harness.Listener('crawler_run')
@@ -131,6 +135,7 @@ def cmd_run(args) -> int:
     refusal = clock_taken(listener) if args.fast else ''
     if refusal:
         system_.close()
+        shutil.rmtree(work, ignore_errors=True)   # no node was started
         print(f'crawler run: error: {refusal}', file=sys.stderr)
         return 2
     failure = ''

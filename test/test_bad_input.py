@@ -152,6 +152,8 @@ def test_a_params_file_with_a_bad_value_is_rejected_at_start_up(tmp_path):
     ['run', '--cycles', '0'],
     ['run', '--timeout', 'soon'],
     ['run', '--set', 'gait.type=hopping'],
+    ['run', '--robot-odom', '/robot/odom', '--fast'],
+    ['run', '--robot-commands', '/forward_position_controller/commands'],
     ['bag'],
     ['bag', 'info'],
     ['bag', 'info', '/nonexistent/bag'],
@@ -165,13 +167,14 @@ def test_a_params_file_with_a_bad_value_is_rejected_at_start_up(tmp_path):
     ['paper', '--quick', '--out'],
     ['bench', '--repeats'],
 ])
-def test_every_verb_on_nonsense_exits_2_in_one_line(args):
+def test_every_verb_on_nonsense_exits_2_in_one_line(args, tmp_path):
     done = subprocess.run([os.path.join(LIB, 'crawler'), *args], capture_output=True,
-                          text=True, timeout=60)
+                          text=True, timeout=60, env=dict(os.environ, TMPDIR=str(tmp_path)))
     assert done.returncode == 2, (args, done.stdout, done.stderr)
     assert 'Traceback' not in done.stderr
     errors = [line for line in done.stderr.splitlines() if 'error' in line]
     assert len(errors) == 1, (args, done.stderr)
+    assert list(tmp_path.iterdir()) == [], 'bad input leaves nothing behind'
 
 
 def test_paper_into_a_file_instead_of_a_directory(tmp_path):
