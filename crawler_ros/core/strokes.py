@@ -289,8 +289,8 @@ class SquareWave(Stroke):
     def _lengths(self, t):
         front = self.speed * np.asarray(t)[..., None]
         low, high = self._edges[:-1], self._edges[1:]
-        # in place, two (times, N) arrays instead of six: at N = 1000 over a cycle those
-        # are 11 MB each, and fresh ones cost page faults (50 to 96 ms a call, not 12)
+        # in place, two (times, N) arrays instead of six: at N = 1000 over a cycle each is
+        # 11 MB, and fresh ones fault their pages in (a first call took 50 to 96 ms, not 12)
         covered = np.minimum(high, front)
         covered -= np.maximum(low, front - self.width)
         np.maximum(covered, 0.0, out=covered)
