@@ -40,6 +40,9 @@ PER_CYCLE = 0.05  # (3.15) for the default breather and dry law
 LOSS_BOUND = 1.5  # a killed recorder loses its open split: about a second, plus slack
 # the lease, a diagnostics period (1 s) and slack for a loaded machine
 NOTICE = LEASE + 4.0
+# a process that takes over a SIGKILLed one's DDS ports within about 3 s of the kill may
+# hear nothing over SHM (Fast DDS 2.14; docs/reliability.md, Faults): restart no sooner
+RESTART_AFTER = 3.5
 
 
 class System:
@@ -80,6 +83,13 @@ class System:
     def wait(self, condition, timeout, what):
         failure = self.harness.wait(condition, timeout, what, ignore=NODES)
         assert not failure, f'{failure} (logs in {self.work})'
+
+    def restart(self, name, killed):
+        """Start `name` again, RESTART_AFTER s after its kill at the latest; return when."""
+        time.sleep(max(0.0, killed + RESTART_AFTER - time.monotonic()))
+        restarted = time.monotonic()
+        self.start(name)
+        return restarted
 
     def alive(self, *names):
         return all(self.harness.processes[n].poll() is None for n in names)
@@ -160,8 +170,7 @@ def test_simulator_killed_and_restarted(system):
     system.wait(lambda: system.reported_gone('estimator', 'simulator', killed), NOTICE,
                 'the estimator reports the simulator gone')
     assert system.alive('recorder', 'estimator', 'gait_generator')
-    restarted = time.monotonic()
-    system.start('simulator')
+    restarted = system.restart('simulator', killed)
     # the new simulator replays the setpoints' history from x1 = 0: the estimator sees
     # time go back, resynchronises and goes on at the next whole cycle
     system.wait(lambda: len(system.cycles_after(restarted)) >= 2, 30.0,
@@ -181,8 +190,7 @@ def test_gait_generator_killed_and_restarted(system):
                     NOTICE, 'the simulator reports the gait generator gone')
         assert system.alive('recorder', 'estimator', 'simulator')
     finally:   # the later tests need it, whatever failed here
-        restarted = time.monotonic()
-        system.start('gait_generator')
+        restarted = system.restart('gait_generator', killed)
     system.wait(lambda: len(system.cycles_after(restarted)) >= 2, 30.0,
                 'cycles after the restart')
     rows = system.cycles_after(restarted)
@@ -200,8 +208,7 @@ def test_estimator_killed_and_restarted(system):
                     NOTICE, 'the gait generator reports the estimator gone')
         assert system.alive('recorder', 'simulator', 'gait_generator')
     finally:
-        restarted = time.monotonic()
-        system.start('estimator')
+        restarted = system.restart('estimator', killed)
     system.wait(lambda: any(t > restarted + 1.0 for t, _ in system.progress), 30.0,
                 'cycles after the restart')
     assert_exact(system.cycles_after(restarted))
@@ -210,15 +217,14 @@ def test_estimator_killed_and_restarted(system):
 def test_recorder_killed_keeps_all_but_the_last_second(system):
     bag = system.bags[-1]
     killed_wall = time.time()
-    system.kill('recorder')
+    killed = system.kill('recorder')
     time.sleep(1.0)
     assert system.alive('estimator', 'simulator', 'gait_generator')
     repair(bag)
     stamps = [stamp for _, _, stamp, _ in read_raw(bag, ['/crawler/setpoints'])]
     assert stamps, "no setpoint in the killed recorder's bag"
     assert max(stamps) / 1e9 > killed_wall - LOSS_BOUND, (max(stamps) / 1e9, killed_wall)
-    restarted = time.monotonic()
-    system.start('recorder')
+    restarted = system.restart('recorder', killed)
     system.wait(lambda: any(t > restarted and int(v.get('messages', 0)) > 1000
                             for t, name, _, _, v in system.statuses
                             if name.startswith('/crawler/recorder')),
