@@ -175,85 +175,84 @@ def test_the_bag_tools_take_the_namespace_from_the_bag():
         namespace_of(info(('/r1/gait', string), ('/r2/gait', string)))
 
 
-def test_a_peer_that_matched_and_never_asserted_liveliness_is_gone_after_a_lease():
-    """A writer matched, not alive yet, is not gone within a lease of its match; then it is."""
-    import time
+@pytest.fixture
+def ros():
+    """Yield a private rclpy context and an executor on it; shut both down after the test."""
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
+    context = rclpy.context.Context()
+    rclpy.init(context=context)
+    executor = SingleThreadedExecutor(context=context)
+    try:
+        yield context, executor
+    finally:
+        executor.shutdown()
+        rclpy.try_shutdown(context=context)
+
+
+def spin_until(executor, condition, seconds):
+    """Spin until condition() holds or `seconds` pass; return condition()."""
+    import time
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline and not condition():
+        executor.spin_once(timeout_sec=0.05)
+    return condition()
+
+
+def test_a_peer_that_matched_and_never_asserted_liveliness_is_gone_after_a_lease(ros):
+    """A writer matched, not alive yet, is not gone within a lease of its match; then it is."""
+    import copy
+    import time
+    import rclpy
     from rclpy.qos import LivelinessPolicy
     from crawler_ros.nodes import common
     from std_msgs.msg import Empty
-    context = rclpy.context.Context()
-    rclpy.init(context=context)
-    executor = SingleThreadedExecutor(context=context)
-    try:
-        peer = rclpy.create_node('simulator', namespace='/t2', context=context)
-        watcher = rclpy.create_node('estimator', namespace='/t2', context=context)
-        # MANUAL_BY_TOPIC satisfies the watcher's AUTOMATIC request; never published, it
-        # asserts nothing: a peer killed before its first assertion reached us
-        silent_qos = common.ALIVE_QOS
-        silent_qos = type(silent_qos)(**{**{k: getattr(silent_qos, k) for k in (
-            'history', 'depth', 'reliability', 'durability', 'deadline',
-            'liveliness_lease_duration')}, 'liveliness': LivelinessPolicy.MANUAL_BY_TOPIC})
-        peer.create_publisher(Empty, common.ALIVE_TOPIC, silent_qos)
-        watch = common.PeerWatch(watcher, ('simulator',))
-        executor.add_node(watcher)
-        deadline = time.monotonic() + 10.0
-        while 'simulator' not in watch.matched_at and time.monotonic() < deadline:
-            executor.spin_once(timeout_sec=0.05)
-        matched = watch.matched_at['simulator']
-        assert watch.gone() == [] and not watch.alive['simulator']
-        while time.monotonic() < matched + common.LEASE + 0.5:
-            executor.spin_once(timeout_sec=0.05)
-        assert watch.gone() == ['/t2/simulator'] and 'simulator' not in watch.seen
-    finally:
-        executor.shutdown()
-        rclpy.try_shutdown(context=context)
+    context, executor = ros
+    peer = rclpy.create_node('simulator', namespace='/t2', context=context)
+    watcher = rclpy.create_node('estimator', namespace='/t2', context=context)
+    # MANUAL_BY_TOPIC satisfies the watcher's AUTOMATIC request; never published, it
+    # asserts nothing: a peer killed before its first assertion reached us
+    silent_qos = copy.copy(common.ALIVE_QOS)
+    silent_qos.liveliness = LivelinessPolicy.MANUAL_BY_TOPIC
+    peer.create_publisher(Empty, common.ALIVE_TOPIC, silent_qos)
+    watch = common.PeerWatch(watcher, ('simulator',))
+    executor.add_node(watcher)
+    assert spin_until(executor, lambda: 'simulator' in watch.matched_at, 10.0)
+    matched = watch.matched_at['simulator']
+    assert watch.gone() == [] and not watch.alive['simulator']
+    spin_until(executor, lambda: time.monotonic() > matched + common.LEASE + 0.5, 10.0)
+    assert watch.gone() == ['/t2/simulator'] and 'simulator' not in watch.seen
 
 
-def test_a_stuck_peer_misses_its_deadline_and_a_gone_one_its_lease():
+def test_a_stuck_peer_misses_its_deadline_and_a_gone_one_its_lease(ros):
     """Peers by QoS events: no heartbeat but alive is silent, destroyed is gone."""
     import time
     import rclpy
-    from rclpy.executors import SingleThreadedExecutor
     from crawler_ros.nodes import common
-    context = rclpy.context.Context()
-    rclpy.init(context=context)
-    executor = SingleThreadedExecutor(context=context)
-
-    def spin_until(condition, seconds):
-        deadline = time.monotonic() + seconds
-        while time.monotonic() < deadline and not condition():
-            executor.spin_once(timeout_sec=0.05)
-        return condition()
-    try:
-        peer = rclpy.create_node('simulator', namespace='/t1', context=context)
-        watcher = rclpy.create_node('estimator', namespace='/t1', context=context)
-        beat = common.heartbeat(peer)
-        watch = common.PeerWatch(watcher, ('simulator',))
-        executor.add_node(peer)
-        executor.add_node(watcher)
-        assert spin_until(lambda: watch.alive['simulator'], 10.0)
-        spin_until(lambda: False, 1.0)
-        assert watch.silent() == [] and watch.gone() == []
-        peer.destroy_timer(beat)   # the process lives (its lease holds), the beat stops
-        began = time.monotonic()
-        assert spin_until(lambda: watch.silent() == ['/t1/simulator'], 3 * common.LEASE)
-        assert time.monotonic() - began >= 0.5 * common.LEASE and watch.gone() == []
-        executor.remove_node(peer)
-        peer.destroy_node()
-        assert spin_until(lambda: watch.gone() == ['/t1/simulator'], 3 * common.LEASE)
-        assert watch.silent() == []
-    finally:
-        executor.shutdown()
-        rclpy.try_shutdown(context=context)
+    context, executor = ros
+    peer = rclpy.create_node('simulator', namespace='/t1', context=context)
+    watcher = rclpy.create_node('estimator', namespace='/t1', context=context)
+    beat = common.heartbeat(peer)
+    watch = common.PeerWatch(watcher, ('simulator',))
+    executor.add_node(peer)
+    executor.add_node(watcher)
+    assert spin_until(executor, lambda: watch.alive['simulator'], 10.0)
+    spin_until(executor, lambda: False, 1.0)
+    assert watch.silent() == [] and watch.gone() == []
+    peer.destroy_timer(beat)   # the process lives (its lease holds), the beat stops
+    began = time.monotonic()
+    assert spin_until(executor, lambda: watch.silent() == ['/t1/simulator'], 3 * common.LEASE)
+    assert time.monotonic() - began >= 0.5 * common.LEASE and watch.gone() == []
+    executor.remove_node(peer)
+    peer.destroy_node()
+    assert spin_until(executor, lambda: watch.gone() == ['/t1/simulator'], 3 * common.LEASE)
+    assert watch.silent() == []
 
 
-def test_a_spinning_node_freezes_what_it_made_at_start_up_out_of_the_collector():
+def test_a_spinning_node_freezes_what_it_made_at_start_up_out_of_the_collector(ros):
     """A full collection then traverses only what came after the start (no 30 ms stall)."""
     import gc
     import types
-    import rclpy
     from rclpy.node import Node
     from crawler_ros.nodes import common
 
@@ -261,9 +260,7 @@ def test_a_spinning_node_freezes_what_it_made_at_start_up_out_of_the_collector()
 
         def wind_down(self, executor):
             pass
-    context = rclpy.context.Context()
-    rclpy.init(context=context)
-    node = Quiet('frozen', namespace='/t3', context=context)
+    node = Quiet('frozen', namespace='/t3', context=ros[0])
     before = gc.get_freeze_count()
     try:
         common.spin_until_stopped(node, types.SimpleNamespace(requested=True))
@@ -271,7 +268,6 @@ def test_a_spinning_node_freezes_what_it_made_at_start_up_out_of_the_collector()
     finally:
         gc.unfreeze()   # this test process goes on collecting as before
         node.destroy_node()
-        rclpy.try_shutdown(context=context)
 
 
 def test_the_collectors_pauses_are_counted():
