@@ -232,6 +232,28 @@ def test_the_kernel_cache_is_only_used_where_it_can_be_written(tmp_path):
     assert jit._writable(str(tmp_path / 'cache'))
 
 
+def test_threads_claim_every_row_once_and_an_error_in_any_block_reaches_the_caller(monkeypatch):
+    monkeypatch.setenv('CRAWLER_THREADS', '2')
+    rows = 4 * batch.ROWS_PER_THREAD + 3
+    values = np.arange(rows, dtype=float)
+    claims = []
+
+    def copy(part, out):
+        claims.append(len(out))
+        out[:] = 2.0 * part
+    out = np.full(rows, np.nan)
+    batch._by_blocks(copy, (values,), out)
+    assert np.array_equal(out, 2.0 * values)
+    assert sum(claims) == rows and len(claims) > 2     # guided: blocks shrink as rows run out
+    assert min(claims[:-1]) >= batch.SMALLEST_CHUNK
+
+    def failing(part, out):
+        if part[0] > 0.0:
+            raise RuntimeError('block failed')
+    with pytest.raises(RuntimeError, match='block failed'):
+        batch._by_blocks(failing, (values,), np.empty(rows))
+
+
 def test_a_batch_split_over_threads_is_the_same_bits(monkeypatch):
     rng = np.random.default_rng(11)
     rows = 2 * batch.ROWS_PER_THREAD + 7     # blocks of unequal size

@@ -25,6 +25,10 @@ compiled in memory at the first call. NUMBA_DISABLE_JIT=1 runs the same code as 
 
 numba itself (about 0.25 s to import) is imported at the first call of a kernel function,
 not at import: a node that never integrates (the gait generator) does not pay for it.
+
+Three helpers are plain Python here and compiled to something else (`_register`):
+`unowned`, `fmax` and `fmin`. numba caches a kernel by its own file's time stamp, so an
+edit to them here needs the kernel's cache cleared (`make setup` rebuilds it).
 """
 
 import os
@@ -72,9 +76,65 @@ class _Lazy:
         return self.compiled(*args)
 
 
+def unowned(array):
+    """
+    Return a view of array that owns nothing; the caller keeps the owner alive.
+
+    numba counts the references to an owning array at every call it is passed to, inlined
+    ones included: an atomic add each way, about 5 ns, 20 per interval, a quarter of a
+    small body's time. A view without an owner counts nothing. Python: the array itself.
+    """
+    return array
+
+
+def fmax(a, b):
+    """max(a, b); compiled, llvm.maxnum, whose reductions the loop vectorizer handles."""
+    return a if a > b else b
+
+
+def fmin(a, b):
+    """min(a, b); compiled, llvm.minnum."""
+    return a if a < b else b
+
+
+def _register():
+    """Give numba the compiled forms of `unowned`, `fmax` and `fmin`."""
+    import numba
+    from llvmlite import ir
+    from numba import types
+    from numba.core.extending import intrinsic, overload
+
+    @intrinsic
+    def data(typingctx, array):
+        def codegen(context, builder, signature, args):
+            return context.make_array(signature.args[0])(context, builder, args[0]).data
+        return types.CPointer(array.dtype)(array), codegen
+
+    @overload(unowned, inline='always')
+    def compiled_unowned(array):
+        if array.layout != 'C':
+            return lambda array: array    # strided: a carray would misread it
+        return lambda array: numba.carray(data(array), array.shape)
+
+    def llvm(name):
+        @intrinsic
+        def call(typingctx, a, b):
+            def codegen(context, builder, signature, args):
+                double = ir.DoubleType()
+                function = builder.module.declare_intrinsic(
+                    name, [double], ir.FunctionType(double, [double, double]))
+                return builder.call(function, args)
+            return types.float64(types.float64, types.float64), codegen
+        return lambda a, b: lambda a, b: call(a, b)
+
+    overload(fmax, inline='always')(llvm('llvm.maxnum'))
+    overload(fmin, inline='always')(llvm('llvm.minnum'))
+
+
 def _compile_all():
     """Wrap every kernel function with numba, and put the wrappers in their modules."""
     import numba
+    _register()
     cache = _cache_usable()
     wrapped = [numba.njit(cache=cache, nogil=True, error_model='numpy', **lazy.options)(
         lazy.function) for lazy in _PENDING]
@@ -88,6 +148,17 @@ def _compile_all():
 def njit(function):
     """Compile `function` in nopython mode at its first call, cached on disk where possible."""
     return _Lazy(function, {})
+
+
+def vectorized(function):
+    """
+    njit, with its loops' sums free to be reordered (fastmath 'reassoc' alone).
+
+    The loop vectorizer needs that to sum several elements at once; nothing else of
+    fastmath (no NaN or infinity assumptions). Only for sums whose order does not matter
+    beyond rounding.
+    """
+    return _Lazy(function, {'fastmath': {'reassoc'}})
 
 
 def inline(function):

@@ -57,7 +57,7 @@ import math
 
 import numpy as np
 
-from .jit import inline, njit
+from .jit import fmax, fmin, inline, njit, unowned, vectorized
 
 # A body of at most this many elements is a few: its root is walked to, not bisected,
 # and its conditioning is checked at the tighter threshold (ILL_CONDITIONED; larger ones
@@ -440,15 +440,20 @@ def _bisect(m, f, ix, s, mm, mp):
 
 
 @inline
-def _terms(f, e, branch, mm, mp):
-    """Element e's terms of a piece (a0, b0, c0, a1, b1, c1): branch -1, +1, or 0 straddling."""
-    w0, w1 = f[W0, e], f[W1, e]
-    if branch < 0:
-        return 0.0, -mm * w0, w0 * f[NC, e], 0.0, -mm * w1, w1 * f[NC, e]
-    if branch > 0:
-        return 0.0, -mp * w0, w0 * f[PC, e], 0.0, -mp * w1, w1 * f[PC, e]
-    return (w0 * f[MA, e], w0 * f[MB, e], w0 * f[MC, e],
-            w1 * f[MA, e], w1 * f[MB, e], w1 * f[MC, e])
+def _terms(f, e, negative, positive, counted, mm, mp):
+    """
+    Element e's terms of a piece (a0, b0, c0, a1, b1, c1); zeros unless counted.
+
+    negative, positive: the element is on that branch; neither: it straddles. Every value
+    is loaded and the branch selected, not jumped to, so that a pass vectorizes.
+    """
+    w0 = f[W0, e] if counted else 0.0
+    w1 = f[W1, e] if counted else 0.0
+    a, b, c, nc, pc = f[MA, e], f[MB, e], f[MC, e], f[NC, e], f[PC, e]
+    a = 0.0 if negative | positive else a
+    b = -mm if negative else -mp if positive else b
+    c = nc if negative else pc if positive else c
+    return w0 * a, w0 * b, w0 * c, w1 * a, w1 * b, w1 * c
 
 
 @inline
@@ -456,7 +461,7 @@ def _add(x, y):
     return x[0] + y[0], x[1] + y[1], x[2] + y[2], x[3] + y[3], x[4] + y[4], x[5] + y[5]
 
 
-@inline
+@vectorized
 def _sides(m, f, s, mm, mp, u):
     """
     One pass at u: the pieces of F(., s) just below and just above u, and u's neighbours.
@@ -464,35 +469,37 @@ def _sides(m, f, s, mm, mp, u):
     Returns (minus, plus, below, above, at_break): minus and plus are the piece on each
     side, (a0, b0, c0, a1, b1, c1) per weight set as `_locate` returns it; below, above:
     the nearest breakpoints strictly below and above u (-inf, inf if none); at_break: u
-    is one.
+    is one. Compiled with its sums in any order: its loops run four elements at a time.
     """
     # the pieces on both sides are the same sums but for the elements with a breakpoint
-    # at u: those go to the sums of one side each (rare, so apart)
-    both = minus = plus = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-    below, above = -math.inf, math.inf
-    at_break = False
+    # at u: those go to the sums of one side each (rare, so in a loop of their own)
+    both = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    breaks = 0.0
     for e in range(m):
-        lo, hi = f[LO, e], f[HI, e]
-        if u + hi != 0.0 and u + lo != 0.0:
-            branch = -1 if u + hi < 0.0 else 1 if u + lo > 0.0 else 0
-            both = _add(both, _terms(f, e, branch, mm, mp))
-        else:
-            # below u the negative branch if u = -hi, above u the positive one if u = -lo,
-            # else straddling
-            at_break = True
-            minus = _add(minus, _terms(f, e, -1 if u + hi == 0.0 else 0, mm, mp))
-            plus = _add(plus, _terms(f, e, 1 if u + lo == 0.0 else 0, mm, mp))
-        if -hi < u:
-            below = max(below, -hi)
-        elif -hi > u:
-            above = min(above, -hi)
-        if -lo < u:
-            below = max(below, -lo)
-        elif -lo > u:
-            above = min(above, -lo)
-    minus = _add(both, minus)
-    plus = _add(both, plus)
-    return minus, plus, below, above, at_break
+        low, high = u + f[LO, e], u + f[HI, e]
+        at = (low == 0.0) | (high == 0.0)
+        breaks += 1.0 if at else 0.0
+        both = _add(both, _terms(f, e, high < 0.0, low > 0.0, not at, mm, mp))
+    minus = plus = both
+    if breaks > 0.0:
+        # below u the negative branch if u = -hi, above u the positive one if u = -lo,
+        # else straddling
+        for e in range(m):
+            low, high = u + f[LO, e], u + f[HI, e]
+            if low == 0.0 or high == 0.0:
+                minus = _add(minus, _terms(f, e, high == 0.0, False, True, mm, mp))
+                plus = _add(plus, _terms(f, e, False, low == 0.0, True, mm, mp))
+    # u + x > 0 exactly when -x < u (a rounded sum keeps its sign); four reductions, as
+    # the vectorizer takes them
+    below_hi = below_lo = -math.inf
+    above_hi = above_lo = math.inf
+    for e in range(m):
+        low, high = u + f[LO, e], u + f[HI, e]
+        below_hi = fmax(below_hi, -f[HI, e] if high > 0.0 else -math.inf)
+        below_lo = fmax(below_lo, -f[LO, e] if low > 0.0 else -math.inf)
+        above_hi = fmin(above_hi, -f[HI, e] if high < 0.0 else math.inf)
+        above_lo = fmin(above_lo, -f[LO, e] if low < 0.0 else math.inf)
+    return (minus, plus, fmax(below_hi, below_lo), fmin(above_hi, above_lo), breaks > 0.0)
 
 
 @inline
@@ -647,7 +654,9 @@ def solve(lengths, rates, tm, tp, mm, mp, floats, ints):
     frictionless the zero set of F is a half-line; the velocity then is its finite end
     (the least motion that balances).
     """
-    return _solve(lengths, rates, tm, tp, mm, mp, floats, ints)
+    # the arrays are the caller's, alive through this call (see _integrate_rows)
+    return _solve(unowned(lengths), unowned(rates), tm, tp, mm, mp, unowned(floats),
+                  unowned(ints))
 
 
 @njit
@@ -780,32 +789,31 @@ def _split(m, mean, f, ix, duration, scale, mm, mp, stack):
 
 
 @inline
-def _interval(starts, ends, row, duration, tm, tp, mm, mp, lengths, rates, f, ix, stack):
+def _interval(lengths, final, duration, tm, tp, mm, mp, rates, f, ix, stack):
     """
-    Displacement [m] of x1 while the lengths move linearly from starts[row] to ends[row].
+    Displacement [m] of x1 while the lengths move linearly from lengths to final.
 
-    The row is indexed, not sliced: a slice costs numba two atomic reference counts, a
-    fifth of a small body's whole integral. lengths, rates: (N,) scratch.
+    lengths, final: (N,) [m] at the interval's start and end; duration [s]; rates: (N,)
+    scratch; f, ix, stack: the workspace.
     """
-    count = starts.shape[1]
+    count = len(lengths)
     body = 0.0
     for i in range(count):
-        lengths[i] = starts[row, i]
         body += lengths[i]
     # a length change within rounding of the arc-length (a rigid segment's lengths
     # evaluated at two times) is no rate: such 1e-14 rates made the event split miss
     # a cut (docs/paper-notes.md, "Rounding noise in rigid segments")
     noise = NOISE * body
-    ratio = ends[row, 0] / lengths[0]
+    ratio = final[0] / lengths[0]
     breather = True
     total = scale = 0.0
     for i in range(count):
-        change = ends[row, i] - lengths[i]
+        change = final[i] - lengths[i]
         rate = change / duration if abs(change) > noise else 0.0
         rates[i] = rate
         total += rate
         scale += abs(rate)
-        breather = breather and ends[row, i] / lengths[i] == ratio
+        breather = breather and final[i] / lengths[i] == ratio
     if count == 1:
         # one segment: F(u, s) = l(s) phi(u), u constant (3.2)
         return single_velocity(rates[0], tm, tp, mm, mp) * duration
@@ -842,25 +850,47 @@ def integrate_rows(start, end, durations, laws, out):
     start, end: (B, N) lengths [m]; durations: (B,) [s] > 0; laws: (B, 4), or (1, 4)
     for one law on every row.
     """
-    rows, count = start.shape
+    count = start.shape[1]
     floats, ints = workspace(count)
-    lengths = np.empty(count)
-    rates = np.empty(count)
-    stack = np.empty((64, 2))
+    _integrate_rows(start, end, durations, laws, out, floats, ints, np.empty((3, count)),
+                    np.empty((64, 2)))
+
+
+@njit
+def _integrate_rows(start, end, durations, laws, out, floats, ints, rows, stack):
+    # the scratch is the caller's, alive through this call, and seen here through views
+    # that own nothing (jit.unowned); each row is copied in, not sliced: no reference is
+    # counted per row
+    f, ix, scratch, stack = unowned(floats), unowned(ints), unowned(rows), unowned(stack)
+    lengths, final, rates = scratch[0], scratch[1], scratch[2]
     shared = laws.shape[0] == 1
-    for r in range(rows):
+    for r in range(start.shape[0]):
+        for i in range(start.shape[1]):
+            lengths[i] = start[r, i]
+            final[i] = end[r, i]
         k = 0 if shared else r
-        out[r] = _interval(start, end, r, durations[r], laws[k, 0], laws[k, 1], laws[k, 2],
-                           laws[k, 3], lengths, rates, floats, ints, stack)
+        out[r] = _interval(lengths, final, durations[r], laws[k, 0], laws[k, 1], laws[k, 2],
+                           laws[k, 3], rates, f, ix, stack)
 
 
 @njit
 def solve_rows(lengths, rates, laws, out):
     """Fill out (B,) with the balanced velocity [m/s] of each row (B, N) on its law (B, 4)."""
-    floats, ints = workspace(lengths.shape[1])
+    count = lengths.shape[1]
+    floats, ints = workspace(count)
+    _solve_rows(lengths, rates, laws, out, floats, ints, np.empty((2, count)))
+
+
+@njit
+def _solve_rows(lengths, rates, laws, out, floats, ints, rows):
+    # as _integrate_rows: views that own nothing, rows copied in
+    f, ix, scratch = unowned(floats), unowned(ints), unowned(rows)
+    body, moving = scratch[0], scratch[1]
     for r in range(lengths.shape[0]):
-        out[r] = _solve(lengths[r], rates[r], laws[r, 0], laws[r, 1], laws[r, 2], laws[r, 3],
-                        floats, ints)
+        for i in range(lengths.shape[1]):
+            body[i] = lengths[r, i]
+            moving[i] = rates[r, i]
+        out[r] = _solve(body, moving, laws[r, 0], laws[r, 1], laws[r, 2], laws[r, 3], f, ix)
 
 
 def array(values) -> np.ndarray:
