@@ -34,6 +34,9 @@ PYTHON_KEYS = {
     'pytest': 'python3-pytest',
     'hypothesis': 'python3-hypothesis',
     'numba': 'python3-numba',
+    # numba's LLVM binding (jit.py declares two LLVM intrinsics with it): it comes with numba
+    # (Ubuntu's python3-numba depends on python3-llvmlite), and rosdistro has no key of its own
+    'llvmlite': 'python3-numba',
 }
 # The PyPI name each Python key installs here (requirements.txt pins it).
 PYPI = {'python3-numpy': 'numpy', 'python3-yaml': 'PyYAML', 'python3-matplotlib': 'matplotlib',
