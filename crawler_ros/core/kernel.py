@@ -46,6 +46,11 @@ aggregates of their branch. That is O(N) expected work, where a walk would take 
 step. Either way the root's piece is summed element by element, never by running sums
 across the body (which cancel).
 
+The code. A pass over the elements (`_sides`) loads every value and selects, and is
+compiled with its sums in any order (jit.vectorized), so that it runs four elements at a
+time. The row loops see their scratch through views that own nothing (jit.unowned): numba
+counts references to an owning array at every inlined call, atomically.
+
 The integral. An interval is split where the state (a stick at a breakpoint, or a piece)
 changes: F at the stick's two sides, or at the piece's ends, is linear in s, so its zero
 crossings are the cuts. On a stick u is the breakpoint; on a piece u(s) is smooth and is
