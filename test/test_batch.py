@@ -245,7 +245,8 @@ def test_threads_claim_every_row_once_and_an_error_in_any_block_reaches_the_call
     batch._by_blocks(copy, (values,), out)
     assert np.array_equal(out, 2.0 * values)
     assert sum(claims) == rows and len(claims) > 2     # guided: blocks shrink as rows run out
-    assert min(claims[:-1]) >= batch.SMALLEST_CHUNK
+    # only the last block claimed may be smaller (the threads' appends may come in any order)
+    assert sorted(claims)[1] >= batch.SMALLEST_CHUNK
 
     def failing(part, out):
         if part[0] > 0.0:
