@@ -277,7 +277,8 @@ def bench_batch(quick: bool) -> dict:
         start, end = peristaltic_states(rng, crawlers, segments, dt)
         laws = rng.uniform(0.0, 2.0, (crawlers, 4))
         durations = np.full(crawlers, dt)
-        repeats = 2 if quick else (7 if crawlers == 10000 else 30)
+        # 21 calls of about 2 ms at B = 10^4: this host's speed moves from second to second
+        repeats = 2 if quick else (21 if crawlers == 10000 else 30)
         seconds = _median_time(lambda: step(start, end, durations, laws), repeats)
         out[str(crawlers)] = round(crawlers * segments / seconds)
         ms[str(crawlers)] = round(1e3 * seconds, 3)
