@@ -139,8 +139,18 @@ def test_law_arrays_are_checked():
         batch.step(start, 1.1 * start, 1.0, [[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0]])
     with pytest.raises(ValueError, match='>= 0'):
         batch.step(start, 1.1 * start, 1.0, [-1.0, 0.0, 0.0, 0.0])
+    for bad in (np.nan, np.inf):
+        with pytest.raises(ValueError, match='finite and >= 0'):
+            batch.step(start, 1.1 * start, 1.0, [[1.0, 0.5, 0.0, 0.0], [1.0, bad, 0.0, 0.0]])
+    # a row of zeros is found where the least value is 0 (and only there can one be)
+    with pytest.raises(ValueError, match='all zero'):
+        batch.velocities(start, 0.1 * start, np.array([[0.0] * 4, [1.0, 2.0, 3.0, 4.0]]))
     laws = [Friction(1.0, 0.5), Friction(0.0, 0.0, 1.0, 2.0)]
     assert batch.law_array(laws, 2).tolist() == [[1.0, 0.5, 0.0, 0.0], [0.0, 0.0, 1.0, 2.0]]
+    # the caller's float array is used as it is (the kernel only reads it), and left as it was
+    given = np.array([[1.0, 0.5, 0.0, 0.0], [0.0, 0.0, 1.0, 2.0]])
+    assert batch.law_array(given, 2) is given
+    assert given.tolist() == [[1.0, 0.5, 0.0, 0.0], [0.0, 0.0, 1.0, 2.0]]
 
 
 # ----------------------------------------------------------------------------------------

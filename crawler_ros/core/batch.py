@@ -28,6 +28,7 @@ how many (default: the cores this process may run on; 1 turns it off).
 """
 
 import _thread
+import math
 import os
 
 import numpy as np
@@ -51,16 +52,21 @@ def law_array(frictions, rows: int) -> np.ndarray:
     if len(frictions) and isinstance(frictions[0], Friction):
         laws = np.array([f.law for f in frictions], dtype=float)
     else:
-        laws = np.array(frictions, dtype=float)    # a copy: the caller's stays theirs
+        # the caller's own array where it is one already: the kernel only reads it, and a
+        # copy of 10^4 rows costs 8 us and a cold cache for the kernel
+        laws = np.asarray(frictions, dtype=float)
     if laws.shape != (rows, 4):
         # a copy: broadcast_to gives a read-only view, a type of its own to numba
         laws = np.array(np.broadcast_to(laws, (rows, 4)))
-    # one pass for both (a NaN fails >= 0 too)
-    if not (laws >= 0.0).all() or not np.isfinite(laws.max(initial=0.0)):
+    laws = kernel.array(laws)
+    if laws.size == 0:
+        return laws
+    least = laws.min()
+    if not (least >= 0.0 and laws.max() < math.inf):    # a NaN fails both
         raise ValueError('friction: every tau and mu must be finite and >= 0')
     # a row of non-negative numbers is all zero iff it sums to 0 (a matrix product: numpy's
-    # reductions along rows of four are slow)
-    if not (laws @ np.ones(4) > 0.0).all():
+    # reductions along rows of four are slow); none is where the least value is positive
+    if least == 0.0 and not (laws @ np.ones(4) > 0.0).all():
         raise ValueError('friction: tau_minus, tau_plus, mu_minus, mu_plus are all zero '
                          '(no interaction with the substrate, footnote 1)')
     return laws
@@ -166,7 +172,10 @@ def step(lengths_start, lengths_end, durations, frictions) -> np.ndarray:
     rows = start.shape[0]
     if end.shape != start.shape:
         raise ValueError(f'lengths_end has shape {end.shape}, lengths_start {start.shape}')
-    duration = np.array(np.broadcast_to(np.asarray(durations, dtype=float), (rows,)))
+    duration = np.asarray(durations, dtype=float)
+    if duration.shape != (rows,):
+        duration = np.array(np.broadcast_to(duration, (rows,)))
+    duration = kernel.array(duration)
     laws = law_array(frictions, rows)
     out = np.empty(rows)
     _by_blocks(kernel.integrate_rows, (start, end, duration, laws), out)
