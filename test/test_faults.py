@@ -85,9 +85,30 @@ class System:
         failure = self.harness.wait(condition, timeout, what, ignore=NODES)
         assert not failure, f'{failure} (logs in {self.work})'
 
-    def restart(self, name, killed):
-        """Start `name` again, RESTART_AFTER s after its kill at the latest; return when."""
-        time.sleep(max(0.0, killed + RESTART_AFTER - time.monotonic()))
+    def restart(self, name, killed, heard=None, what=''):
+        """
+        Start `name` again, RESTART_AFTER s after its kill at the latest; return when.
+
+        With heard(since), a condition on what the new process did since then: a start
+        that hears nothing in 20 s is stopped cleanly and made once more, which must hear
+        within 30 s. Fast DDS 2.14's SHM may leave a process that took over a SIGKILLed
+        one's ports deaf to the running writers (eProsima/Fast-DDS#5053;
+        docs/reliability.md, Faults): 2 of about 50 runs here.
+        """
+        restarted = self._start_after(name, killed)
+        if heard is None or not self.harness.wait(lambda: heard(restarted), 20.0, what,
+                                                  ignore=NODES):
+            return restarted
+        print(f'test_faults: the restarted {name} heard nothing in 20 s; stopped and started '
+              'again', file=sys.stderr)
+        stopped = self.kill(name, signal.SIGINT)
+        self.harness.processes[name].wait(15)
+        restarted = self._start_after(name, stopped)
+        self.wait(lambda: heard(restarted), 30.0, f'{what}, started a second time')
+        return restarted
+
+    def _start_after(self, name, stopped):
+        time.sleep(max(0.0, stopped + RESTART_AFTER - time.monotonic()))
         restarted = time.monotonic()
         self.start(name)
         return restarted
@@ -225,19 +246,8 @@ def test_recorder_killed_keeps_all_but_the_last_second(system):
     stamps = [stamp for _, _, stamp, _ in read_raw(bag, ['/crawler/setpoints'])]
     assert stamps, "no setpoint in the killed recorder's bag"
     assert max(stamps) / 1e9 > killed_wall - LOSS_BOUND, (max(stamps) / 1e9, killed_wall)
-    restarted = system.restart('recorder', killed)
-
-    def records():
-        return any(t > restarted and int(v.get('messages', 0)) > 1000
-                   for t, name, _, _, v in system.statuses if name.startswith('/crawler/recorder'))
-    if system.harness.wait(records, 20.0, 'the restarted recorder records', ignore=NODES):
-        # Fast DDS 2.14's SHM may leave a process that took over a SIGKILLed one's ports
-        # deaf to the running writers (eProsima/Fast-DDS#5053; docs/reliability.md,
-        # Faults): 2 of about 50 runs here. A clean stop and a second start must record.
-        print('test_faults: the restarted recorder heard nothing in 20 s; stopped and started '
-              'again', file=sys.stderr)
-        stopped = system.kill('recorder', signal.SIGINT)
-        system.harness.processes['recorder'].wait(15)
-        restarted = system.restart('recorder', stopped)
-        system.wait(records, 30.0, 'the recorder started a second time records')
+    system.restart('recorder', killed, lambda since: any(
+        t > since and int(v.get('messages', 0)) > 1000
+        for t, name, _, _, v in system.statuses if name.startswith('/crawler/recorder')),
+        'the restarted recorder records')
     assert system.alive(*NODES)

@@ -50,15 +50,8 @@ def law_array(frictions, rows: int) -> np.ndarray:
         laws[:] = frictions.law
         return laws
     if len(frictions) and isinstance(frictions[0], Friction):
-        laws = np.array([f.law for f in frictions], dtype=float)
-    else:
-        # the caller's own array where it is one already: the kernel only reads it, and a
-        # copy of 10^4 rows costs 8 us and a cold cache for the kernel
-        laws = np.asarray(frictions, dtype=float)
-    if laws.shape != (rows, 4):
-        # a copy: broadcast_to gives a read-only view, a type of its own to numba
-        laws = np.array(np.broadcast_to(laws, (rows, 4)))
-    laws = kernel.array(laws)
+        frictions = [f.law for f in frictions]
+    laws = _shaped(frictions, (rows, 4))
     if laws.size == 0:
         return laws
     least = laws.min()
@@ -143,6 +136,20 @@ def _by_blocks(function, inputs, out) -> None:
         raise errors[0]
 
 
+def _shaped(values, shape) -> np.ndarray:
+    """
+    Return values as a float64 array of `shape` for the kernel, copied only if it must be.
+
+    The caller's own array where it is one already (the kernel only reads it: a copy of
+    10^4 laws costs 8 us and a cold cache for the kernel); a copy where it is broadcast
+    (broadcast_to gives a read-only view, a type of its own to numba).
+    """
+    values = np.asarray(values, dtype=float)
+    if values.shape != shape:
+        values = np.array(np.broadcast_to(values, shape))
+    return kernel.array(values)
+
+
 def _rows(values) -> np.ndarray:
     return kernel.array(np.atleast_2d(np.asarray(values, dtype=float)))
 
@@ -172,11 +179,7 @@ def step(lengths_start, lengths_end, durations, frictions) -> np.ndarray:
     rows = start.shape[0]
     if end.shape != start.shape:
         raise ValueError(f'lengths_end has shape {end.shape}, lengths_start {start.shape}')
-    duration = np.asarray(durations, dtype=float)
-    if duration.shape != (rows,):
-        duration = np.array(np.broadcast_to(duration, (rows,)))
-    duration = kernel.array(duration)
     laws = law_array(frictions, rows)
     out = np.empty(rows)
-    _by_blocks(kernel.integrate_rows, (start, end, duration, laws), out)
+    _by_blocks(kernel.integrate_rows, (start, end, _shaped(durations, (rows,)), laws), out)
     return out
