@@ -42,6 +42,14 @@
   <exec_depend>python3-matplotlib</exec_depend>
   <!-- no Ubuntu package: rosdep installs it with pip -->
   <exec_depend>python3-rosbags-pip</exec_depend>
+  <!-- crawler sweep: Sobol samples, the progress bar -->
+  <exec_depend>python3-scipy</exec_depend>
+  <exec_depend>python3-tqdm</exec_depend>
+  <!-- crawler sweep: no key in rosdistro yet (docs/interfaces.md): named as the pip keys are,
+       to be contributed to rosdep/python.yaml; until then `pip install -r requirements.txt` -->
+  <exec_depend>python3-distributed-pip</exec_depend>
+  <exec_depend>python3-xarray-pip</exec_depend>
+  <exec_depend>python3-zarr-pip</exec_depend>
 
   <test_depend>ament_copyright</test_depend>
   <test_depend>ament_flake8</test_depend>

@@ -12,7 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""`crawler`: the user's command (run, simulate, report, paper, bag)."""
+"""`crawler`: the user's command (run, simulate, report, paper, bag, sweep)."""
 
 import argparse
 import dataclasses
@@ -108,7 +108,8 @@ def _extensions():
     """Verbs that live in their own modules (they import rclpy or matplotlib lazily)."""
     found = []
     for module in ('crawler_ros.run', 'crawler_ros.bag.cli', 'crawler_ros.report',
-                   'crawler_ros.paper', 'crawler_ros.bench', 'crawler_ros.identify'):
+                   'crawler_ros.paper', 'crawler_ros.bench', 'crawler_ros.identify',
+                   'crawler_ros.sweep.cli'):
         try:
             found.append(__import__(module, fromlist=['add_parser']).add_parser)
         except ModuleNotFoundError as error:

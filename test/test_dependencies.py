@@ -37,11 +37,19 @@ PYTHON_KEYS = {
     # numba's LLVM binding (jit.py declares two LLVM intrinsics with it): it comes with numba
     # (Ubuntu's python3-numba depends on python3-llvmlite), and rosdistro has no key of its own
     'llvmlite': 'python3-numba',
+    # crawler sweep: rosdistro has no key for these three; the -pip convention of rosbags
+    'distributed': 'python3-distributed-pip',
+    'xarray': 'python3-xarray-pip',
+    'zarr': 'python3-zarr-pip',
+    'scipy': 'python3-scipy',
+    'tqdm': 'python3-tqdm',
 }
 # The PyPI name each Python key installs here (requirements.txt pins it).
 PYPI = {'python3-numpy': 'numpy', 'python3-yaml': 'PyYAML', 'python3-matplotlib': 'matplotlib',
         'python3-rosbags-pip': 'rosbags', 'python3-pytest': 'pytest',
-        'python3-hypothesis': 'hypothesis', 'python3-numba': 'numba'}
+        'python3-hypothesis': 'hypothesis', 'python3-numba': 'numba',
+        'python3-distributed-pip': 'distributed', 'python3-xarray-pip': 'xarray',
+        'python3-zarr-pip': 'zarr', 'python3-scipy': 'scipy', 'python3-tqdm': 'tqdm'}
 # Declared although no module imports them, and why.
 NOT_IMPORTED = {
     'rviz2': 'the launch file starts it (rviz:=true) with share/crawler_ros/rviz/crawler.rviz',

@@ -17,20 +17,23 @@ Every simulation of `crawler paper` goes through this module.
 
 The sweeps hand over lists of jobs and get arrays back. Every cycle is sampled by the
 setpoint schedule the nodes send (schedule.Schedule, integer nanoseconds) and integrated
-by the batch kernel, CHUNK strokes per call. Square waves and polygons are piecewise
-linear, so their simulated cycles are exact for any sampling rate; breathers are sampled
-at `rate` setpoints per second plus their kinks.
+by the batch kernel, CHUNK strokes a task, through the engine of `crawler sweep` in this
+process (sweep.engine.InProcess and sweep.evaluate: the same path as a sweep's chunks).
+Square waves and polygons are piecewise linear, so their simulated cycles are exact for
+any sampling rate; breathers are sampled at `rate` setpoints per second plus their kinks.
 """
 
 from typing import NamedTuple, Optional
 
 from crawler_ros.core.balance import solve_velocity
 from crawler_ros.core.friction import Friction
-from crawler_ros.core.schedule import batch_cycle_displacements, sampled_run
+from crawler_ros.core.schedule import sampled_run
+from crawler_ros.sweep.engine import InProcess
+from crawler_ros.sweep.evaluate import job_displacements
 import numpy as np
 
 RATE = 10.0     # setpoints per second besides the kinks, as in test/test_theory.py
-CHUNK = 64      # strokes per batch call (progress is reported between calls)
+CHUNK = 64      # strokes per task (progress is reported between tasks)
 
 
 class Job(NamedTuple):
@@ -55,28 +58,19 @@ def displacements(jobs, progress: Optional[Progress] = None) -> np.ndarray:
     """Return the displacement of x1 over the first cycle of every job."""
     progress = progress or _QUIET
     out = np.empty(len(jobs))
-    by_rate = {}
-    for k, job in enumerate(jobs):
-        by_rate.setdefault(job.rate, []).append(k)
+    tasks = [slice(lo, min(lo + CHUNK, len(jobs))) for lo in range(0, len(jobs), CHUNK)]
     done = 0
-    for rate, members in by_rate.items():
-        def tick(count, offset=done):
-            progress.tick(offset + count, len(jobs))
-        out[members] = _first_cycles([jobs[k].stroke for k in members],
-                                     [jobs[k].friction for k in members], rate, tick)
-        done += len(members)
+    with InProcess() as engine:
+        for region, values in engine.results(_task, jobs, tasks):
+            out[region] = values
+            done += len(values)
+            progress.tick(done, len(jobs))
     return out
 
 
-def _first_cycles(strokes, frictions, rate: float, tick) -> np.ndarray:
-    """Return the first-cycle displacement [m] of every stroke on its law, all at `rate`."""
-    out = np.empty(len(strokes))
-    for start in range(0, len(strokes), CHUNK):
-        stop = min(start + CHUNK, len(strokes))
-        out[start:stop] = batch_cycle_displacements(strokes[start:stop],
-                                                    frictions[start:stop], rate)
-        tick(stop)
-    return out
+def _task(jobs, region: slice):
+    """One task: the jobs of `region` through the sweep's evaluator."""
+    return region, job_displacements(jobs[region])
 
 
 def runs(jobs, progress: Optional[Progress] = None) -> list:

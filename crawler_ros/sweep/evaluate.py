@@ -1,0 +1,164 @@
+# Copyright 2026 crawler_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The point evaluator: a chunk of points through the batch kernel, no engine in sight.
+
+The in-process path and every Dask worker call the same `evaluate_chunk` on the same
+chunk, so their results are the same to the last bit. A chunk's distinct strokes are
+built and sampled once each (schedule.Schedule, as `crawler simulate` samples them);
+every point's cycle is its stroke's setpoint intervals on its own law, in batch.step
+calls of at most BLOCK lengths, summed in order as the simulator accumulates x1 (the
+same bits as schedule.batch_cycle_displacements).
+"""
+
+from functools import cached_property
+import os
+import socket
+import time
+
+from crawler_ros.core import params as schema
+from crawler_ros.core.batch import step
+from crawler_ros.core.schedule import NS, Schedule
+from crawler_ros.core.theory import predict
+from crawler_ros.sweep import grid
+from crawler_ros.sweep import outputs as registry
+import numpy as np
+
+BLOCK = 1 << 20     # lengths (8 MB) per batch.step call
+FRICTION = ('friction.tau_minus', 'friction.tau_plus', 'friction.mu_minus', 'friction.mu_plus')
+
+
+class Points:
+    """
+    Points to evaluate: distinct strokes, each point's stroke and law.
+
+    strokes: the distinct strokes; owner: (P,) index into strokes of every point; laws:
+    (P, 4) tau_minus, tau_plus, mu_minus, mu_plus; rates: setpoints per second of each
+    stroke. Each quantity is computed when first asked for.
+    """
+
+    def __init__(self, strokes, owner, laws, rates):
+        self.strokes = list(strokes)
+        self.owner = np.asarray(owner, dtype=np.intp)
+        self.laws = np.asarray(laws, dtype=float).reshape(len(self.owner), 4)
+        self.rates = list(rates)
+
+    @cached_property
+    def schedules(self) -> list:
+        """Return each stroke's setpoint schedule."""
+        return [Schedule.of(s, r) for s, r in zip(self.strokes, self.rates)]
+
+    @cached_property
+    def displacement(self) -> np.ndarray:
+        """Return x1's displacement [m] over one cycle of every point."""
+        return cycle_displacements(self.schedules, self.owner, self.laws)
+
+    @cached_property
+    def period(self) -> np.ndarray:
+        """Return the period [s] of every point's schedule (whole nanoseconds)."""
+        periods = np.array([s.period_ns / NS for s in self.schedules])
+        return periods[self.owner]
+
+    @cached_property
+    def predictions(self) -> list:
+        """Return theory.predict of every point (the paper's closed form and regime)."""
+        from crawler_ros.core.friction import Friction
+        return [predict(self.strokes[k], Friction(*law))
+                for k, law in zip(self.owner.tolist(), self.laws.tolist())]
+
+
+def cycle_displacements(schedules, owner, laws) -> np.ndarray:
+    """
+    Return the displacement [m] over one cycle of each point on its stroke and law.
+
+    schedules: one Schedule per distinct stroke; owner: (P,) the schedule of each point;
+    laws: (P, 4). Points whose strokes have the same N and number of intervals go through
+    batch.step together, at most BLOCK lengths a call (a large body alone, its arrays not
+    copied); each point's interval steps are summed in order (np.cumsum is a sequential
+    sum; + 0.0 gives the simulator's +0.0 where every step is -0.0).
+    """
+    out = np.empty(len(owner))
+    groups = {}
+    for point, k in enumerate(owner.tolist()):
+        groups.setdefault(schedules[k].lengths.shape, []).append(point)
+    for (n, segments), points in groups.items():
+        points = np.array(points, dtype=np.intp)
+        per_call = max(1, BLOCK // (n * segments))
+        for lo in range(0, len(points), per_call):
+            which = points[lo:lo + per_call]
+            parts = [schedules[k].intervals for k in owner[which].tolist()]
+            start, end, durations = parts[0] if len(parts) == 1 else (
+                np.concatenate([p[j] for p in parts]) for j in range(3))
+            steps = step(start, end, durations, np.repeat(laws[which], n, axis=0))
+            out[which] = np.cumsum(steps.reshape(len(which), n), axis=1)[:, -1] + 0.0
+    return out
+
+
+def chunk_points(spec, index: int):
+    """Return (Points, region) of chunk `index` of a checked sweep spec."""
+    region = grid.slices(spec.shape, block_of(spec), index)
+    at = dict(zip(spec.dims, grid.indices(region)))
+    count = grid.points_of(region)
+    stroke_axes = [a for a in spec.axes if a.name not in FRICTION]
+    codes = np.zeros(count, dtype=np.int64)
+    for axis in stroke_axes:
+        codes = codes * len(axis.values) + at[axis.dim]
+    _, first, owner = np.unique(codes, return_index=True, return_inverse=True)
+    strokes, rates = [], []
+    for where in first.tolist():
+        params = dict(schema.DEFAULTS)
+        params.update(spec.fixed)
+        for axis in stroke_axes:
+            value = axis.values[at[axis.dim][where]]
+            params[axis.name] = value.item() if isinstance(value, np.generic) else value
+        strokes.append(schema.build_stroke(params))
+        rates.append(params['gait.rate'])
+    laws = np.empty((count, 4))
+    by_name = {a.name: a for a in spec.axes}
+    for j, name in enumerate(FRICTION):
+        axis = by_name.get(name)
+        laws[:, j] = spec.fixed[name] if axis is None else axis.values[at[axis.dim]]
+    return Points(strokes, owner.ravel(), laws, rates), region
+
+
+def block_of(spec) -> tuple:
+    """Return the chunk (block) shape of a spec."""
+    return grid.chunk_shape(spec.shape, spec.chunk)
+
+
+def evaluate_chunk(spec, index: int) -> dict:
+    """
+    Evaluate chunk `index` of a checked spec: every stored output over the chunk's block.
+
+    Returns {'index', 'region', 'outputs': {name: array of the block's shape},
+    'seconds' (compute time), 'worker' (host:pid that computed it)}.
+    """
+    start = time.perf_counter()
+    points, region = chunk_points(spec, index)
+    shape = tuple(s.stop - s.start for s in region)
+    values = {}
+    for name in registry.stored(spec.outputs):
+        output = registry.OUTPUTS[name]
+        values[name] = np.asarray(output.compute(points), dtype=output.dtype).reshape(shape)
+    return {'index': index, 'region': region, 'outputs': values,
+            'seconds': time.perf_counter() - start,
+            'worker': f'{socket.gethostname()}:{os.getpid()}'}
+
+
+def job_displacements(jobs) -> np.ndarray:
+    """Return the one-cycle displacement of each (stroke, Friction, rate) job, in order."""
+    points = Points([j[0] for j in jobs], np.arange(len(jobs)), [j[1].law for j in jobs],
+                    [j[2] for j in jobs])
+    return points.displacement

@@ -1,0 +1,95 @@
+# Copyright 2026 crawler_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+What a sweep can store per point: a registry, one entry per output.
+
+Each output reads the evaluated points (evaluate.Points: displacement, period and the
+closed forms, each computed once, when an output first asks for it) and gives one value
+per point. No NaN is stored: where the paper has no closed form, or its assumptions fail
+(Table 2), `predicted` and `difference` hold 0.0 and the mask `admissible` holds 0; it is
+stored whenever either is. A chunk never written reads as the fill value (NaN for the
+doubles, the `fill` of the integers); the store's chunk record says which chunks are done.
+"""
+
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+REGIMES = ('none', 'stick-slip', 'sliding')   # Table 2; 'none' is the paper's blank
+
+
+@dataclass(frozen=True)
+class Output:
+    """One stored variable: its type, fill value, units and how it is computed."""
+
+    name: str
+    dtype: str
+    fill: object
+    units: str
+    description: str
+    compute: Callable
+
+
+def _predicted(points) -> np.ndarray:
+    return np.array([p.displacement if _usable(p) else 0.0 for p in points.predictions])
+
+
+def _usable(prediction) -> bool:
+    return prediction.admissible and prediction.displacement is not None
+
+
+def _admissible(points) -> np.ndarray:
+    return np.array([_usable(p) for p in points.predictions], dtype=np.uint8)
+
+
+def _difference(points) -> np.ndarray:
+    mask = _admissible(points).astype(bool)
+    return np.where(mask, points.displacement - _predicted(points), 0.0)
+
+
+def _regime(points) -> np.ndarray:
+    return np.array([REGIMES.index(p.regime) for p in points.predictions], dtype=np.int8)
+
+
+_LIST = [
+    Output('displacement', 'f8', np.nan, 'm', 'displacement of x1 over one cycle, '
+           'simulated exactly (the batch kernel)', lambda p: p.displacement),
+    Output('period', 'f8', np.nan, 's', 'the period T of the stroke as sampled (whole ns)',
+           lambda p: p.period),
+    Output('speed', 'f8', np.nan, 'm/s', 'mean speed of x1: displacement / period',
+           lambda p: p.displacement / p.period),
+    Output('sign', 'i1', -128, '1', 'sign of the displacement: -1, 0 or +1',
+           lambda p: np.sign(p.displacement).astype(np.int8)),
+    Output('predicted', 'f8', np.nan, 'm', "the paper's closed form for the displacement "
+           '(theory.predict); 0.0 where admissible is 0', _predicted),
+    Output('difference', 'f8', np.nan, 'm', 'displacement - predicted; 0.0 where '
+           'admissible is 0', _difference),
+    Output('admissible', 'u1', 255, '1', '1 where a closed form exists and its assumptions '
+           'hold (Table 2 for square waves), else 0', _admissible),
+    Output('regime', 'i1', -128, '1', "the paper's regime: 0 none (Table 2's blank), 1 "
+           'stick-slip, 2 sliding (theory.predict)', _regime),
+]
+OUTPUTS = {o.name: o for o in _LIST}
+# asked for one of these, the store also holds the mask
+NEEDS_MASK = {'predicted', 'difference'}
+
+
+def stored(names) -> tuple:
+    """Return the outputs stored for the names a spec asks for (the mask added)."""
+    names = list(names)
+    if NEEDS_MASK & set(names) and 'admissible' not in names:
+        names.append('admissible')
+    return tuple(names)
