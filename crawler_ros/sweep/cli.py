@@ -73,8 +73,9 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def run_sweep(spec_path: str, out: str, scheduler: str = None, workers: int = None,
-              stream=sys.stderr) -> int:
+              stream=None) -> int:
     """Check everything, start or reach the engine, then compute what `out` is missing."""
+    stream = stream or sys.stderr
     from crawler_ros.sweep import spec as specs, store as stores
     if not out:
         raise schema.ParamError('--out: the Zarr store to write is required')

@@ -54,13 +54,14 @@ class InProcess:
         self.close()
 
 
-def sweep(spec, store, engine, stream=sys.stderr) -> dict:
+def sweep(spec, store, engine, stream=None) -> dict:
     """
     Compute and store every chunk of `spec` that `store` is missing, on `engine`.
 
     Returns {'chunks', 'computed', 'points', 'seconds'}: the sweep's chunks, those computed
     in this run and their points, and the wall time.
     """
+    stream = stream or sys.stderr
     todo = store.missing()
     block = block_of(spec)
     sizes = {k: grid.points_of(grid.slices(spec.shape, block, k)) for k in todo}

@@ -40,11 +40,17 @@ def draw(path: str, x: str, y: str, z: str, out: str = None, at=()) -> str:
     """Draw output z of the store at `path` over axes x and y into a PNG; return its path."""
     dataset = _open(path)
     for flag, name in (('--x', x), ('--y', y)):
-        if not name or name not in dataset.coords or name == 'sample':
-            raise schema.ParamError(f'{flag}: expected an axis of {path} '
+        if not name or name not in dataset.coords:
+            raise schema.ParamError(f'{flag}: expected an axis or dimension of {path} '
                                     f'({", ".join(_axes(dataset))}), got {name!r}')
     if x == y:
         raise schema.ParamError(f'--y: the same axis as --x ({x})')
+    dim_x, dim_y = dataset[x].dims[0], dataset[y].dims[0]
+    if (dim_x != x or dim_y != y) and dim_x != dim_y:
+        shared = x if dim_x != x else y
+        raise schema.ParamError(f'--x, --y: {shared} shares the dimension '
+                                f'{dataset[shared].dims[0]} with other axes: draw it against '
+                                'an axis of the same dimension, or draw the dimension')
     if not z or z not in dataset.data_vars or z not in registry.OUTPUTS:
         stored = [v for v in dataset.data_vars if v in registry.OUTPUTS]
         raise schema.ParamError(f'--z: expected an output of {path} ({", ".join(stored)}), '
@@ -74,7 +80,7 @@ def _open(path: str):
 
 
 def _axes(dataset) -> list:
-    return [name for name in dataset.coords if name != 'sample']
+    return list(dataset.coords)
 
 
 def _selection(dataset, drawn: tuple, at) -> dict:
@@ -86,10 +92,10 @@ def _selection(dataset, drawn: tuple, at) -> dict:
             raise schema.ParamError(f'--at: expected NAME=VALUE for an axis not drawn, got '
                                     f'{text!r}')
         wanted[name] = raw
-    sample_drawn = any('sample' in dataset[n].dims for n in drawn)
+    drawn_dims = {dataset[n].dims[0] for n in drawn}
     chosen = {}
     for dim in dataset[next(v for v in dataset.data_vars if v in registry.OUTPUTS)].dims:
-        if dim in drawn or (dim == 'sample' and sample_drawn):
+        if dim in drawn_dims:
             continue
         values = dataset[dim].values
         if dim in wanted:
@@ -125,7 +131,7 @@ def _figure(frame, dataset, x: str, y: str, z: str, chosen: dict):
     from crawler_ros.paper.output import pyplot
     plt = pyplot()
     figure, axes = plt.subplots(figsize=(7.4, 5.6), constrained_layout=True)
-    scattered = 'sample' in frame[x].dims
+    scattered = frame[x].dims == frame[y].dims
     if scattered:
         _scatter(axes, figure, frame, x, y, z)
     else:

@@ -23,7 +23,10 @@ SPEC.yaml (docs/sweep.md):
       friction.tau_minus: {linspace: [1.0, 5.0, 50]}
       gait.amplitude: {logspace: [-3, -1, 40]}
       body.segments: [10, 20]        # a list
-      friction.mu_minus: {sobol: [0.0, 2.0]}   # quasi-random, needs `samples`
+      law:                           # parameters varying together, one dimension `law`
+        friction.tau_minus: [1.0, 0.0, 1.0]
+        friction.mu_minus: [0.0, 4.0, 2.0]
+      friction.mu_plus: {sobol: [0.0, 2.0]}    # quasi-random, needs `samples`
     samples: 1024                    # Sobol points (a power of two)
     seed: 0                          # Sobol scrambling seed (default 0)
     outputs: [displacement, speed, predicted]
@@ -49,6 +52,7 @@ FRICTION = ('friction.tau_minus', 'friction.tau_plus', 'friction.mu_minus', 'fri
 # parameters a cycle's displacement does not depend on
 NOT_SWEPT = {'gait.cycles', 'gait.wait_readers'}
 KINDS = ('linspace', 'logspace', 'list', 'sobol')
+SAMPLE = 'sample'   # the dimension of the Sobol axes
 KEYS = ('params', 'set', 'axes', 'samples', 'seed', 'outputs', 'chunk')
 DEFAULT_CHUNK = 10000
 # the stroke is built at every combination of these many values or fewer per axis
@@ -64,14 +68,15 @@ class Axis:
     """One swept parameter: its grid (or Sobol) values, and how they were asked for."""
 
     name: str
-    kind: str            # linspace | logspace | list | sobol
+    kind: str            # linspace | logspace | list | sobol | zip
     values: np.ndarray   # float64, int64 or str, one per coordinate (or per Sobol sample)
     args: tuple          # as canonical JSON: [start, stop, n], the list, [low, high]
+    dim: str             # its own name; `sample` (Sobol); the group's name (zip)
 
     @property
-    def dim(self) -> str:
-        """Return the store's dimension of this axis: its own name, or `sample` (Sobol)."""
-        return 'sample' if self.kind == 'sobol' else self.name
+    def joint(self) -> bool:
+        """Return whether the axis shares its dimension with others (Sobol, zip)."""
+        return self.dim != self.name
 
 
 @dataclass(frozen=True)
@@ -87,24 +92,15 @@ class Spec:
     text: str = ''       # the spec as given
 
     @property
-    def grid(self) -> tuple:
-        """Return the grid axes (each its own dimension)."""
-        return tuple(a for a in self.axes if a.kind != 'sobol')
-
-    @property
-    def sobol(self) -> tuple:
-        """Return the Sobol axes (all along the `sample` dimension)."""
-        return tuple(a for a in self.axes if a.kind == 'sobol')
-
-    @property
     def dims(self) -> tuple:
-        """Return the store's dimensions: the grid axes, then `sample` if any Sobol axis."""
-        return tuple(a.name for a in self.grid) + (('sample',) if self.sobol else ())
+        """Return the store's dimensions, in spec order (`sample` last)."""
+        return tuple(dict.fromkeys(a.dim for a in self.axes))
 
     @property
     def shape(self) -> tuple:
         """Return the number of values along each dimension."""
-        return tuple(len(a.values) for a in self.grid) + ((self.samples,) if self.sobol else ())
+        sizes = {a.dim: len(a.values) for a in self.axes}
+        return tuple(sizes[d] for d in self.dims)
 
     @property
     def points(self) -> int:
@@ -114,7 +110,8 @@ class Spec:
     def canonical(self) -> dict:
         """Return the spec as compared and stored: values, not paths (JSON-ready)."""
         return {'fixed': dict(sorted(self.fixed.items())),
-                'axes': {a.name: {a.kind: _jsonable(a.args)} for a in self.axes},
+                'axes': {a.name: {a.kind: _jsonable(a.args)} if a.kind != 'zip' else
+                         {'zip': a.dim, 'list': _jsonable(a.args)} for a in self.axes},
                 'samples': self.samples, 'seed': self.seed,
                 'outputs': list(self.outputs), 'chunk': self.chunk}
 
@@ -204,10 +201,8 @@ def _fixed(document, base: str) -> dict:
         raise SpecError(f'set: expected a mapping of parameter: value, got {given!r}')
     for name, value in given.items():
         overrides[str(name)] = _value(f'set.{name}', str(name), value)
-    try:
-        return schema.resolve(overrides)
-    except schema.ParamError as error:
-        raise SpecError(f'fixed parameters: {error}') from None
+    # checked one by one here; together with the axes' values by check_combinations
+    return dict(schema.DEFAULTS, **overrides)
 
 
 def _value(field: str, name: str, value):
@@ -238,19 +233,53 @@ def _axes(given, samples: int, seed: int) -> tuple:
     grid, sobol = [], []
     for name, how in given.items():
         name = str(name)
-        field = f'axes.{name}'
-        if name not in schema.SPECS:
-            raise SpecError(f'{field}: unknown parameter {name!r}')
-        if not _sweepable(name):
-            raise SpecError(f'{field}: not a sweep parameter (friction.*, gait.*, body.*, '
-                            'but not gait.cycles or gait.wait_readers)')
-        kind, args = _kind(field, how)
+        if name not in schema.SPECS and isinstance(how, dict) and how and all(
+                str(k) in schema.SPECS for k in how):
+            grid += _zip_axes(name, how)
+            continue
+        _sweep_parameter(f'axes.{name}', name)
+        kind, args = _kind(f'axes.{name}', how)
         if kind == 'sobol':
             sobol.append((name, args))
         else:
-            grid.append(_grid_axis(field, name, kind, args))
+            grid.append(_grid_axis(f'axes.{name}', name, kind, args))
     axes = grid + _sobol_axes(sobol, samples, seed)
+    names = [a.name for a in axes]
+    twice = sorted({n for n in names if names.count(n) > 1})
+    if twice:
+        raise SpecError(f'axes.{twice[0]}: on two axes')
+    dims = [a.dim for a in axes if not a.joint]
+    clash = [d for d in dims if d == SAMPLE or d in {a.dim for a in axes if a.joint}]
+    if clash:
+        raise SpecError(f'axes.{clash[0]}: a dimension of that name exists already')
     return tuple(axes)
+
+
+def _sweep_parameter(field: str, name: str) -> None:
+    if name not in schema.SPECS:
+        raise SpecError(f'{field}: unknown parameter {name!r}')
+    if not _sweepable(name):
+        raise SpecError(f'{field}: not a sweep parameter (friction.*, gait.*, body.*, '
+                        'but not gait.cycles or gait.wait_readers)')
+
+
+def _zip_axes(group: str, members: dict) -> list:
+    """Parameters that vary together along the dimension `group`: equal-length lists."""
+    if not group.isidentifier() or group == SAMPLE:
+        raise SpecError(f'axes.{group}: a group of parameters needs a plain name (not '
+                        f'{SAMPLE!r})')
+    axes, length = [], None
+    for name, values in members.items():
+        name, field = str(name), f'axes.{group}.{name}'
+        _sweep_parameter(field, name)
+        if not isinstance(values, list):
+            raise SpecError(f'{field}: expected a list, got {values!r}')
+        axis = _grid_axis(field, name, 'list', values, unique=False)
+        if length is not None and len(axis.values) != length:
+            raise SpecError(f'{field}: {len(axis.values)} values, the group has {length}')
+        length = len(axis.values)
+        axes.append(Axis(name, 'zip', axis.values, axis.args, group))
+    return axes
 
 
 def _kind(field: str, how):
@@ -272,18 +301,18 @@ def _numbers(field: str, kind: str, args, count: int):
         raise SpecError(f'{field}: {kind} expects {shape} of finite numbers, got {args!r}')
 
 
-def _grid_axis(field: str, name: str, kind: str, args) -> Axis:
+def _grid_axis(field: str, name: str, kind: str, args, unique: bool = True) -> Axis:
     expected = type(schema.SPECS[name].default)
     if kind == 'list':
+        if expected is list:
+            raise SpecError(f'{field}: a list-valued parameter cannot be an axis')
         values = [_value(f'{field}[{k}]', name, v) for k, v in enumerate(args)]
         if not values:
             raise SpecError(f'{field}: empty axis (no values)')
-        if expected is list:
-            raise SpecError(f'{field}: a list-valued parameter cannot be an axis')
-        if len(set(values)) != len(values):
+        if unique and len(set(values)) != len(values):
             raise SpecError(f'{field}: a value is given twice')
         array = np.array(values, dtype=str if expected is str else expected)
-        return Axis(name, kind, array, tuple(values))
+        return Axis(name, kind, array, tuple(values), name)
     if expected is not float:
         raise SpecError(f'{field}: {kind} needs a double parameter; give a list')
     _numbers(field, kind, args, 3)
@@ -299,7 +328,7 @@ def _grid_axis(field: str, name: str, kind: str, args) -> Axis:
         _value(f'{field}[{k}]', name, float(v))
     if len(np.unique(values)) != len(values):
         raise SpecError(f'{field}: the values are not distinct (start = stop with n > 1)')
-    return Axis(name, kind, values, (float(start), float(stop), count))
+    return Axis(name, kind, values, (float(start), float(stop), count), name)
 
 
 def _sobol_axes(sobol, samples: int, seed: int) -> list:
@@ -315,7 +344,7 @@ def _sobol_axes(sobol, samples: int, seed: int) -> list:
         for bound in args:
             _value(field, name, float(bound))
     if samples == 0:
-        return [Axis(name, 'sobol', np.empty(0), tuple(float(a) for a in args))
+        return [Axis(name, 'sobol', np.empty(0), tuple(float(a) for a in args), SAMPLE)
                 for name, args in sobol]
     from scipy.stats import qmc
     unit = qmc.Sobol(d=len(sobol), scramble=True, seed=seed).random(samples)
@@ -324,7 +353,7 @@ def _sobol_axes(sobol, samples: int, seed: int) -> list:
         values = float(low) + unit[:, k] * (float(high) - float(low))
         for j in (int(np.argmin(values)), int(np.argmax(values))):
             _value(f'axes.{name}', name, float(values[j]))
-        axes.append(Axis(name, 'sobol', values, (float(low), float(high))))
+        axes.append(Axis(name, 'sobol', values, (float(low), float(high)), SAMPLE))
     return axes
 
 
@@ -354,58 +383,65 @@ def check_combinations(spec: Spec) -> None:
 
     The stroke's rules (delta != 0, L + delta > 0, delta < L, ...) are each on one value or
     linear in each parameter, so a grid breaks one iff it breaks it at some value of one
-    axis with the others at their ends: those combinations are built. The law is refused
-    where all four coefficients can be zero together (footnote 1).
+    dimension with the others at their ends: those combinations are built (a Sobol
+    dimension at its extreme samples only). The law is refused where all four
+    coefficients can be zero together (footnote 1).
     """
-    stroke_axes = [a for a in spec.axes if a.name not in FRICTION]
-    ends = [_ends(a) for a in stroke_axes]
-    for k, axis in enumerate(stroke_axes):
-        for value in _distinct(axis.values):
-            others = [e for j, e in enumerate(ends) if j != k]
-            for corner in itertools.product(*others):
-                combo = list(corner[:k]) + [value] + list(corner[k:])
-                _build(spec.fixed, stroke_axes, combo)
-    if not stroke_axes:
-        _build(spec.fixed, [], [])
+    stroke = [a for a in spec.axes if a.name not in FRICTION]
+    dims = list(dict.fromkeys(a.dim for a in stroke))
+    members = {d: [a for a in stroke if a.dim == d] for d in dims}
+    ends = {d: _end_rows(members[d]) for d in dims}
+    for d in dims:
+        rows = ends[d] if d == SAMPLE else range(len(members[d][0].values))
+        others = [e for e in dims if e != d]
+        for row in rows:
+            for corner in itertools.product(*(ends[e] for e in others)):
+                picks = dict(zip(others, corner), **{d: row})
+                _build(spec.fixed, [(a, a.values[picks[a.dim]]) for a in stroke])
+    if not dims:
+        _build(spec.fixed, [])
     _check_law(spec)
 
 
-def _ends(axis: Axis) -> list:
-    values = _distinct(axis.values)
-    if len(values) <= _CORNERS or axis.values.dtype.kind in 'US':
-        return values
-    return [values[int(np.argmin(axis.values))], values[int(np.argmax(axis.values))]]
+def _end_rows(axes) -> list:
+    """Return the rows of a dimension where one of its parameters is at an end."""
+    size = len(axes[0].values)
+    if size <= _CORNERS or any(a.values.dtype.kind in 'US' for a in axes):
+        return list(range(size))
+    rows = set()
+    for axis in axes:
+        rows.update((int(np.argmin(axis.values)), int(np.argmax(axis.values))))
+    return sorted(rows)
 
 
-def _distinct(values) -> list:
-    return [v.item() if isinstance(v, np.generic) else v for v in dict.fromkeys(values.tolist())]
-
-
-def _build(fixed: dict, axes, combo) -> None:
+def _build(fixed: dict, pairs) -> None:
     params = dict(schema.DEFAULTS)
     params.update(fixed)
-    params.update({a.name: v for a, v in zip(axes, combo)})
+    pairs = [(a, v.item() if isinstance(v, np.generic) else v) for a, v in pairs]
+    params.update({a.name: v for a, v in pairs})
     try:
         schema.build_stroke(params)
     except schema.ParamError as error:
-        where = ', '.join(f'{a.name} = {v!r}' for a, v in zip(axes, combo))
+        where = ', '.join(f'{a.name} = {v!r}' for a, v in pairs)
         field = f'axes ({where})' if where else 'fixed parameters'
         raise SpecError(f'{field}: {error}') from None
 
 
 def _check_law(spec: Spec) -> None:
     by_name = {a.name: a for a in spec.axes}
-    zero_able = []
+    joint = {}
     for name in FRICTION:
         axis = by_name.get(name)
         if axis is None:
-            zero_able.append(spec.fixed[name] == 0.0)
-        elif axis.kind != 'sobol':
-            zero_able.append(bool(np.any(axis.values == 0.0)))
-    if not all(zero_able):
-        return
-    sobol = [by_name[n].values for n in FRICTION if n in by_name and by_name[n].kind == 'sobol']
-    if sobol and not np.any(np.all(np.stack(sobol) == 0.0, axis=0)):
-        return
+            if spec.fixed[name] != 0.0:
+                return
+        elif not axis.joint:
+            if not np.any(axis.values == 0.0):
+                return
+        else:
+            joint.setdefault(axis.dim, []).append(axis.values == 0.0)
+    for masks in joint.values():
+        if not np.any(np.all(masks, axis=0)):
+            return
     raise SpecError(f'axes: {", ".join(FRICTION)} can all be 0 at once: no interaction with '
                     'the substrate (footnote 1)')

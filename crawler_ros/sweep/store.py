@@ -17,8 +17,9 @@ A sweep's Zarr store: one array per output over the axes, and the chunk record.
 
 Layout (Zarr format 3, consolidated metadata; xarray.open_zarr reads it as a Dataset):
 
-- one coordinate array per grid axis, named as in the spec (`friction.tau_minus`), and
-  with Sobol axes a `sample` dimension whose coordinates are the sampled values;
+- one coordinate array per axis, named as in the spec (`friction.tau_minus`): a grid
+  axis is a dimension of its own; Sobol axes share the dimension `sample`, the
+  parameters of a zipped group the group's dimension (each with an index coordinate);
 - one array per output over the dimensions, chunked as the sweep's tasks (grid.py);
 - the chunk record, over the dimension `chunk` (one Zarr chunk per element, each file
   written atomically): chunk_writes (how often the chunk was stored: 1 when done, 0 when
@@ -131,19 +132,22 @@ def _create(path: str, spec: Spec) -> None:
         'spec': spec.canonical_json(), 'spec_text': spec.text,
         'crawler_ros_version': version(), 'convention': CONVENTION,
         'outputs': list(names), 'title': 'crawler sweep'})
-    for axis in spec.grid:
-        _array(root, axis.name, axis.values, (axis.name,),
+    for axis in spec.axes:
+        _array(root, axis.name, axis.values, (axis.dim,),
                {'spacing': axis.kind, 'long_name': axis.name})
-    for axis in spec.sobol:
-        _array(root, axis.name, axis.values, ('sample',),
-               {'spacing': 'sobol', 'long_name': axis.name})
-    if spec.sobol:
-        _array(root, 'sample', np.arange(spec.samples), ('sample',), {'spacing': 'sobol'})
+    for dim, size in zip(spec.dims, spec.shape):
+        if dim not in {a.name for a in spec.axes}:     # Sobol samples, a zipped group
+            _array(root, dim, np.arange(size), (dim,), {'spacing': 'index'})
+    # the axes that share a dimension: xarray reads them as coordinates by this attribute
+    joint = ' '.join(a.name for a in spec.axes if a.joint)
     for name in names:
         output = registry.OUTPUTS[name]
+        attributes = {'units': output.units, 'long_name': output.description}
+        if joint:
+            attributes['coordinates'] = joint
         root.create_array(name, shape=spec.shape, chunks=block, dtype=output.dtype,
                           fill_value=output.fill, dimension_names=spec.dims,
-                          attributes={'units': output.units, 'long_name': output.description})
+                          attributes=attributes)
     count = grid.count(spec.shape, block)
     for name, (dtype, fill) in RECORD.items():
         root.create_array(name, shape=(count,), chunks=(1,), dtype=dtype, fill_value=fill,
