@@ -33,7 +33,7 @@ from crawler_ros.core import params as schema
 from distributed import as_completed, Client, LocalCluster
 from distributed.diagnostics.plugin import WorkerPlugin
 
-CONNECT_TIMEOUT_S = 6.0
+CONNECT_TIMEOUT_S = 4.0
 IN_FLIGHT_PER_THREAD = 2
 
 
