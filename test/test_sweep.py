@@ -167,12 +167,13 @@ def test_the_store_holds_the_core_values(tmp_path, capsys):
     assert json.loads(attributes['spec']) == specs.load(str(tmp_path / 'spec.yaml')).canonical()
     assert attributes['crawler_ros_version'] == '0.1.0'
     assert 'tau_minus - mu_minus v for v < 0' in attributes['convention']
-    assert list(root['chunk_writes'][:]) == [1] and list(root['chunk_run'][:]) == [1]
+    assert root['chunk_record'][:].tolist()[0][:2] == [1.0, 1.0]   # written once, by run 1
+    assert list(root['field'][:]) == ['writes', 'run', 'time', 'seconds']
     # a rerun finds every chunk stored and computes none
     code, err = sweep([str(tmp_path / 'spec.yaml'), '--out', str(out), '--workers', '0'],
                       capsys)
     assert code == 0 and '1 of 1 chunks stored already (resumed); computing 0' in err
-    assert list(zarr.open_group(str(out), mode='r')['chunk_writes'][:]) == [1]
+    assert zarr.open_group(str(out), mode='r')['chunk_record'][0, 0] == 1.0
 
 
 def test_chunks_tile_the_grid_once():

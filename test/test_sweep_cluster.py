@@ -86,8 +86,9 @@ def stop(process) -> None:
 
 def record(path: str) -> dict:
     root = zarr.open_group(path, mode='r')
-    return {name: root[name][:] for name in ('chunk_writes', 'chunk_run', 'chunk_time',
-                                             'chunk_worker')}
+    rows = root['chunk_record'][:]
+    return {'chunk_writes': rows[:, 0], 'chunk_run': rows[:, 1], 'chunk_time': rows[:, 2],
+            'chunk_worker': root['chunk_worker'][:]}
 
 
 def wait_for_chunks(path: str, count: int, process, timeout: float = 120.0) -> dict:
@@ -136,7 +137,7 @@ def test_two_workers_match_the_in_process_path_bit_for_bit(tmp_path):
     # the cluster really spread the chunks: two worker processes, neither this one
     workers = set(b['chunk_worker'][:].tolist())
     assert len(workers) == 2 and all(int(w.split(':')[1]) != os.getpid() for w in workers)
-    assert (b['chunk_writes'][:] == 1).all()
+    assert (record(there)['chunk_writes'] == 1).all()
     # and they are those of the evaluator in this process, chunk by chunk
     assert_stored(here, spec, ('displacement',), 2)
 

@@ -143,7 +143,8 @@ def _figure(frame, dataset, x: str, y: str, z: str, chosen: dict):
     axes.set_ylabel(_label(dataset, y))
     fixed = ', '.join(f'{d} = {dataset[d].values[i]!s}' for d, i in chosen.items()
                       if d in dataset.coords)
-    writes = dataset['chunk_writes'].values if 'chunk_writes' in dataset else None
+    writes = (dataset['chunk_record'].sel(field='writes').values
+              if 'chunk_record' in dataset else None)
     stored = '' if writes is None else f'; {int((writes > 0).sum())}/{len(writes)} chunks stored'
     axes.set_title(f'{z} [{registry.OUTPUTS[z].units}] over {x} and {y}'
                    + (f'\n{fixed}' if fixed else '') + stored, fontsize=9)

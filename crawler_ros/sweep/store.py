@@ -21,16 +21,15 @@ Layout (Zarr format 3, consolidated metadata; xarray.open_zarr reads it as a Dat
   axis is a dimension of its own; Sobol axes share the dimension `sample`, the
   parameters of a zipped group the group's dimension (each with an index coordinate);
 - one array per output over the dimensions, chunked as the sweep's tasks (grid.py);
-- the chunk record, over the dimension `chunk` (one Zarr chunk per element, each file
-  written atomically): chunk_writes (how often the chunk was stored: 1 when done, 0 when
-  missing), chunk_run (the run that stored it: 1, 2, ...), chunk_time (when, Unix s),
-  chunk_seconds (its compute time), chunk_worker (host:pid of the process that
-  computed it);
+- the chunk record: chunk_record over (chunk, field), one row per chunk in a file of its
+  own, written atomically: writes (how often the chunk was stored: 1 when done, 0 when
+  missing), run (the run that stored it: 1, 2, ...), time (when, Unix s), seconds (its
+  compute time); and chunk_worker (host:pid of the process that computed it);
 - attributes: spec (canonical JSON, compared on every rerun), spec_text (as given),
   crawler_ros_version, convention (the law's signs and units), outputs.
 
-A chunk's outputs are written before its record, so a chunk marked done is complete; a
-killed sweep loses at most the chunks in flight.
+A chunk's outputs (and worker) are written together, then its record row, so a chunk
+marked done is complete; a killed sweep loses at most the chunks in flight.
 """
 
 import json
@@ -49,8 +48,7 @@ CONVENTION = (
     'f = -tau_plus - mu_plus v for v > 0; x1 is the left end, displacements are positive '
     'towards +x; the orientation (3.13) is not assumed (a law with tau_minus < tau_plus '
     'is swept as given). Units: m, s, m/s; tau in N/m, mu in N s/m^2.')
-RECORD = {'chunk_writes': ('i4', 0), 'chunk_run': ('i4', 0), 'chunk_time': ('f8', 0.0),
-          'chunk_seconds': ('f8', 0.0), 'chunk_worker': (str, '')}
+FIELDS = ('writes', 'run', 'time', 'seconds')     # the columns of chunk_record
 
 
 def version() -> str:
@@ -69,23 +67,36 @@ class Store:
         self.path, self.spec, self.group = path, spec, group
         self.block = grid.chunk_shape(spec.shape, spec.chunk)
         self.chunks = grid.count(spec.shape, self.block)
-        self.run = int(np.max(group['chunk_run'][:], initial=0)) + 1
+        self.record = group['chunk_record'][:]
+        self.run = int(np.max(self.record[:, FIELDS.index('run')], initial=0)) + 1
+        self.arrays = {name: group[name] for name in registry.stored(spec.outputs)}
+
+    def writes(self) -> np.ndarray:
+        """Return how often each chunk was stored (0: missing)."""
+        return self.record[:, FIELDS.index('writes')].astype(int)
 
     def missing(self) -> list:
         """Return the indices of the chunks not stored yet, in order."""
-        return np.flatnonzero(self.group['chunk_writes'][:] == 0).tolist()
+        return np.flatnonzero(self.writes() == 0).tolist()
 
     def write(self, result: dict) -> None:
-        """Store one chunk's outputs (evaluate.evaluate_chunk's result), then record it."""
+        """Store one chunk's outputs (evaluate.evaluate_chunk's result), then its record."""
+        from zarr.core.sync import sync
         index, region = result['index'], result['region']
-        for name, values in result['outputs'].items():
-            self.group[name][region] = values
-        writes = int(self.group['chunk_writes'][index])
-        self.group['chunk_run'][index] = self.run
-        self.group['chunk_time'][index] = time.time()
-        self.group['chunk_seconds'][index] = result['seconds']
-        self.group['chunk_worker'][index] = result['worker']
-        self.group['chunk_writes'][index] = writes + 1    # last: the chunk is done
+        row = self.record[index]
+        row[:] = (row[0] + 1, self.run, time.time(), result['seconds'])
+        sync(_together([(self.arrays[name], region, values)
+                        for name, values in result['outputs'].items()]
+                       + [(self.group['chunk_worker'], index, result['worker'])]))
+        # last, one file: the chunk is done
+        sync(_together([(self.group['chunk_record'], index, row)]))
+
+
+async def _together(writes) -> None:
+    """Write (array, region, values) concurrently: one round trip to the store, not one each."""
+    import asyncio
+    await asyncio.gather(*(array._async_array.setitem(region, values)
+                           for array, region, values in writes))
 
 
 def check_existing(path: str, spec: Spec) -> bool:
@@ -149,9 +160,13 @@ def _create(path: str, spec: Spec) -> None:
                           fill_value=output.fill, dimension_names=spec.dims,
                           attributes=attributes)
     count = grid.count(spec.shape, block)
-    for name, (dtype, fill) in RECORD.items():
-        root.create_array(name, shape=(count,), chunks=(1,), dtype=dtype, fill_value=fill,
-                          dimension_names=('chunk',))
+    root.create_array('chunk_record', shape=(count, len(FIELDS)), chunks=(1, len(FIELDS)),
+                      dtype='f8', fill_value=0.0, dimension_names=('chunk', 'field'),
+                      attributes={'long_name': 'per chunk: writes, run, time [Unix s], '
+                                  'compute seconds'})
+    _array(root, 'field', np.array(FIELDS), ('field',), {'long_name': 'chunk_record columns'})
+    root.create_array('chunk_worker', shape=(count,), chunks=(1,), dtype=str, fill_value='',
+                      dimension_names=('chunk',))
     with warnings.catch_warnings():
         warnings.simplefilter('ignore')     # consolidated metadata is a Zarr 3 extension
         zarr.consolidate_metadata(path)
