@@ -6,7 +6,7 @@ VENV := .venv
 # Keyed on requirements.txt: the venv is (re)installed only when the pins change.
 STAMP := $(VENV)/.requirements.stamp
 
-.PHONY: setup test demo soak stress paper clean
+.PHONY: setup test demo soak stress paper sweep-bench clean
 
 setup: $(STAMP)
 	$(VENV)/bin/colcon --log-base log build --paths . --build-base build --install-base install
@@ -51,6 +51,13 @@ soak: setup
 STRESS_ARGS ?=
 stress: setup
 	. ./env.sh && python scripts/stress.py $(STRESS_ARGS)
+
+# Not part of `make test`: the 10^6-point map at N = 10 (sweeps/map_1e6.yaml) on a LocalCluster
+# of one worker per core; the last line gives the time in all (docs/benchmarks.md, Sweeps).
+SWEEP_OUT ?= /tmp/crawler-sweep-map-1e6.zarr
+sweep-bench: setup
+	rm -rf $(SWEEP_OUT)
+	. ./env.sh && crawler sweep sweeps/map_1e6.yaml --out $(SWEEP_OUT)
 
 # Everything `make setup` made, the venv included.
 clean:

@@ -31,6 +31,9 @@ Every figure is a median over repeats, on fixed pseudo-random inputs (seed 0):
   receive at 200 Hz and 1 kHz (p50, p99);
 - recorder: BagWriter fed directly, and (not --quick) the recorder node fed by a
   publisher: sustained messages/s and bytes/s, and the messages that did not reach the bag.
+- sweep (skipped by --quick): `crawler sweep` on LocalClusters of 1 and 2 worker
+  processes, the overhead per task, the store's writes, a projection for 100 nodes
+  (crawler_ros/sweep/measure.py).
 
 speed_up: each core figure against the numpy code the compiled kernel replaced (its
 figures recorded in NUMPY_BASELINE before it was deleted).
@@ -65,7 +68,7 @@ TARGETS = {'balance_10_us': 2.0, 'balance_10000_us': 100.0, 'breathing_ms': 0.05
            'breathing_error': 1e-9, 'square_wave_1000_ms': 20.0,
            'square_wave_1000_error': 1e-3, 'batch_10000_segment_steps_per_s': 5e7,
            'fast_setpoints_per_s': 5000.0, 'fast_lost_in_bag': 0, 'latency_1000_p99_ms': 3.0,
-           'latency_1000_max_ms': 20.0, 'latency_1000_lost': 0}
+           'latency_1000_max_ms': 20.0, 'latency_1000_lost': 0, 'sweep_scaling_2_over_1': 1.8}
 LATENCY_SECONDS = 10.0  # a real-time run of the latency bench (issue 13: five of 10 s at 1 kHz)
 
 
@@ -120,6 +123,7 @@ def run(quick: bool = False) -> dict:
         figures['system'] = {'fast': _guarded(bench_fast_mode),
                              'latency': {str(rate): _guarded(bench_latency, rate, repeats)
                                          for rate, repeats in ((200, 3), (1000, 5))}}
+    figures['sweep'] = {'skipped': 'quick'} if quick else _guarded(_sweep_figures)
     figures['recorder'] = {'writer': _guarded(bench_writer, quick),
                            'node': ({'skipped': 'quick'} if quick
                                     else _guarded(bench_recorder_node))}
@@ -128,6 +132,11 @@ def run(quick: bool = False) -> dict:
     figures['machine']['reference_ms'] = [figures['machine']['reference_ms'][0],
                                           reference_ms()]
     return figures
+
+
+def _sweep_figures() -> dict:
+    from crawler_ros.sweep import measure
+    return measure.run()
 
 
 def _guarded(function, *args):
@@ -614,6 +623,9 @@ def targets(figures: dict) -> dict:
                                        TARGETS['latency_1000_max_ms'], '<=')
         rows['latency_1000_lost'] = (sum(fast_hz['lost_runs']), TARGETS['latency_1000_lost'],
                                      '<=')
+    scaling = (figures.get('sweep') or {}).get('rates', {}).get('scaling_2_over_1')
+    if scaling is not None:
+        rows['sweep_scaling_2_over_1'] = (scaling, TARGETS['sweep_scaling_2_over_1'], '>=')
     out = {}
     for key, (value, bound, sense) in rows.items():
         met = value is not None and (value <= bound if sense == '<=' else value >= bound)
@@ -627,6 +639,25 @@ def _g(value) -> str:
     if isinstance(value, float):
         return f'{value:.3g}'
     return str(value)
+
+
+def _sweep_lines(sweep: dict) -> list:
+    if 'skipped' in sweep or 'error' in sweep:
+        return ['  ' + sweep.get('error', 'skipped (--quick)')]
+    rates, over, project = sweep['rates'], sweep['overhead'], sweep['projection']
+    per_s = rates['points_per_s']
+    lines = [f"  N = 10 map of {rates['points']} points: {per_s['1']:.0f} points/s on 1 worker "
+             f"process, {per_s['2']:.0f} on 2 (x{rates['scaling_2_over_1']}), "
+             f"{per_s['in_process']:.0f} in process",
+             f"  overhead per task {over['overhead_ms_per_task']} ms ({over['tasks']} tasks of "
+             f"one point in {over['wall_s']} s on 2 workers)",
+             '  store writes per chunk: ' + ', '.join(f'{p} points {ms} ms' for p, ms in
+                                                       sweep['write_ms'].items()),
+             f"  projection, {project['nodes']} nodes x {project['cores_per_node']} cores: "
+             f"compute {project['compute_bound_points_per_s']:.3g} points/s; "
+             + ', '.join(f"chunks of {p}: {row['points_per_s']:.3g} ({row['bound_by']})"
+                         for p, row in project['by_chunk'].items())]
+    return lines
 
 
 def format_figures(figures: dict) -> str:
@@ -673,6 +704,7 @@ def format_figures(figures: dict) -> str:
                 'hops p50/p99: ' + ', '.join(
                     f"{name} {hop['p50_ms']}/{hop['p99_ms']}"
                     for name, hop in row.get('hops', {}).items()))))
+    lines += ['', 'sweep'] + _sweep_lines(figures.get('sweep') or {})
     lines += ['', 'recorder']
     writer = figures['recorder']['writer']
     if 'error' in writer:

@@ -39,6 +39,7 @@ PYTHON_KEYS = {
     'llvmlite': 'python3-numba',
     # crawler sweep: rosdistro has no key for these three; the -pip convention of rosbags
     'distributed': 'python3-distributed-pip',
+    'dask': 'python3-distributed-pip',   # dask.config: distributed depends on dask
     'xarray': 'python3-xarray-pip',
     'zarr': 'python3-zarr-pip',
     'scipy': 'python3-scipy',

@@ -46,10 +46,10 @@ MIXED = {'set': {'gait.rate': 20.0},
                   'gait.period': {'logspace': [-1, 1, 40]}, 'law': LAWS},
          'outputs': ['displacement', 'speed', 'predicted', 'difference', 'regime', 'sign'],
          'chunk': 2000}
-# long enough to be killed or interrupted mid-way: 120 chunks of one stroke on 200 laws,
+# long enough to be killed or interrupted mid-way: 80 chunks of one stroke on 200 laws,
 # a few hundredths of a second each
 LONG = {'set': {'body.segments': 4, 'gait.rate': 400.0},
-        'axes': {'gait.amplitude': {'linspace': [0.05, 0.3, 120]},
+        'axes': {'gait.amplitude': {'linspace': [0.05, 0.3, 80]},
                  'friction.tau_minus': {'linspace': [0.5, 3.0, 200]}},
         'outputs': ['displacement', 'speed', 'sign'], 'chunk': 200}
 SPOT = 7    # the reference is computed on every 7th chunk

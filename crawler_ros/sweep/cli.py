@@ -24,6 +24,7 @@ parser.
 
 import argparse
 import sys
+import time
 
 from crawler_ros.core import params as schema
 
@@ -76,6 +77,7 @@ def run_sweep(spec_path: str, out: str, scheduler: str = None, workers: int = No
               stream=None) -> int:
     """Check everything, start or reach the engine, then compute what `out` is missing."""
     stream = stream or sys.stderr
+    began = time.monotonic()
     from crawler_ros.sweep import spec as specs, store as stores
     if not out:
         raise schema.ParamError('--out: the Zarr store to write is required')
@@ -105,7 +107,8 @@ def run_sweep(spec_path: str, out: str, scheduler: str = None, workers: int = No
             return 130
     rate = done['points'] / done['seconds'] if done['seconds'] > 0 else 0.0
     _say(stream, f'{done["computed"]} chunks ({done["points"]} points) computed in '
-         f'{done["seconds"]:.1f} s ({rate:.0f} points/s); {out} holds all {store.chunks}')
+         f'{done["seconds"]:.1f} s ({rate:.0f} points/s); {out} holds all {store.chunks} '
+         f'({time.monotonic() - began:.1f} s in all, the cluster\'s start included)')
     return 0
 
 

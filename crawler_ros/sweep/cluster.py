@@ -30,6 +30,7 @@ import os
 import tempfile
 
 from crawler_ros.core import params as schema
+import dask
 from distributed import as_completed, Client, LocalCluster
 from distributed.diagnostics.plugin import WorkerPlugin
 
@@ -65,10 +66,11 @@ class Cluster:
         if scheduler:
             self.client = _connect(scheduler)
         else:
-            count = workers or _cores()
-            self.cluster = LocalCluster(
-                n_workers=count, threads_per_worker=1, processes=True, host='127.0.0.1',
-                dashboard_address='127.0.0.1:0', silence_logs=logging.ERROR)
+            with dask.config.set(_local_config()):
+                self.cluster = LocalCluster(
+                    n_workers=workers or _cores(), threads_per_worker=1, processes=True,
+                    host='127.0.0.1', dashboard_address='127.0.0.1:0',
+                    silence_logs=logging.ERROR)
             self.client = Client(self.cluster)
         self.client.register_plugin(WarmKernel())
 
@@ -127,6 +129,21 @@ class Cluster:
 
     def __exit__(self, *exc):
         self.close()
+
+
+def _local_config() -> dict:
+    """
+    Return the Dask settings of our LocalCluster's workers (docs/sweep.md, pitfalls).
+
+    Without MALLOC_TRIM_THRESHOLD_=65536 (the nanny's default environment: glibc then
+    maps every large array afresh, and its pages fault in at every use) and without the
+    statistical profiler (a thread that samples every 10 ms): a chunk of the 10^6 map took
+    0.36 to 0.44 s of its thread's CPU on a worker, 0.24 s in a plain process.
+    """
+    environ = dict(dask.config.get('distributed.nanny.pre-spawn-environ', {}))
+    environ.pop('MALLOC_TRIM_THRESHOLD_', None)
+    return {'distributed.nanny.pre-spawn-environ': environ,
+            'distributed.worker.profile.enabled': False}
 
 
 def _take(iterator, count: int) -> list:

@@ -96,14 +96,39 @@ def cycle_displacements(schedules, owner, laws) -> np.ndarray:
     for (n, segments), points in groups.items():
         points = np.array(points, dtype=np.intp)
         per_call = max(1, BLOCK // (n * segments))
+        buffers = _Buffers(min(per_call, len(points)) * n, segments)
         for lo in range(0, len(points), per_call):
             which = points[lo:lo + per_call]
             parts = [schedules[k].intervals for k in owner[which].tolist()]
-            start, end, durations = parts[0] if len(parts) == 1 else (
-                np.concatenate([p[j] for p in parts]) for j in range(3))
-            steps = step(start, end, durations, np.repeat(laws[which], n, axis=0))
+            steps = step(*buffers.fill(parts, laws[which], n))
             out[which] = np.cumsum(steps.reshape(len(which), n), axis=1)[:, -1] + 0.0
     return out
+
+
+class _Buffers:
+    """
+    The rows of one batch.step call, in arrays reused from call to call.
+
+    Fresh arrays of megabytes fault their pages in at every call where the allocator
+    returns them to the system at once (Dask's workers set MALLOC_TRIM_THRESHOLD_=65536:
+    np.repeat of 3 MB took 2.5 ms there, 0.1 ms in a plain process; docs/sweep.md).
+    """
+
+    def __init__(self, rows: int, segments: int):
+        self.start = np.empty((rows, segments))
+        self.end = np.empty((rows, segments))
+        self.durations = np.empty(rows)
+        self.laws = np.empty((rows, 4))
+
+    def fill(self, parts, laws, n: int):
+        """Return (start, end, durations, laws) of the points' intervals, each law n times."""
+        rows = len(parts) * n
+        self.laws[:rows].reshape(len(parts), n, 4)[:] = laws[:, None, :]
+        if len(parts) == 1:        # a large body fills a call alone: its arrays as they are
+            return parts[0][0], parts[0][1], parts[0][2], self.laws[:rows]
+        for j, target in enumerate((self.start, self.end, self.durations)):
+            np.concatenate([p[j] for p in parts], out=target[:rows])
+        return self.start[:rows], self.end[:rows], self.durations[:rows], self.laws[:rows]
 
 
 def chunk_points(spec, index: int):

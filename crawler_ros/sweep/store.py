@@ -83,13 +83,13 @@ class Store:
         """Store one chunk's outputs (evaluate.evaluate_chunk's result), then its record."""
         from zarr.core.sync import sync
         index, region = result['index'], result['region']
-        row = self.record[index]
-        row[:] = (row[0] + 1, self.run, time.time(), result['seconds'])
+        row = np.array([self.record[index, 0] + 1, self.run, time.time(), result['seconds']])
         sync(_together([(self.arrays[name], region, values)
                         for name, values in result['outputs'].items()]
                        + [(self.group['chunk_worker'], index, result['worker'])]))
         # last, one file: the chunk is done
         sync(_together([(self.group['chunk_record'], index, row)]))
+        self.record[index] = row
 
 
 async def _together(writes) -> None:
@@ -132,7 +132,11 @@ def open_store(path: str, spec: Spec) -> Store:
     import zarr
     if not check_existing(path, spec):
         _create(path, spec)
-    return Store(path, spec, zarr.open_group(path, mode='r+', use_consolidated=False))
+    try:
+        return Store(path, spec, zarr.open_group(path, mode='r+', use_consolidated=False))
+    except KeyError as error:
+        raise SpecError(f'--out {path}: the store lacks {error} (stopped while it was being '
+                        'created?): remove it and run again') from None
 
 
 def _create(path: str, spec: Spec) -> None:
