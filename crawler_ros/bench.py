@@ -651,8 +651,8 @@ def _sweep_lines(sweep: dict) -> list:
              f"{per_s['in_process']:.0f} in process",
              f"  overhead per task {over['overhead_ms_per_task']} ms ({over['tasks']} tasks of "
              f"one point in {over['wall_s']} s on 2 workers)",
-             '  store writes per chunk: ' + ', '.join(f'{p} points {ms} ms' for p, ms in
-                                                       sweep['write_ms'].items()),
+             '  store writes per chunk: ' + ', '.join(
+                 f'{p} points {ms} ms' for p, ms in sweep['write_ms'].items()),
              f"  projection, {project['nodes']} nodes x {project['cores_per_node']} cores: "
              f"compute {project['compute_bound_points_per_s']:.3g} points/s; "
              + ', '.join(f"chunks of {p}: {row['points_per_s']:.3g} ({row['bound_by']})"

@@ -108,7 +108,7 @@ def run_sweep(spec_path: str, out: str, scheduler: str = None, workers: int = No
     rate = done['points'] / done['seconds'] if done['seconds'] > 0 else 0.0
     _say(stream, f'{done["computed"]} chunks ({done["points"]} points) computed in '
          f'{done["seconds"]:.1f} s ({rate:.0f} points/s); {out} holds all {store.chunks} '
-         f'({time.monotonic() - began:.1f} s in all, the cluster\'s start included)')
+         f'({time.monotonic() - began:.1f} s in all, the start of the engine included)')
     return 0
 
 
