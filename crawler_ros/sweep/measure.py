@@ -20,7 +20,7 @@ How fast `crawler sweep` is: the figures of `crawler bench` (docs/benchmarks.md,
   process, with the scaling from 1 to 2 workers;
 - the overhead per task: tiny chunks (one point each) through the same path (scheduler,
   result, store, record), the wall time less the compute time the workers report;
-- the store's write time per chunk of 10^3, 10^4, 10^5 points (the client writes every
+- the store's write time per chunk of 10^3 to 10^6 points (the client writes every
   chunk, outputs and record);
 - a projection for 100 nodes, from the figures above and what it assumes of a node.
 """
@@ -42,7 +42,7 @@ MAP = {'set': {'body.segments': 10, 'friction.tau_plus': 1.0, 'friction.mu_minus
 TINY = {'axes': {'friction.tau_minus': {'linspace': [1.0, 5.0, 200]}},
         'set': {'gait.rate': 10.0}, 'outputs': ['displacement'], 'chunk': 1}
 NODES, CORES_PER_NODE = 100, 32          # the projection's cluster (an assumption)
-# Dask's documentation gives 200 us to 1 ms of scheduler overhead a task: 1 ms taken
+# Dask's best practices give 200 us to 1 ms of overhead a task: 1 ms taken
 SCHEDULER_TASKS_PER_S = 1000.0
 
 
@@ -93,9 +93,9 @@ def write_times(directory: str) -> dict:
     from crawler_ros.sweep import grid
     rng = np.random.default_rng(0)
     out = {}
-    for points in (10 ** 3, 10 ** 4, 10 ** 5):
+    for points in (10 ** 3, 10 ** 4, 10 ** 5, 10 ** 6):
         spec = specs.parse(dict(MAP, chunk=points, axes=dict(MAP['axes'], **{
-            'gait.amplitude': {'linspace': [0.05, 0.3, 500]}})))
+            'gait.amplitude': {'linspace': [0.05, 0.3, 5000]}})))
         store = open_store(os.path.join(directory, f'write{points}.zarr'), spec)
         times = []
         for k in range(5):
