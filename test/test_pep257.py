@@ -27,5 +27,7 @@ PATHS = ['crawler_ros', 'test', 'launch', 'setup.py']
 def test_pep257(monkeypatch):
     monkeypatch.chdir(ROOT)
     paths = [p for p in PATHS if os.path.exists(p)]
-    rc = main(argv=paths)
+    # ament's convention, with Google-style sections (Args:, Returns:) allowed: D406, D407
+    # and D413 are numpy-style section rules
+    rc = main(argv=['--add-ignore', 'D406', 'D407', 'D413', '--'] + paths)
     assert rc == 0, 'Found code style errors / warnings'
