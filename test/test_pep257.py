@@ -20,6 +20,9 @@ import pytest
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 # Explicit paths: the default '.' would also check build/ and install/ (copies of the sources).
 PATHS = ['crawler_ros', 'test', 'launch', 'setup.py']
+# Google-style sections (Args:, Returns:, Raises:): the checks that want numpy's underlined
+# sections are those pydocstyle's google convention leaves out
+GOOGLE_SECTIONS = ['--add-ignore', 'D406', 'D407', 'D413']
 
 
 @pytest.mark.linter
@@ -27,5 +30,5 @@ PATHS = ['crawler_ros', 'test', 'launch', 'setup.py']
 def test_pep257(monkeypatch):
     monkeypatch.chdir(ROOT)
     paths = [p for p in PATHS if os.path.exists(p)]
-    rc = main(argv=paths)
+    rc = main(argv=paths + GOOGLE_SECTIONS)
     assert rc == 0, 'Found code style errors / warnings'
