@@ -25,6 +25,7 @@ import json
 import os
 
 from crawler_ros.cli import main
+from crawler_ros.core import metrics
 from crawler_ros.core import params as schema
 from crawler_ros.core.friction import Friction
 from crawler_ros.core.schedule import cycle_displacements, Schedule
@@ -157,7 +158,7 @@ def test_the_store_holds_the_core_values(tmp_path, capsys):
             schedule = Schedule.of(stroke, params['gait.rate'])
             expected = cycle_displacements(schedule, law, 1)[0]
             assert root['displacement'][i, j] == expected
-            assert root['speed'][i, j] == expected / (schedule.period_ns / 1e9)
+            assert root['speed'][i, j] == expected / stroke.period
             closed = predict(stroke, law)
             assert root['predicted'][i, j] == closed.displacement
             assert root['difference'][i, j] == expected - closed.displacement
@@ -174,6 +175,31 @@ def test_the_store_holds_the_core_values(tmp_path, capsys):
                       capsys)
     assert code == 0 and '1 of 1 chunks stored already (resumed); computing 0' in err
     assert zarr.open_group(str(out), mode='r')['chunk_record'][0, 0] == 1.0
+
+
+def test_metrics_outputs_are_those_of_core_metrics(tmp_path, capsys):
+    out = tmp_path / 'result.zarr'
+    names = ['displacement', 'speed', 'period', 'dissipation', 'efficiency', 'travel',
+             'stick_fraction', 'peak_force']
+    document = {'set': {'gait.type': 'square_wave', 'body.segments': 8, 'gait.rate': 20.0,
+                        'friction.tau_plus': 0.0, 'friction.mu_minus': 1.0,
+                        'friction.mu_plus': 2.0},
+                'axes': {'gait.wave_epsilon': [-0.5, 0.3], 'friction.tau_minus': [0.5, 1.0],
+                         'body.segments': [4, 8]},
+                'outputs': names}
+    assert sweep([write(tmp_path, document), '--out', str(out), '--workers', '0'],
+                 capsys)[0] == 0
+    root = zarr.open_group(str(out), mode='r')
+    for i, eps in enumerate((-0.5, 0.3)):
+        for j, tau in enumerate((0.5, 1.0)):
+            for k, segments in enumerate((4, 8)):
+                params = schema.resolve({**document['set'], 'gait.wave_epsilon': eps,
+                                         'friction.tau_minus': tau, 'body.segments': segments})
+                figures = metrics.evaluate([schema.build_stroke(params)],
+                                           schema.build_friction(params), 20.0)
+                for name in names:
+                    assert root[name][i, j, k] == getattr(figures, name)[0], name
+    assert 0.0 < root['stick_fraction'][:].max() <= 1.0 and root['dissipation'][:].min() > 0.0
 
 
 def test_chunks_tile_the_grid_once():

@@ -30,7 +30,7 @@ import time
 
 from crawler_ros.core import params as schema
 from crawler_ros.core.batch import step
-from crawler_ros.core.schedule import NS, Schedule
+from crawler_ros.core.schedule import Schedule
 from crawler_ros.core.theory import predict
 from crawler_ros.sweep import grid
 from crawler_ros.sweep import outputs as registry
@@ -38,6 +38,8 @@ import numpy as np
 
 BLOCK = 1 << 20     # lengths (8 MB) per batch.step call
 FRICTION = ('friction.tau_minus', 'friction.tau_plus', 'friction.mu_minus', 'friction.mu_plus')
+# the figures of core.metrics.CycleMetrics a sweep can store
+METRICS = ('dissipation', 'efficiency', 'travel', 'stick_fraction', 'peak_force')
 
 
 class Points:
@@ -67,9 +69,23 @@ class Points:
 
     @cached_property
     def period(self) -> np.ndarray:
-        """Return the period [s] of every point's schedule (whole nanoseconds)."""
-        periods = np.array([s.period_ns / NS for s in self.schedules])
+        """Return the period [s] of every point's stroke (as core.metrics gives it)."""
+        periods = np.array([s.period for s in self.strokes], dtype=float)
         return periods[self.owner]
+
+    @cached_property
+    def metrics(self) -> dict:
+        """Return core.metrics' figures of every point's cycle, {name: (P,) array}."""
+        from crawler_ros.core.metrics import evaluate
+        out = {name: np.empty(len(self.owner)) for name in METRICS}
+        rates = np.array(self.rates)[self.owner]
+        for rate in np.unique(rates).tolist():
+            chosen = np.flatnonzero(rates == rate)
+            figures = evaluate([self.strokes[k] for k in self.owner[chosen].tolist()],
+                               self.laws[chosen], rate)
+            for name in METRICS:
+                out[name][chosen] = getattr(figures, name)
+        return out
 
     @cached_property
     def predictions(self) -> list:

@@ -15,9 +15,9 @@
 """
 What a sweep can store per point: a registry, one entry per output.
 
-Each output reads the evaluated points (evaluate.Points: displacement, period and the
-closed forms, each computed once, when an output first asks for it) and gives one value
-per point. No NaN is stored: where the paper has no closed form, or its assumptions fail
+Each output reads the evaluated points (evaluate.Points: displacement, period, the closed
+forms and core.metrics' figures, each computed once, when an output first asks for it)
+and gives one value per point. No NaN is stored: where the paper has no closed form, or its assumptions fail
 (Table 2), `predicted` and `difference` hold 0.0 and the mask `admissible` holds 0; it is
 stored whenever either is. A chunk never written reads as the fill value (NaN for the
 doubles, the `fill` of the integers); the store's chunk record says which chunks are done.
@@ -67,8 +67,7 @@ def _regime(points) -> np.ndarray:
 _LIST = [
     Output('displacement', 'f8', np.nan, 'm', 'displacement of x1 over one cycle, '
            'simulated exactly (the batch kernel)', lambda p: p.displacement),
-    Output('period', 'f8', np.nan, 's', 'the period T of the stroke as sampled (whole ns)',
-           lambda p: p.period),
+    Output('period', 'f8', np.nan, 's', 'the period T of the stroke', lambda p: p.period),
     Output('speed', 'f8', np.nan, 'm/s', 'mean speed of x1: displacement / period',
            lambda p: p.displacement / p.period),
     Output('sign', 'i1', -128, '1', 'sign of the displacement: -1, 0 or +1',
@@ -81,6 +80,17 @@ _LIST = [
            'hold (Table 2 for square waves), else 0', _admissible),
     Output('regime', 'i1', -128, '1', "the paper's regime: 0 none (Table 2's blank), 1 "
            'stick-slip, 2 sliding (theory.predict)', _regime),
+    # core.metrics (the balance at Gauss nodes of every setpoint interval)
+    Output('dissipation', 'f8', np.nan, 'J', 'energy the substrate takes in a cycle (= the '
+           "actuators' work; core.metrics)", lambda p: p.metrics['dissipation']),
+    Output('efficiency', 'f8', np.nan, 'm/J', 'displacement / dissipation, 0 where nothing '
+           'moves (core.metrics)', lambda p: p.metrics['efficiency']),
+    Output('travel', 'f8', np.nan, 'm', 'actuator travel: the sum over segments of int '
+           '|dl_i/dt| dt (core.metrics)', lambda p: p.metrics['travel']),
+    Output('stick_fraction', 'f8', np.nan, '1', "time average of the body's fraction at rest "
+           '(core.metrics)', lambda p: p.metrics['stick_fraction']),
+    Output('peak_force', 'f8', np.nan, 'N', 'largest internal force |N(s, t)| over the body '
+           'and the cycle (core.metrics)', lambda p: p.metrics['peak_force']),
 ]
 OUTPUTS = {o.name: o for o in _LIST}
 # asked for one of these, the store also holds the mask
