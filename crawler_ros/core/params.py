@@ -194,21 +194,33 @@ def _flatten(tree: dict, prefix: str = '') -> dict:
     return flat
 
 
-def load_file(path: str) -> dict:
-    """Flat parameters of a ROS 2 params file; unknown keys are named in the error."""
+def read_yaml(path: str, what: str):
+    """
+    Return (document, text) of a YAML file; ParamError says why it cannot be read.
+
+    Args:
+        path: the file.
+        what: what the file is, for the message ('params file', 'spec').
+    """
     try:
-        with open(path) as stream:
-            document = yaml.safe_load(stream)
+        with open(path, encoding='utf-8') as stream:
+            text = stream.read()
+        return yaml.safe_load(text), text
     except OSError as error:
-        raise ParamError(f'cannot read params file {path}: {error.strerror}') from None
+        raise ParamError(f'cannot read {what} {path}: {error.strerror}') from None
     except yaml.YAMLError as error:
         where = getattr(error, 'problem_mark', None)
         line = f' (line {where.line + 1})' if where is not None else ''
-        raise ParamError(f'params file {path} is not valid YAML{line}') from None
+        raise ParamError(f'{what} {path} is not valid YAML{line}') from None
     except UnicodeDecodeError:
-        raise ParamError(f'params file {path} is not UTF-8 text') from None
+        raise ParamError(f'{what} {path} is not UTF-8 text') from None
     except YAML_VALUE_ERRORS as error:
-        raise ParamError(f'params file {path}: {_unbuildable(error)}') from None
+        raise ParamError(f'{what} {path}: {_unbuildable(error)}') from None
+
+
+def load_file(path: str) -> dict:
+    """Flat parameters of a ROS 2 params file; unknown keys are named in the error."""
+    document, _ = read_yaml(path, 'params file')
     if not isinstance(document, dict) or not document:
         raise ParamError(f'params file {path}: expected a mapping of node names')
     flat = {}

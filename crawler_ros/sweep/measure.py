@@ -16,8 +16,8 @@
 How fast `crawler sweep` is: the figures of `crawler bench` (docs/benchmarks.md, Sweeps).
 
 - points/s of one map (breathing at N = 10, 200 setpoints/s, a Bingham law; one stroke
-  per chunk of 1000 laws) on LocalClusters of 1 and 2 worker processes, and in this
-  process, with the scaling from 1 to 2 workers;
+  per chunk of 1000 laws) on LocalClusters of 1 and 2 worker processes (alternating, the
+  best of three each), and in this process, with the scaling from 1 to 2 workers;
 - the overhead per task: tiny chunks (one point each) through the same path (scheduler,
   result, store, record), the wall time less the compute time the workers report;
 - the store's write time per chunk of 10^3 to 10^6 points (the client writes every
@@ -42,6 +42,7 @@ MAP = {'set': {'body.segments': 10, 'friction.tau_plus': 1.0, 'friction.mu_minus
 TINY = {'axes': {'friction.tau_minus': {'linspace': [1.0, 5.0, 200]}},
         'set': {'gait.rate': 10.0}, 'outputs': ['displacement'], 'chunk': 1}
 NODES, CORES_PER_NODE = 100, 32          # the projection's cluster (an assumption)
+REPEATS = 3
 # Dask's best practices give 200 us to 1 ms of overhead a task: 1 ms taken
 SCHEDULER_TASKS_PER_S = 1000.0
 
@@ -61,20 +62,31 @@ def _cluster(workers: int):
 
 
 def rates(directory: str, quick: bool) -> dict:
-    """Return points/s of MAP on 1 and 2 worker processes and in process, and the scaling."""
+    """
+    Return points/s of MAP in process and on 1 and 2 worker processes, and the scaling.
+
+    The cluster runs alternate, 1 then 2 workers, REPEATS times (once with quick): on a
+    shared host the load moves between runs; each figure is the best of its runs (the one
+    the load disturbed least), every run is listed.
+    """
     document = dict(MAP, axes=dict(MAP['axes'], **{'gait.amplitude': {
         'linspace': [0.05, 0.3, 10 if quick else 50]}}))
-    out = {'points': 1000 * (10 if quick else 50), 'points_per_s': {}}
     from crawler_ros.core import kernel
     kernel.warm()       # the workers' plugin warms theirs before they run a task
-    for name, make in (('in_process', InProcess), ('1', lambda: _cluster(1)),
-                       ('2', lambda: _cluster(2))):
-        with make() as engine:
-            done = _run(document, engine, directory)
-        out['points_per_s'][name] = round(done['points'] / done['seconds'], 1)
-    rate = out['points_per_s']
-    out['scaling_2_over_1'] = round(rate['2'] / rate['1'], 3)
-    return out
+    runs = {'in_process': [], '1': [], '2': []}
+    with InProcess() as engine:
+        runs['in_process'].append(_rate(_run(document, engine, directory)))
+    for _ in range(1 if quick else REPEATS):
+        for workers in (1, 2):
+            with _cluster(workers) as engine:
+                runs[str(workers)].append(_rate(_run(document, engine, directory)))
+    best = {name: max(values) for name, values in runs.items()}
+    return {'points': 1000 * (10 if quick else 50), 'points_per_s': best, 'runs': runs,
+            'scaling_2_over_1': round(best['2'] / best['1'], 3)}
+
+
+def _rate(done: dict) -> float:
+    return round(done['points'] / done['seconds'], 1)
 
 
 def task_overhead(directory: str) -> dict:

@@ -46,7 +46,6 @@ import os
 from crawler_ros.core import params as schema
 from crawler_ros.sweep import outputs as registry
 import numpy as np
-import yaml
 
 FRICTION = ('friction.tau_minus', 'friction.tau_plus', 'friction.mu_minus', 'friction.mu_plus')
 # parameters a cycle's displacement does not depend on
@@ -147,19 +146,9 @@ def difference(stored: dict, given: dict, prefix: str = '') -> str:
 def load(path: str) -> Spec:
     """Read and check SPEC.yaml; SpecError names the field that cannot be used."""
     try:
-        with open(path, encoding='utf-8') as stream:
-            text = stream.read()
-        document = yaml.safe_load(text)
-    except OSError as error:
-        raise SpecError(f'cannot read spec {path}: {error.strerror}') from None
-    except yaml.YAMLError as error:
-        where = getattr(error, 'problem_mark', None)
-        line = f' (line {where.line + 1})' if where is not None else ''
-        raise SpecError(f'spec {path} is not valid YAML{line}') from None
-    except UnicodeDecodeError:
-        raise SpecError(f'spec {path} is not UTF-8 text') from None
-    except schema.YAML_VALUE_ERRORS:
-        raise SpecError(f'spec {path}: a value YAML cannot build') from None
+        document, text = schema.read_yaml(path, 'spec')
+    except schema.ParamError as error:
+        raise SpecError(str(error)) from None
     return parse(document, os.path.dirname(os.path.abspath(path)), text)
 
 
