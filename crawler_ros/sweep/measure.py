@@ -15,8 +15,8 @@
 """
 How fast `crawler sweep` is: the figures of `crawler bench` (docs/benchmarks.md, Sweeps).
 
-- points/s of one map (breathing at N = 10, 200 setpoints/s, a Bingham law; one stroke
-  per chunk of 1000 laws) on LocalClusters of 1 and 2 worker processes (alternating, the
+- points/s of one map of 10^5 points (breathing at N = 10, 200 setpoints/s, Bingham
+  laws; 20 chunks of 5 strokes on 1000 laws) on LocalClusters of 1 and 2 worker processes (alternating, the
   best of three each), and in this process, with the scaling from 1 to 2 workers;
 - the overhead per task: tiny chunks (one point each) through the same path (scheduler,
   result, store, record), the wall time less the compute time the workers report;
@@ -36,9 +36,9 @@ import numpy as np
 
 MAP = {'set': {'body.segments': 10, 'friction.tau_plus': 1.0, 'friction.mu_minus': 0.5,
                'friction.mu_plus': 0.2},
-       'axes': {'gait.amplitude': {'linspace': [0.05, 0.3, 50]},
+       'axes': {'gait.amplitude': {'linspace': [0.05, 0.3, 100]},
                 'friction.tau_minus': {'linspace': [1.0, 5.0, 1000]}},
-       'outputs': ['displacement', 'speed', 'sign'], 'chunk': 1000}
+       'outputs': ['displacement', 'speed', 'sign'], 'chunk': 5000}
 TINY = {'axes': {'friction.tau_minus': {'linspace': [1.0, 5.0, 200]}},
         'set': {'gait.rate': 10.0}, 'outputs': ['displacement'], 'chunk': 1}
 NODES, CORES_PER_NODE = 100, 32          # the projection's cluster (an assumption)
@@ -69,8 +69,9 @@ def rates(directory: str, quick: bool) -> dict:
     shared host the load moves between runs; each figure is the best of its runs (the one
     the load disturbed least), every run is listed.
     """
+    amplitudes = 10 if quick else 100
     document = dict(MAP, axes=dict(MAP['axes'], **{'gait.amplitude': {
-        'linspace': [0.05, 0.3, 10 if quick else 50]}}))
+        'linspace': [0.05, 0.3, amplitudes]}}))
     from crawler_ros.core import kernel
     kernel.warm()       # the workers' plugin warms theirs before they run a task
     runs = {'in_process': [], '1': [], '2': []}
@@ -81,7 +82,7 @@ def rates(directory: str, quick: bool) -> dict:
             with _cluster(workers) as engine:
                 runs[str(workers)].append(_rate(_run(document, engine, directory)))
     best = {name: max(values) for name, values in runs.items()}
-    return {'points': 1000 * (10 if quick else 50), 'points_per_s': best, 'runs': runs,
+    return {'points': 1000 * amplitudes, 'points_per_s': best, 'runs': runs,
             'scaling_2_over_1': round(best['2'] / best['1'], 3)}
 
 
