@@ -16,8 +16,9 @@
 How fast `crawler sweep` is: the figures of `crawler bench` (docs/benchmarks.md, Sweeps).
 
 - points/s of one map of 10^5 points (breathing at N = 10, 200 setpoints/s, Bingham
-  laws; 20 chunks of 5 strokes on 1000 laws) on LocalClusters of 1 and 2 worker processes (alternating, the
-  best of three each), and in this process, with the scaling from 1 to 2 workers;
+  laws; 20 chunks of 5 strokes on 1000 laws) on LocalClusters of 1 and 2 worker
+  processes (alternating, the best of three each), and in this process, with the
+  scaling from 1 to 2 workers;
 - the overhead per task: tiny chunks (one point each) through the same path (scheduler,
   result, store, record), the wall time less the compute time the workers report;
 - the store's write time per chunk of 10^3 to 10^6 points (the client writes every
