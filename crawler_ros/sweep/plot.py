@@ -17,8 +17,9 @@
 
 In the style of the paper's Fig. 7 and Table 2 (and `crawler paper`'s table2.png): a
 regime (or sign) is drawn as regions of flat colour with their boundaries; a displacement,
-speed or difference on a diverging scale centred at zero with its zero line (the sign
-boundary). Where the store holds the mask `admissible`, its boundary (where the closed
+speed or difference on a diverging scale centred at zero, with the zero line of a
+displacement, speed or prediction (the sign boundary); `predicted` and `difference` are
+blank where no closed form holds. Where the store holds the mask `admissible`, its boundary (where the closed
 form stops holding) is drawn dashed. Chunks not stored yet are left blank.
 """
 
@@ -28,6 +29,8 @@ from crawler_ros.core import params as schema
 from crawler_ros.sweep import outputs as registry
 import numpy as np
 
+# outputs whose zero line is the direction of crawling changing (not a difference's rounding)
+SIGNED = ('displacement', 'speed', 'predicted', 'efficiency')
 CATEGORIES = {
     'regime': ([0, 1, 2], ['none (Table 2 blank)', 'stick-slip', 'sliding'],
                ['#e5e5e5', '#c6dbef', '#fdd0a2']),
@@ -158,6 +161,8 @@ def _label(dataset, name: str) -> str:
 
 def _map(axes, figure, frame, x: str, y: str, z: str) -> None:
     xs, ys, values = frame[x].values, frame[y].values, _values(frame, z)
+    if z in registry.NEEDS_MASK and 'admissible' in frame:
+        values[_values(frame, 'admissible') != 1.0] = np.nan     # no closed form: blank
     if z in CATEGORIES:
         codes, names, colours = CATEGORIES[z]
         _categorical(axes, xs, ys, values, codes, names, colours)
@@ -199,7 +204,7 @@ def _diverging(axes, figure, xs, ys, values, z: str) -> None:
     mesh = axes.pcolormesh(xs, ys, values, cmap='RdBu_r', shading='nearest', rasterized=True,
                            norm=TwoSlopeNorm(0.0, -extent, extent))
     figure.colorbar(mesh, ax=axes, label=f'{z} [{registry.OUTPUTS[z].units}]')
-    if finite.size and finite.min() < 0.0 < finite.max():
+    if z in SIGNED and finite.size and finite.min() < 0.0 < finite.max():
         axes.contour(xs, ys, values, levels=[0.0], colors='k', linewidths=1.3)
         axes.plot([], [], 'k-', label=f'{z} = 0 (sign boundary)')
         axes.legend(loc='upper left', fontsize=8)
