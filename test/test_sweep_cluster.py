@@ -46,10 +46,11 @@ MIXED = {'set': {'gait.rate': 20.0},
                   'gait.period': {'logspace': [-1, 1, 40]}, 'law': LAWS},
          'outputs': ['displacement', 'speed', 'predicted', 'difference', 'regime', 'sign'],
          'chunk': 2000}
-# long enough to be killed or interrupted mid-way: 80 chunks of one stroke on 200 laws,
-# a few hundredths of a second each
+# long enough to be killed or interrupted mid-way: 160 chunks of one stroke on 200 laws,
+# a few hundredths of a second each (80 chunks took 2.0 s on two quiet workers: over before
+# the test's signal)
 LONG = {'set': {'body.segments': 4, 'gait.rate': 400.0},
-        'axes': {'gait.amplitude': {'linspace': [0.05, 0.3, 80]},
+        'axes': {'gait.amplitude': {'linspace': [0.05, 0.3, 160]},
                  'friction.tau_minus': {'linspace': [0.5, 3.0, 200]}},
         'outputs': ['displacement', 'speed', 'sign'], 'chunk': 200}
 SPOT = 7    # the reference is computed on every 7th chunk
@@ -92,16 +93,15 @@ def record(path: str) -> dict:
 
 
 def wait_for_chunks(path: str, count: int, process, timeout: float = 120.0) -> dict:
+    """Return the record once `count` chunks are stored (polled by their record files)."""
+    rows = os.path.join(path, 'chunk_record', 'c')
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
         assert process.poll() is None, process.communicate()[1]
-        try:
-            now = record(path)
-            if (now['chunk_writes'] > 0).sum() >= count:
-                return now
-        except (FileNotFoundError, KeyError, ValueError):
-            pass     # the store is being created
-        time.sleep(0.02)
+        stored = sum(len(files) for _, _, files in os.walk(rows))  # one file a stored row
+        if stored >= count:
+            return record(path)
+        time.sleep(0.005)
     raise AssertionError(f'fewer than {count} chunks stored in {timeout} s')
 
 
@@ -171,7 +171,7 @@ def test_an_interrupted_sweep_resumes_where_it_stopped(tmp_path):
     out = str(tmp_path / 'out.zarr')
     process = start([spec, '--out', out, '--workers', '2'])
     try:
-        wait_for_chunks(out, 3, process)
+        wait_for_chunks(out, 1, process)
         process.send_signal(signal.SIGINT)
         code, err = finish(process, 60)
     finally:
@@ -180,7 +180,7 @@ def test_an_interrupted_sweep_resumes_where_it_stopped(tmp_path):
     assert 'interrupted' in err and 'run the same command again' in err
     before = record(out)
     stored = before['chunk_writes'] > 0
-    assert 3 <= stored.sum() < len(stored), stored.sum()
+    assert 1 <= stored.sum() < len(stored), stored.sum()
     code, err = finish(start([spec, '--out', out, '--workers', '0']), 300)
     assert code == 0, err
     assert (f'{stored.sum()} of {len(stored)} chunks stored already (resumed); computing '

@@ -19,8 +19,9 @@ Each output reads the evaluated points (evaluate.Points: displacement, period, t
 forms and core.metrics' figures, each computed once, when an output first asks for it)
 and gives one value per point. No NaN is stored: where the paper has no closed form, or
 its assumptions fail (Table 2), `predicted` and `difference` hold 0.0 and the mask
-`admissible` holds 0; it is stored whenever either is. A chunk never written reads as the fill value (NaN for the
-doubles, the `fill` of the integers); the store's chunk record says which chunks are done.
+`admissible` holds 0; it is stored whenever either is. A chunk never written reads as
+the fill value (NaN for the doubles, the `fill` of the integers); the store's chunk
+record says which chunks are done.
 """
 
 from dataclasses import dataclass

@@ -19,8 +19,9 @@ In the style of the paper's Fig. 7 and Table 2 (and `crawler paper`'s table2.png
 regime (or sign) is drawn as regions of flat colour with their boundaries; a displacement,
 speed or difference on a diverging scale centred at zero, with the zero line of a
 displacement, speed or prediction (the sign boundary); `predicted` and `difference` are
-blank where no closed form holds. Where the store holds the mask `admissible`, its boundary (where the closed
-form stops holding) is drawn dashed. Chunks not stored yet are left blank.
+blank where no closed form holds. Where the store holds the mask `admissible`, its
+boundary (where the closed form stops holding) is drawn dashed. Chunks not stored yet
+are left blank.
 """
 
 import os
