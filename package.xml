@@ -42,6 +42,9 @@
   <exec_depend>python3-matplotlib</exec_depend>
   <!-- no Ubuntu package: rosdep installs it with pip -->
   <exec_depend>python3-rosbags-pip</exec_depend>
+  <!-- pip too: mcap-ros2-support, and the mcap library it depends on (mcap has no key of
+       its own in rosdistro: docs/interfaces.md, Dependencies) -->
+  <exec_depend>mcap-ros2-support</exec_depend>
 
   <test_depend>ament_copyright</test_depend>
   <test_depend>ament_flake8</test_depend>

@@ -34,3 +34,5 @@
       output: ''              # bag directory; empty = bags/<time>
       storage: mcap           # mcap or sqlite3
       topics: ''              # more to record: topics, namespaces ending in /, or *
+      max_bag_size: 0         # bytes of a bag file before the next; 0 = one file
+      max_bag_duration: 0     # seconds of a bag file before the next; 0 = one file

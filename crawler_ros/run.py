@@ -44,6 +44,11 @@ def add_parser(verbs):
     cli._params_arguments(run)
     run.add_argument('--bag', metavar='DIR', help='bag directory (default bags/<time>)')
     run.add_argument('--storage', choices=schema.STORAGES, help='bag storage (default mcap)')
+    # rosbag2's `ros2 bag record` options, with its meanings
+    run.add_argument('--max-bag-size', type=int, metavar='BYTES',
+                     help='start a new bag file once one has this size (default 0: one file)')
+    run.add_argument('--max-bag-duration', type=int, metavar='S',
+                     help='start a new bag file once one spans this long (default 0: one file)')
     run.add_argument('--no-bag', action='store_true', help='do not record')
     run.add_argument('--fast', action='store_true',
                      help='sim time: as fast as the simulator keeps up, /clock from it')
@@ -108,6 +113,10 @@ def cmd_run(args) -> int:
         os.path.dirname(executable('crawler')), 'recorder'))
     if args.storage:
         params['recorder.storage'] = args.storage
+    for name in ('max_bag_size', 'max_bag_duration'):
+        if getattr(args, name) is not None:
+            params[f'recorder.{name}'] = schema.check_value(f'recorder.{name}',
+                                                            getattr(args, name))
     if recording:
         bag = args.bag or params['recorder.output'] or os.path.join(
             'bags', time.strftime('%Y%m%d-%H%M%S'))

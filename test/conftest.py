@@ -83,3 +83,68 @@ def ros():
         node.destroy_node()
     executor.shutdown()
     rclpy.try_shutdown(context=context)
+
+
+def _plain(value):
+    """Return a decoded message as dicts, lists and numbers, whichever library decoded it."""
+    import dataclasses
+    import numpy as np
+    if dataclasses.is_dataclass(value):  # rosbags (its `__msgtype__` is no field of ROS)
+        return {f.name: _plain(getattr(value, f.name)) for f in dataclasses.fields(value)
+                if not f.name.startswith('__')}
+    if hasattr(value, '__slots__') and not isinstance(value, (str, bytes)):  # mcap_ros2
+        return {name: _plain(getattr(value, name)) for name in value.__slots__}
+    if isinstance(value, np.ndarray):
+        return [_plain(v) for v in value.tolist()]
+    if isinstance(value, (bytes, bytearray, memoryview)):
+        return list(bytes(value))
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    return value.item() if isinstance(value, np.generic) else value
+
+
+def read_as_foxglove(bag) -> int:
+    """
+    Read every message of a bag's MCAP files with the `mcap` library and mcap-ros2-support.
+
+    That is Foxglove's reader and decoders, independent of rosbags and of our code. Each
+    file must have its summary (its statistics agreeing with metadata.yaml), and every
+    message must decode and equal what rosbags reads: same topics, stamps, bytes and
+    field values. Returns the count of messages.
+    """
+    from pathlib import Path
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import get_typestore, Stores
+    import yaml
+    bag = Path(bag)
+    info = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    assert info['storage_identifier'] == 'mcap', info['storage_identifier']
+    expected = {}
+    with AnyReader([bag], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
+        for connection, timestamp, raw in reader.messages():
+            key = (connection.topic, timestamp, bytes(raw))
+            expected.setdefault(key, []).append(
+                _plain(reader.deserialize(raw, connection.msgtype)))
+    count = 0
+    for entry in info['files']:
+        with open(bag / entry['path'], 'rb') as stream:
+            reader = make_reader(stream, decoder_factories=[DecoderFactory()])
+            summary = reader.get_summary()
+            assert summary is not None and summary.statistics is not None, entry['path']
+            assert summary.statistics.message_count == entry['message_count'], entry
+            for _, channel, message, decoded in reader.iter_decoded_messages():
+                key = (channel.topic, message.log_time, bytes(message.data))
+                assert key in expected and expected[key], (entry['path'], key[:2])
+                assert _plain(decoded) == expected[key].pop(), (entry['path'], key[:2])
+                count += 1
+    assert not any(expected.values()), 'rosbags reads messages that the mcap reader does not'
+    assert count == info['message_count']
+    return count
+
+
+@pytest.fixture
+def foxglove_read():
+    """`read_as_foxglove(bag)`: the bag read whole by the `mcap` library; its count."""
+    return read_as_foxglove

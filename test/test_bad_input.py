@@ -123,6 +123,8 @@ def test_start_up_with_it_fails_in_one_line(context, node_class, change, words):
     ('gait_generator', ['-p', 'body.segments:=0'], 'body.segments'),
     ('estimator', ['-p', 'friction.mu_plus:=.nan'], 'friction.mu_plus'),
     ('recorder', ['-p', 'recorder.storage:=zip'], 'recorder.storage'),
+    ('recorder', ['-p', 'recorder.max_bag_size:=-5'], 'recorder.max_bag_size'),
+    ('recorder', ['-p', 'recorder.max_bag_duration:=1.5'], 'recorder.max_bag_duration'),
 ])
 def test_a_node_process_started_with_it_exits_2_in_one_line(node, args, words):
     done = subprocess.run([os.path.join(LIB, node), '--ros-args', *args],
@@ -152,6 +154,8 @@ def test_a_params_file_with_a_bad_value_is_rejected_at_start_up(tmp_path):
     ['run', '--cycles', '0'],
     ['run', '--timeout', 'soon'],
     ['run', '--set', 'gait.type=hopping'],
+    ['run', '--max-bag-size', '-1'],
+    ['run', '--max-bag-duration', 'soon'],
     ['run', '--robot-odom', '/robot/odom', '--fast'],
     ['run', '--robot-commands', '/forward_position_controller/commands'],
     ['bag'],

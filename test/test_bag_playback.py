@@ -477,27 +477,31 @@ def test_messages_written_before_the_offered_qos_was_known_are_read(tmp_path, st
 @pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
 @pytest.mark.parametrize('finished', [False, True])
 def test_an_interrupted_split_rotation_keeps_the_split(tmp_path, storage, finished):
-    # A SIGINT raised in the recorder's callback can land inside the rotation of a split;
-    # in fast mode that split holds the whole run.
+    # A SIGINT can land inside the closing of a file (a BagWriter used without the
+    # recorder's stop flag): sqlite3 closes one a second, MCAP at its max_bag_duration.
     clock = [0.0]
-    writer = BagWriter(tmp_path / 'bag', storage, clock=lambda: clock[0]).open()
+    writer = BagWriter(tmp_path / 'bag', storage, clock=lambda: clock[0],
+                       max_bag_duration=1).open()
     writer.add_topic('/crawler/gait', 'std_msgs/msg/String', LATCHED)
     string = T['std_msgs/msg/String']
     for i in range(100):
         writer.write('/crawler/gait', i, serialize(string(data=str(i))))
     split = writer._split
-    close = split.writer.close
+    close = split.file.close
 
-    def interrupted():
+    def interrupted(custom_data):
         if finished:
-            close()
+            close(custom_data)
         raise KeyboardInterrupt
 
-    split.writer.close = interrupted
+    split.file.close = interrupted
     clock[0] = 2.0
     with pytest.raises(KeyboardInterrupt):
-        writer.tick()
-    split.writer.close = close
+        if storage == 'sqlite3':
+            writer.tick()
+        else:
+            writer.write('/crawler/gait', 2_000_000_000, serialize(string(data='late')))
+    split.file.close = close
     writer.close()
     assert [m.data for _, _, _, m in read_messages(tmp_path / 'bag')] == [
         str(i) for i in range(100)]

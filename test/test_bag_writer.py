@@ -20,6 +20,7 @@ from pathlib import Path
 from crawler_ros.bag import BagError, BagWriter, read_messages, read_raw, repair, summary
 from crawler_ros.bag.metadata import qos_from_dicts
 from crawler_ros.bag.writer import JOURNAL, OPEN_DIR
+from mcap.reader import make_reader
 import numpy as np
 import pytest
 from rosbags.highlevel import AnyReader
@@ -68,10 +69,11 @@ class FakeClock:
         return self.now
 
 
-def record(path: Path, storage: str, seconds: int = 5, rate: int = 20, close: bool = True):
+def record(path: Path, storage: str, seconds: int = 5, rate: int = 20, close: bool = True,
+           **options):
     """Write `seconds` of a 20 Hz JointState stream and one latched String."""
     clock = FakeClock()
-    writer = BagWriter(path, storage, clock=clock).open()
+    writer = BagWriter(path, storage, clock=clock, **options).open()
     writer.add_topic('/crawler/gait', 'std_msgs/msg/String', LATCHED)
     writer.add_topic('/crawler/setpoints', 'sensor_msgs/msg/JointState', STREAM)
     writer.write('/crawler/gait', 1_000_000_000, string('{"type": "breathing"}'))
@@ -84,19 +86,24 @@ def record(path: Path, storage: str, seconds: int = 5, rate: int = 20, close: bo
     return writer
 
 
+# One MCAP file per run; sqlite3, which rosbags commits only at close, a file per second.
+FILES = {'mcap': 1, 'sqlite3': 5}
+
+
 @pytest.mark.parametrize('storage', STORAGES)
 def test_round_trip(tmp_path, storage):
     bag = tmp_path / 'bag'
     writer = record(bag, storage)
     files = sorted(p.name for p in bag.iterdir())
-    # split about once a second: five splits for five seconds, no journal left behind
-    assert files == sorted([f'bag_{i}{SUFFIX[storage]}' for i in range(5)] + ['metadata.yaml'])
-    assert len(writer.splits) == 5
+    names = [f'bag_{i}{SUFFIX[storage]}' for i in range(FILES[storage])]
+    # no journal, no .open/ left behind
+    assert files == sorted(names + ['metadata.yaml'])
+    assert len(writer.splits) == FILES[storage]
 
     info = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
     assert info['version'] == 9
     assert info['storage_identifier'] == storage
-    assert info['relative_file_paths'] == [f'bag_{i}{SUFFIX[storage]}' for i in range(5)]
+    assert info['relative_file_paths'] == names
     assert [f['path'] for f in info['files']] == info['relative_file_paths']
     assert sum(f['message_count'] for f in info['files']) == info['message_count'] == 101
     assert info['starting_time']['nanoseconds_since_epoch'] == 1_000_000_000
@@ -129,6 +136,86 @@ def test_round_trip(tmp_path, storage):
     assert summary(bag).topic('/crawler/setpoints').count == 100
 
 
+def test_a_closed_mcap_bag_reads_whole_with_the_mcap_library(tmp_path, foxglove_read):
+    bag = tmp_path / 'bag'
+    record(bag, 'mcap')
+    assert foxglove_read(bag) == 101
+    with open(bag / 'bag_0.mcap', 'rb') as stream:
+        reader = make_reader(stream)
+        assert reader.get_header().profile == 'ros2'
+        channels = {c.topic: c for c in reader.get_summary().channels.values()}
+        # as rosbag2's MCAP plugin writes them
+        gait = channels['/crawler/gait'].metadata
+        assert gait['topic_type_hash'] == STORE.hash_rihs01('std_msgs/msg/String')
+        assert qos_from_dicts(gait['offered_qos_profiles']) == LATCHED
+        rosbag2 = next(m for m in reader.iter_metadata() if m.name == 'rosbag2')
+    stored = yaml.safe_load(rosbag2.metadata['serialized_metadata'])
+    assert stored['message_count'] == 101 and stored['relative_file_paths'] == ['bag_0.mcap']
+
+
+def test_a_minute_is_one_file_with_a_chunk_a_second(tmp_path):
+    # 60 s at 200 Hz, as a real-time run's setpoints; the clock moves with the stamps
+    bag = tmp_path / 'bag'
+    record(bag, 'mcap', seconds=60, rate=200)
+    assert sorted(p.name for p in bag.iterdir()) == ['bag_0.mcap', 'metadata.yaml']
+    with open(bag / 'bag_0.mcap', 'rb') as stream:
+        chunks = make_reader(stream).get_summary().chunk_indexes
+    spans = [(c.message_end_time - c.message_start_time) / 1e9 for c in chunks]
+    # flushed once a second (the last chunk at close): no chunk spans more than a second
+    # and one sample [s]
+    assert 59 <= len(chunks) <= 61 and max(spans) <= 1.0 + 1 / 200, (len(chunks), max(spans))
+
+
+def file_stamps(bag: Path) -> list:
+    """Return the stamps [ns] of each file of a bag, in file order."""
+    info = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    stamps = []
+    for name in info['relative_file_paths']:
+        with Reader(bag / name) as reader:
+            stamps.append([t for _, t, _ in reader.messages()])
+    return stamps
+
+
+def test_files_are_split_by_duration_as_rosbag2_does(tmp_path):
+    # a file spans at most max_bag_duration: the message that would make it longer starts
+    # the next one (rosbag2: split once `stamp - file start > max duration`)
+    bag = tmp_path / 'bag'
+    record(bag, 'mcap', max_bag_duration=2)
+    stamps = file_stamps(bag)
+    # stamps 1.00, 1.05, ... 5.95 s; the gait at 1.00 s
+    assert [s[0] for s in stamps] == [1_000_000_000, 3_050_000_000, 5_100_000_000]
+    assert [len(s) for s in stamps] == [42, 41, 18]
+    assert [m.header.stamp.sec for _, _, _, m in read_messages(bag, ['/crawler/setpoints'])] \
+        == list(range(100))
+
+
+def test_files_are_split_by_size_as_rosbag2_does(tmp_path):
+    # incompressible 5 kB images at 20 Hz, flushed once a second: 100 kB a chunk
+    bag = tmp_path / 'bag'
+    clock = FakeClock()
+    limit, size, rate = 250_000, 5_000, 20
+    rng = np.random.default_rng(7)
+    image = STORE.types['sensor_msgs/msg/CompressedImage']
+    writer = BagWriter(bag, 'mcap', clock=clock, max_bag_size=limit).open()
+    writer.add_topic('/camera', 'sensor_msgs/msg/CompressedImage', STREAM)
+    for seq in range(200):
+        clock.now = seq / rate
+        msg = image(header=STORE.types['std_msgs/msg/Header'](
+            stamp=STORE.types['builtin_interfaces/msg/Time'](sec=seq, nanosec=0),
+            frame_id=''), format='raw', data=rng.integers(0, 256, size, dtype=np.uint8))
+        writer.write('/camera', seq * 50_000_000, bytes(STORE.serialize_cdr(
+            msg, 'sensor_msgs/msg/CompressedImage')))
+    writer.close()
+    sizes = [(bag / s.path).stat().st_size for s in writer.splits]
+    # a file closes once it is at the limit on disk (rosbag2: size >= max), so each but
+    # the last is over it, by less than a second's chunk (20 images) and its summary:
+    # three chunks a file, 61 images, and the last 17 in a fourth
+    assert len(sizes) == 4
+    assert all(limit <= s < limit + rate * size + 8_000 for s in sizes[:-1]), sizes
+    seqs = [m.header.stamp.sec for _, _, _, m in read_messages(bag)]
+    assert seqs == list(range(200))
+
+
 @pytest.mark.parametrize('storage', STORAGES)
 def test_empty_bag_is_still_a_bag(tmp_path, storage):
     writer = BagWriter(tmp_path / 'empty', storage).open()
@@ -140,9 +227,10 @@ def test_empty_bag_is_still_a_bag(tmp_path, storage):
 
 
 @pytest.mark.parametrize('storage', STORAGES)
-def test_repair_after_a_kill(tmp_path, storage):
+def test_repair_after_a_kill(tmp_path, storage, foxglove_read):
     bag = tmp_path / 'bag'
-    # "kill": the writer is dropped without close(), the last split still open
+    # "kill": the writer is dropped without close(); what it had not flushed (MCAP) or
+    # the file it had open (sqlite3) stays in the process, as a SIGKILL leaves it
     writer = record(bag, storage, seconds=3, close=False)
     os.close(writer._journal_fd)
     assert not (bag / 'metadata.yaml').exists()
@@ -152,48 +240,72 @@ def test_repair_after_a_kill(tmp_path, storage):
     assert not report.was_whole
     assert not (bag / JOURNAL).exists() and not (bag / OPEN_DIR).exists()
     seqs = [m.header.stamp.sec for _, _, _, m in read_messages(bag, ['/crawler/setpoints'])]
-    # every closed split survived: seconds 0 and 1 (the open one, second 2, is lost)
+    # seconds 0 and 1 were made safe (MCAP: flushed chunks; sqlite3: closed files); the
+    # last second, not yet, is lost: at most a second and a sample of the 3 s
     assert seqs == list(range(len(seqs)))
     assert 40 <= len(seqs) < 60
     assert report.messages == len(seqs) + 1
     with Reader(bag) as reader:
         gait = next(c for c in reader.connections if c.topic == '/crawler/gait')
         assert gait.ext.offered_qos_profiles == list(LATCHED)
+    if storage == 'mcap':
+        assert report.salvaged == report.messages and report.recovered == ['bag_0.mcap']
+        assert foxglove_read(bag) == report.messages
     assert repair(bag).was_whole
+    writer._split.file.abort()  # the abandoned writer's file, closed before GC flushes it
 
 
-def test_repair_salvages_complete_mcap_chunks(tmp_path):
-    # rosbags flushes an MCAP chunk every MiB: those of the open split are kept
+def test_repair_keeps_every_flushed_chunk(tmp_path, foxglove_read):
+    # what was flushed before the kill is kept, all of it; what came after is lost
     bag = tmp_path / 'bag'
-    writer = BagWriter(bag, 'mcap', clock=FakeClock()).open()
+    clock = FakeClock()
+    writer = BagWriter(bag, 'mcap', clock=clock).open()
     writer.add_topic('/big', 'std_msgs/msg/String', STREAM)
     payload = 'x' * 100_000
-    for i in range(25):
+    for i in range(15):
+        clock.now = 0.0 if i < 10 else 1.0 if i == 10 else 1.5
         writer.write('/big', 1_000 + i, string(f'{i:04d}{payload}'))
+    # the 11th message, a second after the first, flushed all 11; four came after
+    assert writer.open_messages == 4
     os.close(writer._journal_fd)
     report = repair(bag)
-    assert report.salvaged >= 10
     texts = [m.data[:4] for _, _, _, m in read_messages(bag)]
-    assert texts == [f'{i:04d}' for i in range(len(texts))]
-    assert len(texts) == report.salvaged
+    assert texts == [f'{i:04d}' for i in range(11)]
+    assert report.salvaged == 11 == foxglove_read(bag)
+    writer._split.file.abort()
 
 
 @pytest.mark.parametrize('storage', STORAGES)
-def test_truncated_file_is_one_clear_error_and_repair_drops_it(tmp_path, storage):
+def test_a_truncated_file_is_one_clear_error_and_repair_keeps_what_it_can(tmp_path, storage):
+    # MCAP: files of a second of stamps, chunks of a quarter of a second; sqlite3: a file
+    # a second of the clock
     bag = tmp_path / 'bag'
-    record(bag, storage, seconds=3)
+    options = {'mcap': {'max_bag_duration': 1, 'flush_seconds': 0.25}, 'sqlite3': {}}
+    record(bag, storage, seconds=3, **options[storage])
     victim = bag / f'bag_1{SUFFIX[storage]}'
     with Reader(victim) as reader:
-        in_victim = {STORE.deserialize_cdr(raw, c.msgtype).header.stamp.sec
-                     for c, _, raw in reader.messages()}
+        in_victim = [STORE.deserialize_cdr(raw, c.msgtype).header.stamp.sec
+                     for c, _, raw in reader.messages()]
     victim.write_bytes(victim.read_bytes()[:victim.stat().st_size // 2])
     with pytest.raises(BagError) as error:
         list(read_raw(bag))
     assert '\n' not in str(error.value) and 'bag' in str(error.value)
     report = repair(bag)
-    assert [d.split(' ')[0] for d in report.dropped] == [victim.name]
     seqs = [m.header.stamp.sec for _, _, _, m in read_messages(bag, ['/crawler/setpoints'])]
-    assert in_victim and sorted(seqs) == sorted(set(range(60)) - in_victim)
+    others = sorted(set(range(60)) - set(in_victim))
+    # MCAP: stamps 2.05 .. 3.05 s (rosbag2's rule: a file spans at most its duration);
+    # sqlite3: a second of the clock, a sample more or less with its rounding
+    assert len(in_victim) == 21 if storage == 'mcap' else 20 <= len(in_victim) <= 22
+    if storage == 'sqlite3':
+        # no part of a sqlite3 file can be trusted: it is left out
+        assert [d.split(' ')[0] for d in report.dropped] == [victim.name]
+        assert sorted(seqs) == others
+        return
+    # MCAP: the complete chunks of its first half are kept, the torn one is not
+    assert report.recovered == [victim.name] and not report.dropped
+    kept = sorted(set(seqs) - set(others))
+    assert sorted(seqs) == sorted(others + kept)
+    assert kept == in_victim[:len(kept)] and 5 <= len(kept) < 21, kept
 
 
 def test_reader_errors(tmp_path):
@@ -210,6 +322,10 @@ def test_reader_errors(tmp_path):
 def test_writer_refuses_misuse(tmp_path):
     with pytest.raises(BagError, match='unknown storage'):
         BagWriter(tmp_path / 'x', 'rosbag1')
+    with pytest.raises(BagError, match='max_bag_size must be >= 0'):
+        BagWriter(tmp_path / 'x', max_bag_size=-1)
+    with pytest.raises(BagError, match='max_bag_duration must be >= 0'):
+        BagWriter(tmp_path / 'x', max_bag_duration=-1.0)
     (tmp_path / 'exists').mkdir()
     with pytest.raises(BagError, match='exists already'):
         BagWriter(tmp_path / 'exists').open()
@@ -234,5 +350,5 @@ def test_close_after_an_interrupted_write_repairs(tmp_path, storage):
     assert writer.close() == bag
     assert (bag / 'metadata.yaml').is_file() and not (bag / JOURNAL).exists()
     seqs = [m.header.stamp.sec for _, _, _, m in read_messages(bag, ['/crawler/setpoints'])]
-    # the open split was consistent after all: closed in place, repair kept it
+    # the open file was consistent after all: closed in place, repair kept it
     assert seqs == list(range(60))

@@ -37,11 +37,16 @@ PYTHON_KEYS = {
     # numba's LLVM binding (jit.py declares two LLVM intrinsics with it): it comes with numba
     # (Ubuntu's python3-numba depends on python3-llvmlite), and rosdistro has no key of its own
     'llvmlite': 'python3-numba',
+    # Foxglove's ROS 2 decoders (a pip key) and the mcap library they depend on: rosdistro
+    # has no key for mcap itself, and pip installs it with mcap-ros2-support
+    'mcap_ros2': 'mcap-ros2-support',
+    'mcap': 'mcap-ros2-support',
 }
 # The PyPI name each Python key installs here (requirements.txt pins it).
 PYPI = {'python3-numpy': 'numpy', 'python3-yaml': 'PyYAML', 'python3-matplotlib': 'matplotlib',
         'python3-rosbags-pip': 'rosbags', 'python3-pytest': 'pytest',
-        'python3-hypothesis': 'hypothesis', 'python3-numba': 'numba'}
+        'python3-hypothesis': 'hypothesis', 'python3-numba': 'numba',
+        'mcap-ros2-support': 'mcap-ros2-support'}
 # Declared although no module imports them, and why.
 NOT_IMPORTED = {
     'rviz2': 'the launch file starts it (rviz:=true) with share/crawler_ros/rviz/crawler.rviz',

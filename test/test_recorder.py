@@ -137,6 +137,39 @@ def test_invalid_storage_is_rejected_with_a_reason(context, tmp_path):
     assert not (tmp_path / 'bag').exists()
 
 
+def test_the_file_limits_reach_the_writer(context, tmp_path):
+    recorder = Recorder(context=context, parameter_overrides=[
+        Parameter('recorder.output', value=str(tmp_path / 'bag')),
+        Parameter('recorder.max_bag_size', value=5_000_000),
+        Parameter('recorder.max_bag_duration', value=60)])
+    try:
+        assert recorder.writer.max_bag_size == 5_000_000
+        assert recorder.writer.max_bag_duration_ns == 60_000_000_000
+    finally:
+        recorder.close()
+        recorder.destroy_node()
+    # and by default one file, whatever its size or span
+    recorder = Recorder(context=context, parameter_overrides=[
+        Parameter('recorder.output', value=str(tmp_path / 'default'))])
+    try:
+        assert recorder.writer.max_bag_size == recorder.writer.max_bag_duration_ns == 0
+    finally:
+        recorder.close()
+        recorder.destroy_node()
+
+
+@pytest.mark.parametrize('name,value,reason', [
+    ('recorder.max_bag_size', -1, 'recorder.max_bag_size must be >= 0, got -1'),
+    ('recorder.max_bag_duration', 1.5, 'recorder.max_bag_duration must be of type int'),
+])
+def test_a_bad_file_limit_is_rejected_with_a_reason(context, tmp_path, name, value, reason):
+    with pytest.raises(RecorderError, match=reason):
+        Recorder(context=context, parameter_overrides=[
+            Parameter('recorder.output', value=str(tmp_path / 'bag')),
+            Parameter(name, value=value)])
+    assert not (tmp_path / 'bag').exists()
+
+
 def test_existing_output_is_rejected(context, tmp_path):
     (tmp_path / 'bag').mkdir()
     with pytest.raises(RecorderError, match='exists already'):

@@ -17,7 +17,8 @@ The recorder as a process: killed, it loses about a second; stopped, it loses no
 
 A publisher in this process sends a numbered JointState stream at 200 Hz (the number in
 header.stamp.sec) to a recorder started as `python -m crawler_ros.nodes.recorder` on a
-private ROS domain; the bag it leaves is then checked with rosbags.
+private ROS domain; the bag it leaves is then checked with rosbags and, for MCAP, read
+whole by the `mcap` library with mcap-ros2-support (`read_as_foxglove`, test/conftest.py).
 """
 
 import os
@@ -35,9 +36,11 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosbags.rosbag2 import Reader
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
+import yaml
 
 RATE = 200.0
-# A kill loses the open split: at most a second old, plus scheduling slack on a busy machine.
+# A kill loses what was not flushed (MCAP) or the open file (sqlite3): at most a second
+# old, plus scheduling slack on a busy machine.
 LOSS_BOUND = 1.5
 
 
@@ -87,13 +90,14 @@ class Talker:
         rclpy.try_shutdown(context=self.context)
 
 
-def start_recorder(tmp_path, bag, storage: str, domain: int):
+def start_recorder(tmp_path, bag, storage: str, domain: int, *params: str):
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
     log = open(tmp_path / 'recorder.log', 'w')
     # cwd outside the repo: the recorder must come from the install (PYTHONPATH)
     process = subprocess.Popen(
         [sys.executable, '-m', 'crawler_ros.nodes.recorder', '--ros-args',
-         '-p', f'recorder.output:={bag}', '-p', f'recorder.storage:={storage}'],
+         '-p', f'recorder.output:={bag}', '-p', f'recorder.storage:={storage}',
+         *[arg for param in params for arg in ('-p', param)]],
         cwd=tmp_path, env=env, stdout=log, stderr=subprocess.STDOUT)
     return process, log
 
@@ -109,8 +113,13 @@ def recorded_numbers(bag) -> list:
     return [m.header.stamp.sec for _, _, _, m in read_messages(bag, ['/crawler/setpoints'])]
 
 
+def bag_files(bag) -> list:
+    info = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    return info['relative_file_paths']
+
+
 @pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
-def test_sigkill_loses_at_most_the_last_second(tmp_path, storage):
+def test_sigkill_loses_at_most_the_last_second(tmp_path, storage, foxglove_read):
     bag = tmp_path / 'bag'
     domain = domain_id(10 + (storage == 'sqlite3'))
     process, log = start_recorder(tmp_path, bag, storage, domain)
@@ -141,15 +150,21 @@ def test_sigkill_loses_at_most_the_last_second(tmp_path, storage):
           f'(the last {window:.3f} s before the kill)')
     must_have = sum(1 for t in sent if t <= killed_at - LOSS_BOUND)
     assert len(numbers) >= must_have, (len(numbers), must_have)
+    if storage == 'mcap':
+        # one file, recovered from its complete chunks, read whole by the mcap library
+        assert bag_files(bag) == ['bag_0.mcap'] and report.recovered == ['bag_0.mcap']
+        assert foxglove_read(bag) == report.messages
 
 
 @pytest.mark.parametrize('storage,sig', [
     (storage, sig) for sig in (signal.SIGINT, signal.SIGTERM) for storage in ('mcap', 'sqlite3')
 ], ids=lambda value: getattr(value, 'name', value))
-def test_sigint_and_sigterm_close_the_bag(tmp_path, storage, sig):
+def test_sigint_and_sigterm_close_the_bag(tmp_path, storage, sig, foxglove_read):
     bag = tmp_path / 'bag'
     domain = domain_id(20 + 2 * (storage == 'sqlite3') + (sig == signal.SIGTERM))
-    process, log = start_recorder(tmp_path, bag, storage, domain)
+    # MCAP, asked for files of a second: the 1.5 s stream makes two or three
+    limit = ['recorder.max_bag_duration:=1'] if storage == 'mcap' else []
+    process, log = start_recorder(tmp_path, bag, storage, domain, *limit)
     talker = None
     try:
         talker = Talker(domain)
@@ -169,3 +184,6 @@ def test_sigint_and_sigterm_close_the_bag(tmp_path, storage, sig):
     assert not (bag / JOURNAL).exists()
     assert recorded_numbers(bag) == list(range(len(talker.sent)))
     assert repair(bag).was_whole
+    if storage == 'mcap':
+        assert 2 <= len(bag_files(bag)) <= 3, bag_files(bag)
+        assert foxglove_read(bag) == repair(bag).messages

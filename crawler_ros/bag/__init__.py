@@ -13,7 +13,9 @@
 # limitations under the License.
 
 """
-Crash-safe rosbag2 bags over `rosbags`: writer, repair, reader and the `crawler bag` verbs.
+Crash-safe rosbag2 bags: writer, repair, reader and the `crawler bag` verbs.
+
+MCAP files are written and recovered with the `mcap` library, read with rosbags.
 
 Nothing here imports rclpy at module level (except `play` and `ros`, which only the recorder
 and the `play` verb load), so bags can be written, repaired and read offline. The names

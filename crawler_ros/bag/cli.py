@@ -46,7 +46,7 @@ def add_parser(verbs) -> None:
     info.set_defaults(func=cmd_info)
 
     repair = sub.add_parser('repair', help='rebuild metadata.yaml of a bag whose recorder '
-                            'was killed, keeping every readable split')
+                            'was killed, keeping every readable file and complete MCAP chunk')
     repair.add_argument('bag', metavar='BAG', help='bag directory')
     repair.add_argument('--force', action='store_true',
                         help='rebuild even if the bag looks whole')

@@ -13,15 +13,15 @@
 # limitations under the License.
 
 """
-The rosbag2 metadata (version 9, as Jazzy writes it) built from what a bag's splits hold.
+The rosbag2 metadata (version 9, as Jazzy writes it) built from what a bag's files hold.
 
 Also the names of the bag's layout every module shares (storages, metadata.yaml, the
-journal, the open split's directory); like rosbags' metadata, this imports no writer.
+journal, the open file's directory); like rosbags' metadata, this imports no writer.
 
 Version 9 stores `offered_qos_profiles` in metadata.yaml as a YAML sequence of QoS maps with
 lower-case enum names (rosbag2's yaml.hpp, `version >= 9`); inside the storage files (MCAP
-channel metadata, the sqlite3 `topics` table) the same sequence is a YAML string, which
-rosbags writes for us.
+channel metadata, the sqlite3 `topics` table) the same sequence is a YAML string
+(`qos_to_yaml`).
 """
 
 from dataclasses import dataclass, field
@@ -42,7 +42,7 @@ STORAGES = {
 }
 METADATA = 'metadata.yaml'
 # The crash-safe layout beside it (crawler_ros.bag.writer): the append-only journal of
-# topics and closed splits, and the directory of the split being written.
+# topics and closed files, and the directory of the file being written.
 JOURNAL = '.journal.jsonl'
 OPEN_DIR = '.open'
 JOURNAL_FORMAT = 1
@@ -102,6 +102,12 @@ def qos_from_dicts(dicts) -> tuple:
     return tuple(parse_qos(dicts)) if dicts else ()
 
 
+def qos_to_yaml(profiles: Sequence[Qos]) -> str:
+    """Return QoS profiles as the YAML string of a storage file (as rosbags writes it)."""
+    return yaml.safe_dump(qos_to_dicts(profiles), sort_keys=False,
+                          default_flow_style=False).strip()
+
+
 def storage_of(path: Path) -> Optional[str]:
     """Return the storage identifier of a storage file from its suffix, or None."""
     for name, (suffix, _) in STORAGES.items():
@@ -147,6 +153,12 @@ def build(storage: str, topics: Sequence[TopicRecord], splits: Sequence[SplitRec
         'custom_data': {k: str(v) for k, v in (custom_data or {}).items()},
         'ros_distro': 'jazzy',
     }}
+
+
+def file_document(storage: str, topics: Sequence[TopicRecord], split: SplitRecord,
+                  custom_data: Optional[dict] = None) -> dict:
+    """Return the metadata of one storage file, as rosbag2 writes it into an MCAP file."""
+    return build(storage, topics, [split], custom_data)['rosbag2_bagfile_information']
 
 
 def write(bag: Path, document: dict) -> Path:

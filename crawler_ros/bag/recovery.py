@@ -13,14 +13,16 @@
 # limitations under the License.
 
 """
-Make a killed bag whole again: metadata.yaml rebuilt from every split that reached disk.
+Make a killed bag whole again: metadata.yaml rebuilt from every file that reached disk.
 
-The journal (its layout in `crawler_ros.bag.metadata`) gives the topics, their offered QoS and the
-order of the splits; the files themselves are the truth for what they hold: each is read
-through (rosbags' own reader) and one that does not read is left out. The split that was
-open at the kill is salvaged where it can be: an MCAP split keeps the chunks that were
-completely written, a sqlite3 split what was committed (rosbags commits at close, so
-usually nothing); then the journal and `.open/` are removed.
+The journal (its layout in `crawler_ros.bag.metadata`) gives the topics, their offered QoS
+and the order of the files; the files themselves are the truth for what they hold: each is
+read through (rosbags' own reader). The file that was open at the kill is moved beside
+the others first. An MCAP file that does not read (never closed, or cut short) is
+recovered by the `mcap` library's StreamReader, which yields every record up to the last
+complete chunk (CRCs checked), and rewritten whole (summary, indexes) by the `mcap`
+library's writer; a sqlite3 file keeps what was committed (rosbags commits at close, so
+the open one usually holds nothing). Then the journal and `.open/` are removed.
 """
 
 from dataclasses import dataclass, field
@@ -30,18 +32,21 @@ from pathlib import Path
 import re
 import shutil
 import sqlite3
-import struct
-from typing import Optional
+from typing import Iterator, Optional
 
 from crawler_ros.bag import metadata as meta
-from crawler_ros.bag import rewrite
+from crawler_ros.bag import rewrite, storage as files
 from crawler_ros.bag.errors import BagError
 from crawler_ros.bag.metadata import JOURNAL, OPEN_DIR
-from rosbags.rosbag2 import Reader, Writer
+from mcap.records import Channel, Message, Schema
+from mcap.stream_reader import StreamReader
+from rosbags.rosbag2 import Reader
 from rosbags.typesys import get_types_from_msg, get_typestore, Stores
 import yaml
 
-_MAGIC = b'\x89MCAP0\r\n'
+
+# custom_data of a repaired bag, and of each file the repair rewrites
+REPAIRED = {'writer': 'crawler_ros.bag', 'repaired': 'true'}
 
 
 @dataclass
@@ -52,6 +57,7 @@ class RepairReport:
     storage: str
     files: list = field(default_factory=list)
     dropped: list = field(default_factory=list)
+    recovered: list = field(default_factory=list)  # MCAP files rewritten from their chunks
     salvaged: int = 0
     messages: int = 0
     was_whole: bool = False
@@ -63,7 +69,9 @@ class RepairReport:
         text = (f'{self.path}: repaired, {self.messages} messages in {len(self.files)} '
                 f'{self.storage} file(s)')
         if self.salvaged:
-            text += f', {self.salvaged} salvaged from the split open at the kill'
+            text += f', {self.salvaged} salvaged from the file open at the kill'
+        if self.recovered:
+            text += f' (complete chunks recovered from {", ".join(self.recovered)})'
         if self.dropped:
             text += f'; left out (unreadable): {", ".join(self.dropped)}'
         return text
@@ -120,23 +128,27 @@ def repair(path, *, force: bool = False) -> RepairReport:
         raise BagError(f'{bag} holds no .mcap or .db3 file: nothing to repair')
     report = RepairReport(bag, storage)
     typestore = get_typestore(Stores.ROS2_JAZZY)
-    for torn in sorted((bag / OPEN_DIR).glob(f'*/*{meta.STORAGES[storage][0]}')):
-        report.salvaged += _salvage(torn, bag / torn.name, storage)
+    unclosed = _take_open_files(bag, storage)
 
     # the journal's QoS is the last word; without one (a closed bag), metadata.yaml's
     topics = dict(journal['topics']) or _metadata_topics(bag)
     splits = []
     for file in _storage_files(bag, storage):
         try:
-            split, found = _scan(file, typestore)
-        except Exception as error:  # noqa: B902 - rosbags, sqlite3, OS: all mean unreadable
+            split, found = _read_or_recover(file, storage, typestore, report,
+                                            file.name in unclosed)
+        except Exception as error:  # noqa: B902 - rosbags, mcap, sqlite3, OS: unreadable
             report.dropped.append(f'{file.name} ({_one_line(error)})')
             continue
+        if split is None:
+            continue  # never closed, and no complete chunk in it
+        if file.name in unclosed:
+            report.salvaged += split.count
         for topic in found:
             topics.setdefault(topic.name, topic)
         if any(split.counts.get(t.name) and t.qos != topics[t.name].qos for t in found):
             try:
-                rewrite.conform(file, topics)
+                rewrite.conform(file, topics, REPAIRED)
             except Exception as error:  # noqa: B902 - as unreadable: the file is left out
                 report.dropped.append(f'{file.name} ({_one_line(error)})')
                 continue
@@ -150,7 +162,7 @@ def repair(path, *, force: bool = False) -> RepairReport:
         splits.append(_empty_split(bag, journal['stem'], storage, topics.values()))
         report.files.append(splits[-1].path)
     report.messages = sum(s.count for s in splits)
-    custom = {'writer': 'crawler_ros.bag', 'repaired': 'true'}
+    custom = dict(REPAIRED)
     if report.dropped:
         custom['dropped_files'] = ', '.join(d.split(' ', 1)[0] for d in report.dropped)
     meta.write(bag, meta.build(storage, list(topics.values()), splits, custom))
@@ -176,23 +188,20 @@ def _metadata_topics(bag: Path) -> dict:
 
 
 def _empty_split(bag: Path, stem: str, storage: str, topics) -> meta.SplitRecord:
-    suffix, plugin = meta.STORAGES[storage]
     name = f'{stem}_0'
-    while (bag / f'{name}{suffix}').exists():
+    while (bag / f'{name}{meta.STORAGES[storage][0]}').exists():
         name += '_'
-    work = bag / OPEN_DIR / f'{name}.empty'
+    work = bag / OPEN_DIR / name
     shutil.rmtree(work, ignore_errors=True)
-    writer = Writer(work, version=meta.VERSION, storage_plugin=plugin)
-    writer.open()
+    file = files.create(work, storage)
     typestore = get_typestore(Stores.ROS2_JAZZY)
     for topic in topics:
         if topic.msgtype in typestore.fielddefs:
-            writer.add_connection(topic.name, topic.msgtype, typestore=typestore,
-                                  serialization_format=topic.serialization_format,
-                                  offered_qos_profiles=list(topic.qos))
-    writer.close()
-    os.replace(work / f'{work.name}{suffix}', bag / f'{name}{suffix}')
-    return meta.SplitRecord(f'{name}{suffix}', 0, 0, 0, {})
+            msgdef, _ = typestore.generate_msgdef(topic.msgtype, ros_version=2)
+            file.add_connection(topic, msgdef)
+    file.close(REPAIRED)
+    os.replace(file.path, bag / file.path.name)
+    return meta.SplitRecord(file.path.name, 0, 0, 0, {})
 
 
 def _one_line(error: BaseException) -> str:
@@ -207,15 +216,15 @@ def _guess_storage(bag: Path) -> Optional[str]:
 
 
 def _storage_files(bag: Path, storage: Optional[str]) -> list:
-    """Return the storage files of the bag in split order (`<stem>_<i>.<ext>` by i)."""
+    """Return the storage files of the bag in order (`<stem>_<i>.<ext>` by i)."""
     suffixes = [meta.STORAGES[storage][0]] if storage else [s for s, _ in
                                                             meta.STORAGES.values()]
-    files = [p for s in suffixes for p in bag.glob(f'*{s}') if p.is_file()]
+    found = [p for s in suffixes for p in bag.glob(f'*{s}') if p.is_file()]
 
     def key(path: Path):
         match = re.search(r'_(\d+)$', path.stem)
         return (int(match.group(1)) if match else -1, path.name)
-    return sorted(files, key=key)
+    return sorted(found, key=key)
 
 
 def _scan(file: Path, typestore) -> tuple:
@@ -236,128 +245,118 @@ def _scan(file: Path, typestore) -> tuple:
     return meta.SplitRecord(file.name, start or 0, end or 0, count, counts), topics
 
 
-# -- the split that was open at the kill -----------------------------------------------
+# -- files never closed --------------------------------------------------------------
 
-def _salvage(torn: Path, target: Path, storage: str) -> int:
-    """Move what can be read of an open split beside metadata.yaml; count what was kept."""
-    if target.exists():
-        return 0  # closed and moved already; `.open/` is a leftover
-    if storage == 'sqlite3':
-        return _salvage_sqlite3(torn, target)
+def _take_open_files(bag: Path, storage: str) -> set:
+    """Move the files of `.open/` beside the others; return the names of those moved."""
+    moved = set()
+    for torn in sorted((bag / OPEN_DIR).glob(f'*/*{meta.STORAGES[storage][0]}')):
+        target = bag / torn.name
+        if torn.stem != torn.parent.name or not re.search(r'_\d+$', torn.stem):
+            continue  # a work file of a rewrite (`.conform`, `.recover`), not a bag file
+        if target.exists():
+            continue  # closed and moved already; `.open/` is a leftover
+        if storage == 'sqlite3' and not _committed(torn):
+            continue
+        os.replace(torn, target)
+        moved.add(target.name)
+    return moved
+
+
+def _committed(torn: Path) -> int:
+    """Count what a sqlite3 file left open holds: a read-write open rolls a hot journal back."""
     try:
-        with Reader(torn) as reader:
-            count = reader.message_count
-        os.replace(torn, target)  # killed between close and move: the file is complete
-        return count
-    except Exception:  # noqa: B902 - torn: salvage its complete chunks below
-        pass
-    schemas, channels, messages = _scan_torn_mcap(torn.read_bytes())
-    if not messages:
-        return 0
-    work = torn.parent.with_name(torn.parent.name + '.salvage')
-    shutil.rmtree(work, ignore_errors=True)
-    writer = Writer(work, version=meta.VERSION, storage_plugin=meta.STORAGES['mcap'][1])
-    writer.open()
-    typestore = get_typestore(Stores.ROS2_JAZZY)
-    connections = {}
-    for cid, (schema_id, topic, encoding, qos) in channels.items():
-        name, _, data = schemas.get(schema_id, ('', '', ''))
-        if not name:
-            continue
+        connection = sqlite3.connect(torn)
         try:
-            rihs01 = (typestore.hash_rihs01(name) if name in typestore.fielddefs else
-                      _hash_of_definition(name, data))
-        except Exception:  # noqa: B902 - unusable channel: its messages are dropped
-            continue
-        connections[cid] = writer.add_connection(
-            topic, name, msgdef=data, rihs01=rihs01, serialization_format=encoding,
-            offered_qos_profiles=list(meta.qos_from_dicts(qos)))
-    kept = 0
-    for cid, timestamp, data in messages:
-        if cid in connections:
-            writer.write(connections[cid], timestamp, data)
-            kept += 1
-    writer.close()
-    os.replace(work / f'{work.name}.mcap', target)
+            return connection.execute('SELECT count(*) FROM messages').fetchone()[0]
+        finally:
+            connection.close()
+    except sqlite3.Error:
+        return 0
+
+
+def _read_or_recover(file: Path, storage: str, typestore, report: 'RepairReport',
+                     unclosed: bool) -> tuple:
+    """
+    Read a file through; an MCAP file that does not read is recovered first.
+
+    Returns its SplitRecord and TopicRecords, or (None, []) for a file left open at the
+    kill without a complete chunk (removed). Raises what reading raises for a file that
+    stays unreadable.
+    """
+    try:
+        return _scan(file, typestore)
+    except Exception:  # noqa: B902 - rosbags refuses it: recover, or report it unreadable
+        if storage != 'mcap' or not recover_mcap(file, typestore):
+            if not unclosed:
+                raise
+            file.unlink()
+            return None, []
+    report.recovered.append(file.name)
+    return _scan(file, typestore)
+
+
+def recover_mcap(file: Path, typestore=None) -> int:
+    """
+    Rewrite an MCAP file that was never closed (or was cut short) whole; count what is kept.
+
+    The `mcap` library's StreamReader reads the file up to where it is torn, and yields
+    every record of each complete chunk (their CRCs checked); the `mcap` library's writer
+    writes them again, with summary and indexes, and the result replaces `file`. With
+    nothing kept (0), `file` is left as it was. `typestore` gives the type hashes of
+    channels that carry none (files of other writers).
+    """
+    typestore = typestore if typestore is not None else get_typestore(Stores.ROS2_JAZZY)
+    work = file.parent / OPEN_DIR / f'{file.stem}.recover'
     shutil.rmtree(work, ignore_errors=True)
+    out = files.create(work, 'mcap')
+    schemas, channels = {}, {}
+    try:
+        with open(file, 'rb') as stream:
+            for record in complete_records(stream):
+                if isinstance(record, Schema):
+                    schemas[record.id] = record
+                elif isinstance(record, Channel) and record.schema_id in schemas:
+                    topic = _topic_of(record, schemas[record.schema_id], typestore)
+                    if topic is not None:
+                        out.add_connection(topic, schemas[record.schema_id].data.decode())
+                        channels[record.id] = topic.name
+                elif isinstance(record, Message) and record.channel_id in channels:
+                    out.write(channels[record.channel_id], record.log_time, record.data)
+        kept = out.count
+        if kept:
+            out.close(REPAIRED)
+            os.replace(out.path, file)
+    finally:
+        files.remove(out)
     return kept
+
+
+def complete_records(stream) -> Iterator:
+    """Yield the records of an MCAP stream up to where it is torn (StreamReader's)."""
+    records = StreamReader(stream, validate_crcs=True).records
+    while True:
+        try:
+            record = next(records)
+        except Exception:  # noqa: B902 - the end, or torn or damaged here: the rest is lost
+            return
+        yield record
+
+
+def _topic_of(channel: Channel, schema: Schema, typestore) -> Optional[meta.TopicRecord]:
+    """Return the TopicRecord of a recovered channel, or None if its type is unusable."""
+    rihs01 = channel.metadata.get('topic_type_hash', '')
+    try:
+        if not rihs01:
+            rihs01 = (typestore.hash_rihs01(schema.name) if schema.name in typestore.fielddefs
+                      else _hash_of_definition(schema.name, schema.data.decode()))
+        qos = meta.qos_from_dicts(channel.metadata.get('offered_qos_profiles', ''))
+    except Exception:  # noqa: B902 - an unparsable definition or QoS: its messages are dropped
+        return None
+    return meta.TopicRecord(channel.topic, schema.name, rihs01, qos, channel.message_encoding)
 
 
 def _hash_of_definition(msgtype: str, definition: str) -> str:
     store = get_typestore(Stores.ROS2_JAZZY)
     store.register(get_types_from_msg(definition, msgtype))
     return store.hash_rihs01(msgtype)
-
-
-def _salvage_sqlite3(torn: Path, target: Path) -> int:
-    # A read-write open rolls a hot journal back, leaving what was committed.
-    try:
-        connection = sqlite3.connect(torn)
-        try:
-            count = connection.execute('SELECT count(*) FROM messages').fetchone()[0]
-        finally:
-            connection.close()
-    except sqlite3.Error:
-        return 0
-    if not count:
-        return 0
-    os.replace(torn, target)
-    return count
-
-
-def _scan_torn_mcap(data: bytes) -> tuple:
-    """Return schemas, channels and messages of the complete records of a torn MCAP."""
-    schemas, channels, messages = {}, {}, []
-    if not data.startswith(_MAGIC):
-        return schemas, channels, messages
-
-    def records(buffer: bytes, pos: int):
-        while pos + 9 <= len(buffer):
-            op = buffer[pos]
-            (length,) = struct.unpack_from('<Q', buffer, pos + 1)
-            end = pos + 9 + length
-            if end > len(buffer):
-                return  # torn here
-            yield op, buffer[pos + 9:end]
-            pos = end
-
-    def string(body: bytes, pos: int) -> tuple:
-        (length,) = struct.unpack_from('<I', body, pos)
-        return body[pos + 4:pos + 4 + length].decode(), pos + 4 + length
-
-    def handle(op: int, body: bytes):
-        if op == 0x03:
-            (sid,) = struct.unpack_from('<H', body, 0)
-            name, pos = string(body, 2)
-            encoding, pos = string(body, pos)
-            text, _ = string(body, pos)
-            schemas[sid] = (name, encoding, text)
-        elif op == 0x04:
-            cid, sid = struct.unpack_from('<HH', body, 0)
-            topic, pos = string(body, 4)
-            encoding, pos = string(body, pos)
-            (size,) = struct.unpack_from('<I', body, pos)
-            pos, end, qos = pos + 4, pos + 4 + size, ''
-            while pos < end:
-                key, pos = string(body, pos)
-                value, pos = string(body, pos)
-                if key == 'offered_qos_profiles':
-                    qos = value
-            channels[cid] = (sid, topic, encoding, qos)
-        elif op == 0x05:
-            cid, _, log_time, _ = struct.unpack_from('<HIQQ', body, 0)
-            messages.append((cid, log_time, body[22:]))
-        elif op == 0x06:
-            compression, pos = string(body, 28)
-            (size,) = struct.unpack_from('<Q', body, pos)
-            if compression == '' and pos + 8 + size <= len(body):
-                for inner_op, inner in records(body[pos + 8:pos + 8 + size], 0):
-                    handle(inner_op, inner)
-
-    for op, body in records(data, 8):
-        try:
-            handle(op, body)
-        except (struct.error, UnicodeDecodeError):
-            break
-    messages.sort(key=lambda m: m[1])
-    return schemas, channels, messages

@@ -23,50 +23,46 @@ metadata was rebuilt) both bring a file's connections in line with the bag's fin
 import os
 from pathlib import Path
 import shutil
+from typing import Optional
 
 from crawler_ros.bag import metadata as meta
+from crawler_ros.bag import storage as files
 from crawler_ros.bag.metadata import OPEN_DIR
-from rosbags.rosbag2 import Reader, Writer
+from rosbags.rosbag2 import Reader
 from rosbags.typesys import get_types_from_msg, get_typestore, Stores
 
 
-def conform(file: Path, topics: dict) -> None:
+def conform(file: Path, topics: dict, custom_data: Optional[dict] = None) -> None:
     """
     Rewrite a storage file so that its connections carry the offered QoS of `topics`.
 
     `topics` maps topic names to TopicRecords (the bag's final word). rosbags reads a
     file's messages only through connections equal to metadata.yaml's, QoS included, so a
-    split written before a topic's offered QoS was known would otherwise read as empty.
+    file written before a topic's offered QoS was known would otherwise read as empty.
     The new file replaces the old one atomically; messages keep their order and bytes.
+    `custom_data` goes into the rosbag2 record of a rewritten MCAP file.
     """
-    storage = meta.storage_of(file)
-    suffix, plugin = meta.STORAGES[storage]
     work = file.parent / OPEN_DIR / f'{file.stem}.conform'
     shutil.rmtree(work, ignore_errors=True)
-    work.parent.mkdir(exist_ok=True)
-    writer = Writer(work, version=meta.VERSION, storage_plugin=plugin)
-    writer.open()
     typestore = get_typestore(Stores.ROS2_JAZZY)
+    out = files.create(work, meta.storage_of(file))
     try:
         with Reader(file) as reader:
-            connections = {}
             for c in reader.connections:
                 known = topics.get(c.topic)
                 qos = known.qos if known is not None else tuple(c.ext.offered_qos_profiles)
                 rihs01 = (c.digest or (known.rihs01 if known is not None else '')
                           or connection_hash(c, typestore))
-                connections[c.id] = writer.add_connection(
-                    c.topic, c.msgtype, msgdef=c.msgdef.data, rihs01=rihs01,
-                    serialization_format=c.ext.serialization_format,
-                    offered_qos_profiles=list(qos))
+                out.add_connection(meta.TopicRecord(c.topic, c.msgtype, rihs01, qos,
+                                                    c.ext.serialization_format),
+                                   c.msgdef.data)
             for connection, timestamp, data in reader.messages():
-                writer.write(connections[connection.id], timestamp, data)
+                out.write(connection.topic, timestamp, data)
+        out.close(custom_data or {'writer': 'crawler_ros.bag'})
     except BaseException:
-        writer.abort()
-        shutil.rmtree(work, ignore_errors=True)
+        files.remove(out)
         raise
-    writer.close()
-    os.replace(work / f'{work.name}{suffix}', file)
+    os.replace(out.path, file)
     shutil.rmtree(work, ignore_errors=True)
 
 

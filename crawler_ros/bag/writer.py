@@ -13,16 +13,25 @@
 # limitations under the License.
 
 """
-A crash-safe rosbag2 writer over `rosbags`.
+A crash-safe rosbag2 writer: one storage file per run, or per size or duration if asked.
 
 rosbags alone loses the whole bag when the process is killed: metadata.yaml is written at
-close only, sqlite3 commits at close only and an MCAP file without its footer is refused. So
-the bag is split in time: messages go to a split that is an ordinary rosbags writer in
-`<bag>/.open/`; about once a second the split is closed (a complete, readable storage file),
-moved next to metadata.yaml as `<bag>_<i>.<ext>` and listed in an append-only journal
-(`<bag>/.journal.jsonl`, one JSON object per line). A kill loses the open split only, about
-the last second. `close()` writes metadata.yaml over every split and removes the journal, so
-a properly closed bag is a plain rosbag2 directory; `crawler_ros.bag.recovery` does the same
+close only, sqlite3 commits at close only and an MCAP file without its footer is refused.
+So the file being written lives in `<bag>/.open/<name>/`, and every topic and every closed
+file goes into an append-only journal (`<bag>/.journal.jsonl`, one JSON object per line):
+
+- MCAP: the file is written in chunks, each self-contained; about once a second
+  (`flush_seconds`) the chunk in progress is ended and handed to the OS, so a kill loses
+  what came after the last flush, about the last second, and `crawler bag repair` keeps
+  every complete chunk (`crawler_ros.bag.recovery`).
+- sqlite3: rosbags commits only at close, so the file itself is closed (and the next one
+  opened at the next message) about once a second: a kill loses the open file.
+
+A file is also closed, and the next one started, once it reaches `max_bag_size` bytes or
+spans more than `max_bag_duration` seconds of stamps (rosbag2's `--max-bag-size` and
+`--max-bag-duration`; 0 = no limit). A closed file is moved beside metadata.yaml as
+`<bag>_<i>.<ext>`. `close()` writes metadata.yaml over every file and removes the
+journal, so a properly closed bag is a plain rosbag2 directory; the repair does the same
 for a killed one, from the journal and the files on disk.
 """
 
@@ -36,11 +45,10 @@ import time
 from typing import Callable, Optional, Sequence
 
 from crawler_ros.bag import metadata as meta
-from crawler_ros.bag import recovery, rewrite
+from crawler_ros.bag import recovery, rewrite, storage as files
 from crawler_ros.bag.errors import BagError
 from crawler_ros.bag.metadata import JOURNAL, JOURNAL_FORMAT, OPEN_DIR
 from rosbags.interfaces import Qos
-from rosbags.rosbag2 import Writer, WriterError
 from rosbags.typesys import get_types_from_msg, get_typestore, Stores, TypesysError
 
 _PRIMITIVES = {'bool', 'byte', 'char', 'float32', 'float64', 'int8', 'uint8', 'int16', 'uint16',
@@ -48,17 +56,13 @@ _PRIMITIVES = {'bool', 'byte', 'char', 'float32', 'float64', 'int8', 'uint8', 'i
 
 
 class _Split:
-    """The open split: a rosbags writer in `.open/<name>/` and what went into it."""
+    """The open file: a storage file in `.open/<name>/` and what a kill would lose of it."""
 
-    def __init__(self, index: int, name: str, writer: Writer, file: Path, opened: float):
-        self.index, self.name, self.writer, self.file = index, name, writer, file
-        self.opened = opened
-        self.connections = {}
+    def __init__(self, file: files.StorageFile):
+        self.file = file
         self.qos = {}
-        self.count = 0
-        self.counts = {}
-        self.start = None
-        self.end = None
+        self.unflushed = 0      # messages written since the last flush
+        self.pending_since = 0.0  # clock time of the first of them
 
 
 class BagWriter:
@@ -66,31 +70,41 @@ class BagWriter:
     Records serialized (CDR) messages into a rosbag2 bag that survives being killed.
 
     `path` is the bag directory to create (it must not exist), `storage` 'mcap' or
-    'sqlite3'. `split_seconds` is how old the open split may get before it is closed: a
-    kill loses about this much. `typestore` gives the message definitions (default: ROS 2
-    Jazzy; types it lacks are loaded from the .msg files under AMENT_PREFIX_PATH).
-    `clock` is the monotonic clock of the split age, in seconds (tests inject one).
-    Use `open()`, `add_topic()`, `write()`, `tick()` (often), `close()`.
+    'sqlite3'. The next message starts a new file once the open one is at `max_bag_size`
+    bytes on disk, or when it would make it span more than `max_bag_duration` seconds of
+    stamps; 0 = no limit. `flush_seconds` is how long a message may wait before a kill leaves it
+    readable (MCAP: the chunk is flushed; sqlite3: the file is closed). `typestore` gives
+    the message definitions (default: ROS 2 Jazzy; types it lacks are loaded from the .msg
+    files under AMENT_PREFIX_PATH). `clock` is the monotonic clock of `flush_seconds`, in
+    seconds (tests inject one). Use `open()`, `add_topic()`, `write()`, `tick()` (often),
+    `close()`.
     """
 
-    def __init__(self, path, storage: str = 'mcap', *, split_seconds: float = 1.0,
-                 typestore=None, clock: Callable[[], float] = time.monotonic):
+    def __init__(self, path, storage: str = 'mcap', *, max_bag_size: int = 0,
+                 max_bag_duration: float = 0, flush_seconds: float = 1.0, typestore=None,
+                 clock: Callable[[], float] = time.monotonic):
         if storage not in meta.STORAGES:
             raise BagError(f'unknown storage {storage!r}: use one of '
                            f'{", ".join(meta.STORAGES)}')
-        if not split_seconds > 0.0:
-            raise BagError(f'split_seconds must be > 0, got {split_seconds!r}')
+        if not flush_seconds > 0.0:
+            raise BagError(f'flush_seconds must be > 0, got {flush_seconds!r}')
+        for name, value in (('max_bag_size', max_bag_size),
+                            ('max_bag_duration', max_bag_duration)):
+            if not value >= 0:
+                raise BagError(f'{name} must be >= 0 (0 = no limit), got {value!r}')
         self.path = Path(path)
         self.storage = storage
-        self.split_seconds = float(split_seconds)
+        self.max_bag_size = int(max_bag_size)
+        self.max_bag_duration_ns = int(round(max_bag_duration * 1e9))
+        self.flush_seconds = float(flush_seconds)
         self.typestore = typestore if typestore is not None else get_typestore(
             Stores.ROS2_JAZZY)
         self.clock = clock
-        self.suffix, self.plugin = meta.STORAGES[storage]
+        self.suffix = meta.STORAGES[storage][0]
         self.stem = self.path.name
         self.topics = {}
         self.splits = []
-        # offered QoS per topic written into each closed split, by file name
+        # offered QoS per topic written into each closed file, by file name
         self._split_qos = {}
         self.messages = 0
         self.bytes = 0
@@ -122,7 +136,7 @@ class BagWriter:
         return self
 
     def close(self) -> Path:
-        """Close the open split, write metadata.yaml and return the bag path; idempotent."""
+        """Close the open file, write metadata.yaml and return the bag path; idempotent."""
         if self._closed:
             return self.path
         self._closed = True
@@ -134,14 +148,14 @@ class BagWriter:
             # can be closed where it is and let repair() judge every file, as after a kill.
             if split is not None:
                 try:
-                    split.writer.close()
+                    split.file.close(self._custom())
                 except Exception:  # noqa: B902 - then it is torn, repair salvages it
                     self._abort(split)
             self._close_journal()
             recovery.repair(self.path)
             return self.path
-        if split is not None and split.count == 0 and self.splits:
-            self._discard(split)
+        if split is not None and split.file.count == 0 and self.splits:
+            files.remove(split.file)
         elif split is not None:
             self._finish(split)
         elif not self.splits:
@@ -149,8 +163,7 @@ class BagWriter:
             self._finish(self._open_split())
         self._conform_splits()
         meta.write(self.path, meta.build(self.storage, list(self.topics.values()),
-                                         self.splits,
-                                         {**self.custom_data, 'writer': 'crawler_ros.bag'}))
+                                         self.splits, self._custom()))
         self._close_journal()
         os.unlink(self.path / JOURNAL)
         shutil.rmtree(self.path / OPEN_DIR, ignore_errors=True)
@@ -195,7 +208,7 @@ class BagWriter:
         """
         Replace a topic's offered QoS (once its publishers are known) in the metadata.
 
-        Splits that hold messages of the topic under the old QoS are rewritten with the new
+        Files that hold messages of the topic under the old QoS are rewritten with the new
         one at close (rosbags matches a file's connections to metadata.yaml's by QoS too,
         and would skip their messages).
         """
@@ -210,12 +223,17 @@ class BagWriter:
         if topic not in self.topics:
             raise BagError(f'topic {topic} was not added to the bag')
         self._busy = True
-        split = self._split if self._split is not None else self._open_split()
-        split.writer.write(split.connections[topic], timestamp_ns, data)
-        split.count += 1
-        split.counts[topic] = split.counts.get(topic, 0) + 1
-        split.start = timestamp_ns if split.start is None else min(split.start, timestamp_ns)
-        split.end = timestamp_ns if split.end is None else max(split.end, timestamp_ns)
+        split = self._split
+        if split is not None and self._full(split, timestamp_ns):
+            # still the open file until it is finished (see tick())
+            self._finish(split)
+            self._split = split = None
+        if split is None:
+            split = self._open_split()
+        split.file.write(topic, timestamp_ns, data)
+        if not split.unflushed:
+            split.pending_since = self.clock()
+        split.unflushed += 1
         self.messages += 1
         self.bytes += len(data)
         self.counts[topic] = self.counts.get(topic, 0) + 1
@@ -223,30 +241,37 @@ class BagWriter:
         self.tick()
 
     def tick(self) -> bool:
-        """Close the open split if it is due, and say so; call it often (a timer)."""
+        """Make the open file safe if its oldest unsafe message is due; call it often."""
         split = self._split
-        if split is None or split.count == 0 or self._closed:
+        if split is None or not split.unflushed or self._closed:
             return False
-        if self.clock() - split.opened < self.split_seconds:
+        if self.clock() - split.pending_since < self.flush_seconds:
             return False
         self._busy = True
-        # still the open split until it is finished: interrupted in there (a SIGINT lands
-        # anywhere), close() must see it, or the whole split is lost
-        self._finish(split)
-        self._split = None
+        if split.file.durable_flush:
+            split.file.flush()
+            split.unflushed = 0
+        else:
+            # still the open file until it is finished: interrupted in there (a SIGINT
+            # lands anywhere), close() must see it, or the whole file is lost
+            self._finish(split)
+            self._split = None
         self._busy = False
         return True
 
     @property
     def open_messages(self) -> int:
-        """Count the messages in the open split: what a kill now would lose."""
-        return self._split.count if self._split is not None else 0
+        """Count the messages a kill now would lose (not flushed, or in the open file)."""
+        return self._split.unflushed if self._split is not None else 0
 
     # -- internals ----------------------------------------------------------------------
 
     def _check_open(self):
         if self._journal_fd is None or self._closed:
             raise BagError(f'bag {self.path} is not open for writing')
+
+    def _custom(self) -> dict:
+        return {**self.custom_data, 'writer': 'crawler_ros.bag'}
 
     def _journal(self, record: dict):
         # One write() per line: a kill leaves whole lines, or a torn last one at worst.
@@ -257,16 +282,19 @@ class BagWriter:
             os.close(self._journal_fd)
             self._journal_fd = -1
 
+    def _full(self, split: _Split, timestamp_ns: int) -> bool:
+        """Tell whether the next message starts a new file (rosbag2's rules)."""
+        file = split.file
+        if not file.count:
+            return False
+        if self.max_bag_size and file.size >= self.max_bag_size:
+            return True
+        return bool(self.max_bag_duration_ns) and \
+            timestamp_ns - file.start > self.max_bag_duration_ns
+
     def _open_split(self) -> _Split:
-        name = f'{self.stem}_{self._index}'
-        directory = self.path / OPEN_DIR / name
-        writer = Writer(directory, version=meta.VERSION, storage_plugin=self.plugin)
-        try:
-            writer.open()
-        except (OSError, WriterError) as error:
-            raise BagError(f'cannot open a split of {self.path}: {error}') from None
-        split = _Split(self._index, name, writer, directory / f'{name}{self.suffix}',
-                       self.clock())
+        file = files.create(self.path / OPEN_DIR / f'{self.stem}_{self._index}', self.storage)
+        split = _Split(file)
         self._index += 1
         for record in self.topics.values():
             self._connect(split, record)
@@ -274,43 +302,35 @@ class BagWriter:
         return split
 
     def _connect(self, split: _Split, record: meta.TopicRecord):
-        msgdef, rihs01 = self._definition(record.msgtype)
+        msgdef, _ = self._definition(record.msgtype)
         split.qos[record.name] = tuple(record.qos)
-        split.connections[record.name] = split.writer.add_connection(
-            record.name, record.msgtype, msgdef=msgdef, rihs01=rihs01,
-            serialization_format=record.serialization_format,
-            offered_qos_profiles=list(record.qos))
+        split.file.add_connection(record, msgdef)
 
     def _finish(self, split: _Split):
-        """Close a split, move it beside metadata.yaml and journal it."""
-        split.writer.close()
-        target = self.path / split.file.name
-        os.replace(split.file, target)
-        record = meta.SplitRecord(target.name, split.start or 0, split.end or 0, split.count,
-                                  dict(split.counts))
+        """Close a file, move it beside metadata.yaml and journal it."""
+        split.file.close(self._custom())
+        target = self.path / split.file.path.name
+        os.replace(split.file.path, target)
+        record = split.file.record()
         self._journal({'kind': 'split', **record.to_json()})
         self.splits.append(record)
         self._split_qos[record.path] = dict(split.qos)
-        shutil.rmtree(split.file.parent, ignore_errors=True)
+        shutil.rmtree(split.file.path.parent, ignore_errors=True)
 
     def _conform_splits(self):
-        """Rewrite the closed splits that hold a topic's messages under an older QoS."""
+        """Rewrite the closed files that hold a topic's messages under an older QoS."""
         for split in self.splits:
             written = self._split_qos.get(split.path, {})
             if any(count and written.get(name, self.topics[name].qos) != self.topics[name].qos
                    for name, count in split.counts.items() if name in self.topics):
-                rewrite.conform(self.path / split.path, self.topics)
-
-    def _discard(self, split: _Split):
-        self._abort(split)
-        shutil.rmtree(split.file.parent, ignore_errors=True)
+                rewrite.conform(self.path / split.path, self.topics, self._custom())
 
     @staticmethod
     def _abort(split: Optional[_Split]):
         if split is not None:
             try:
-                split.writer.abort()
-            except Exception:  # noqa: B902 - best effort, the split is dropped or repaired
+                split.file.abort()
+            except Exception:  # noqa: B902 - best effort, the file is dropped or repaired
                 pass
 
     def _definition(self, msgtype: str) -> tuple:

@@ -23,8 +23,10 @@ ros2cli's `choose_qos` does; the offered QoS is stored in the bag's metadata. Me
 stamped with their receive time: the ROS clock of the node when `use_sim_time` is set (a
 message that arrives before the first /clock is stamped 0, sim time not having begun), else
 the system time at which DDS received the message (the executor's latency does not leak
-into the stamps). The bag is split about once a second (see `crawler_ros.bag.writer`), so a
-kill loses about the last second; SIGINT and SIGTERM close it properly.
+into the stamps). The bag is one file, or one per `recorder.max_bag_size` bytes or
+`recorder.max_bag_duration` seconds, made safe about once a second (see
+`crawler_ros.bag.writer`), so a kill loses about the last second; SIGINT and SIGTERM close
+it properly.
 
 The stamped crawler streams are followed against the gait's schedule as they are written
 (`crawler_ros.bag.completeness`): every sample missing from the bag is counted on
@@ -61,7 +63,7 @@ from std_msgs.msg import Header
 
 DISCOVERY_PERIOD = 0.5
 HEALTH_PERIOD = 1.0
-# The writer closes a split once it is a second old; check often so that holds when idle.
+# The writer makes safe what is a second old; check often so that holds when idle.
 TICK_PERIOD = 0.1
 # After a stop, how long the readers may still be drained into the bag at most.
 DRAIN_LIMIT = 10.0
@@ -147,12 +149,11 @@ class Recorder(Node):
         output = self._declare_read_only('recorder.output')
         storage = self._declare_read_only('recorder.storage')
         self.extra = self._declare_read_only('recorder.topics').split()
-        if storage not in schema.STORAGES:
-            raise RecorderError(f'recorder.storage must be one of '
-                                f'{", ".join(schema.STORAGES)}, got {storage!r}')
+        limits = {key: self._declare_read_only(f'recorder.{key}')
+                  for key in ('max_bag_size', 'max_bag_duration')}
         path = Path(output) if output else default_output()
         try:
-            self.writer = BagWriter(path, storage).open()
+            self.writer = BagWriter(path, storage, **limits).open()
         except BagError as error:
             raise RecorderError(str(error)) from None
         self.bag = path.resolve()
@@ -194,14 +195,18 @@ class Recorder(Node):
             self._record('/clock', 'rosgraph_msgs/msg/Clock', None, common.CLOCK_QOS)
         self.discover()
 
-    def _declare_read_only(self, name: str) -> str:
+    def _declare_read_only(self, name: str):
         spec = schema.SPECS[name]
         # read only: the bag is chosen once, at start
         desc = ParameterDescriptor(description=spec.description, read_only=True)
         try:
-            return self.declare_parameter(name, spec.default, desc).value
+            return schema.check_value(name, self.declare_parameter(name, spec.default,
+                                                                   desc).value)
         except InvalidParameterTypeException as error:
-            raise RecorderError(f'{name} must be a string: {error}') from None
+            raise RecorderError(f'{name} must be of type {type(spec.default).__name__}: '
+                                f'{error}') from None
+        except schema.ParamError as error:
+            raise RecorderError(str(error)) from None
 
     # -- discovery ----------------------------------------------------------------------
 
@@ -352,7 +357,7 @@ class Recorder(Node):
             self.writer.tick()
         except (BagError, OSError) as error:
             self.write_errors += 1
-            self.get_logger().error(f'cannot close a split: {error}', throttle_duration_sec=5.0)
+            self.get_logger().error(f'cannot flush the bag: {error}', throttle_duration_sec=5.0)
 
     def missing(self) -> int:
         """Count the scheduled samples of the stamped streams missing from the bag so far."""
