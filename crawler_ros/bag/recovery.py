@@ -298,13 +298,18 @@ def _read_or_recover(file: Path, storage: str, typestore, report: 'RepairReport'
 
 def recover_mcap(file: Path, typestore=None) -> int:
     """
-    Rewrite an MCAP file that was never closed (or was cut short) whole; count what is kept.
+    Rewrite an MCAP file that was never closed (or was cut short) whole.
 
     The `mcap` library's StreamReader reads the file up to where it is torn, and yields
     every record of each complete chunk (their CRCs checked); the `mcap` library's writer
-    writes them again, with summary and indexes, and the result replaces `file`. With
-    nothing kept (0), `file` is left as it was. `typestore` gives the type hashes of
-    channels that carry none (files of other writers).
+    writes them again, with summary and indexes, and the result replaces `file`.
+
+    Args:
+        file: the MCAP file.
+        typestore: the type hashes of channels that carry none (files of other writers).
+
+    Returns:
+        The count of messages kept; with 0, `file` is left as it was.
     """
     typestore = typestore if typestore is not None else get_typestore(Stores.ROS2_JAZZY)
     work = file.parent / OPEN_DIR / f'{file.stem}.recover'

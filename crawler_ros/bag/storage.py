@@ -74,10 +74,15 @@ class StorageFile(Protocol):
 
 def create(directory: Path, storage: str) -> StorageFile:
     """
-    Create and return a storage file of `storage` ('mcap' or 'sqlite3') in `directory`.
+    Create a storage file in a directory of its own; a BagError if it cannot be created.
 
-    The file is `<directory>/<directory.name><suffix>`; `directory` must not exist. A
-    BagError if it cannot be created.
+    Args:
+        directory: where the file goes, as `<directory>/<directory.name><suffix>`; it must
+            not exist.
+        storage: 'mcap' or 'sqlite3'.
+
+    Returns:
+        The file, open for writing.
     """
     try:
         if storage == 'mcap':

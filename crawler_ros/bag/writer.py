@@ -69,15 +69,21 @@ class BagWriter:
     """
     Records serialized (CDR) messages into a rosbag2 bag that survives being killed.
 
-    `path` is the bag directory to create (it must not exist), `storage` 'mcap' or
-    'sqlite3'. The next message starts a new file once the open one is at `max_bag_size`
-    bytes on disk, or when it would make it span more than `max_bag_duration` seconds of
-    stamps; 0 = no limit. `flush_seconds` is how long a message may wait before a kill leaves it
-    readable (MCAP: the chunk is flushed; sqlite3: the file is closed). `typestore` gives
-    the message definitions (default: ROS 2 Jazzy; types it lacks are loaded from the .msg
-    files under AMENT_PREFIX_PATH). `clock` is the monotonic clock of `flush_seconds`, in
-    seconds (tests inject one). Use `open()`, `add_topic()`, `write()`, `tick()` (often),
-    `close()`.
+    Use `open()`, `add_topic()`, `write()`, `tick()` (often), `close()`.
+
+    Args:
+        path: the bag directory to create (it must not exist).
+        storage: 'mcap' or 'sqlite3'.
+        max_bag_size: the next message starts a new file once the open one is at this many
+            bytes on disk (rosbag2's --max-bag-size); 0 = no limit.
+        max_bag_duration: the next message starts a new file when it would make the open
+            one span more than this many seconds of stamps (rosbag2's --max-bag-duration);
+            0 = no limit.
+        flush_seconds: how long a message may wait before a kill leaves it readable (MCAP:
+            the chunk is flushed; sqlite3: the file is closed).
+        typestore: the message definitions (default: ROS 2 Jazzy; types it lacks are loaded
+            from the .msg files under AMENT_PREFIX_PATH).
+        clock: the monotonic clock of `flush_seconds` [s] (tests inject one).
     """
 
     def __init__(self, path, storage: str = 'mcap', *, max_bag_size: int = 0,
