@@ -135,11 +135,12 @@ SPECS = {s.name: s for s in (
     _d('recorder.storage', 'mcap', 'bag storage: mcap or sqlite3', choices=STORAGES),
     _d('recorder.topics', '', 'recorded beside the own namespace (and /clock with sim time): '
        'topics or namespaces ending in /, space-separated; * = every topic'),
-    # rosbag2's --max-bag-size and --max-bag-duration
+    # rosbag2's --max-bag-size and --max-bag-duration; at most what an int64 holds (the
+    # duration in nanoseconds)
     _d('recorder.max_bag_size', 0, 'bytes of a bag file before the next one is started; '
-       '0 = no limit', 0, None),
+       '0 = no limit', 0, 2 ** 63 - 1),
     _d('recorder.max_bag_duration', 0, 'seconds of messages in a bag file before the next '
-       'one is started; 0 = no limit', 0, None),
+       'one is started; 0 = no limit', 0, (2 ** 63 - 1) // 10 ** 9),
 )}
 
 DEFAULTS = {name: spec.default for name, spec in SPECS.items()}
