@@ -14,6 +14,7 @@
 
 """The records of core.contract: the wire strings of docs/interfaces.md, round trips, errors."""
 
+import dataclasses
 import json
 import math
 from types import SimpleNamespace
@@ -297,6 +298,30 @@ def test_the_identified_law_is_the_document_of_crawler_identify_json():
         IdentifiedLaw.from_dict(dict(document, law={'tau_minus': 0.75}))
     with pytest.raises(ContractError, match='crawler/identified: tau_minus.low must be a number'):
         IdentifiedLaw.from_pairs(dict(law.to_pairs(), **{'tau_minus.low': 'x'}))
+
+
+def test_the_comparison_travels_whole_in_json_and_as_its_verdict_on_the_status():
+    from crawler_ros.core.contract import Comparison, ModelScore, ModelTest, Separation
+    comparison = Comparison(
+        'dry and newtonian fit equally (...)', None, ('dry', 'newtonian'), 'stated', 1.0, 2,
+        (ModelScore('dry', True, 1, 0.8, True), ModelScore('newtonian', True, 1, 0.8, True),
+         ModelScore('bingham', False, reason='one rate')),
+        (ModelTest('dry', 'newtonian', 'chi2', 0.0, 3.84, (1,), False),),
+        Separation(('dry', 'newtonian'), False, 'no stroke can'))
+    following = NextExperiment('tau_minus', 3, 'breathing', 0.3, 0.944, 0.01, 0.004,
+                               uncertainty=3e-4, samples_per_cycle=80.5, peak_rate=0.998,
+                               limits={'commands.max_rate': 1.0})
+    law = dataclasses.replace(fitted_law(), comparison=comparison, next_experiment=following)
+    assert IdentifiedLaw.from_json(law.to_json()) == law
+    assert law.to_dict()['comparison']['equal'] == ['dry', 'newtonian']
+    assert law.to_dict()['next_experiment']['limits'] == {'commands.max_rate': 1.0}
+    assert law.to_pairs()[-3:] == [('comparison', comparison.verdict), ('preferred', ''),
+                                   ('fit_equally', 'dry newtonian')]
+    read = IdentifiedLaw.from_pairs(law.to_pairs())
+    assert read.comparison == Comparison(comparison.verdict, None, ('dry', 'newtonian'))
+    with pytest.raises(ContractError, match='comparison.tests.dof must be a list'):
+        IdentifiedLaw.from_dict(dict(law.to_dict(), comparison=dict(
+            comparison.to_dict(), tests=[dict(comparison.tests[0].to_dict(), dof=1)])))
 
 
 # -- the message side ---------------------------------------------------------------------

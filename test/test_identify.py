@@ -66,8 +66,9 @@ def test_the_fit_recovers_the_ratio_not_the_scale():
     assert result.law['tau_minus']['value'] == pytest.approx(0.75, abs=0.01)
     assert result.law['tau_minus']['value'] + result.law['tau_plus']['value'] == 1.0
     assert result.next_experiment['coefficient'] == 'tau_minus'
-    # the larger stroke carries more information on alpha (3.15)
-    assert result.next_experiment['gait.amplitude'] == pytest.approx(0.2)
+    # the larger stroke carries more information on alpha (3.15): without limits, the
+    # largest candidate (4 x the amplitude seen)
+    assert result.next_experiment['gait.amplitude'] == pytest.approx(0.4)
     assert result.next_experiment['sd_after'] < result.next_experiment['sd_now']
 
 

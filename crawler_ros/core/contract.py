@@ -22,8 +22,9 @@ What the nodes publish, the bags hold and the tools print, as frozen dataclasses
 - `CycleResult`: one /crawler/progress status, a closed cycle against the paper;
 - `RunningSummary`: one /crawler/summary status;
 - `TwinCycle`: one /crawler/twin/progress status, a cycle's deviation from the twin;
-- `IdentifiedLaw` (with `Coefficient`, `NextExperiment`): one /crawler/identified
-  status, and the document of `crawler identify --json`.
+- `IdentifiedLaw` (with `Coefficient`, `NextExperiment`, `Comparison` and its
+  `ModelScore`, `ModelTest`, `Separation`): one /crawler/identified status, and the
+  document of `crawler identify --json`.
 
 Each has `to_json`/`from_json` (the JSON text; `to_dict`/`from_dict` the same document as a
 dict), and the status records `to_pairs`/`from_pairs`: DiagnosticStatus values as plain
@@ -103,6 +104,12 @@ def _mapping(value: Any, key: str, record: str) -> dict:
     if not isinstance(value, Mapping):
         raise ContractError(f'{record}: {key} must be an object, got {_shown(value)}')
     return dict(value)
+
+
+def _list(value: Any, key: str, record: str) -> list:
+    if not isinstance(value, (list, tuple)):
+        raise ContractError(f'{record}: {key} must be a list, got {_shown(value)}')
+    return list(value)
 
 
 def _document(text: Union[str, bytes], record: str) -> dict:
@@ -693,6 +700,20 @@ class Coefficient:
     low: float
     high: float
 
+    # an interval this much narrower than max(|value|, 1) is the fit's rounding: exact
+    EXACT: ClassVar[float] = 1e-9
+
+    @property
+    def exact(self) -> bool:
+        """Tell whether the interval has no width (noiseless data): within EXACT."""
+        return self.high - self.low <= self.EXACT * max(abs(self.value), 1.0)
+
+    def shown(self) -> str:
+        """Return `v [low, high]`, or `v (exact)` for an interval of no width."""
+        if self.exact:
+            return f'{self.value:.6g} (exact)'
+        return f'{self.value:.6g} [{self.low:.6g}, {self.high:.6g}]'
+
     def to_dict(self) -> dict:
         """Return {'value', 'low', 'high'}."""
         return {'value': self.value, 'low': self.low, 'high': self.high}
@@ -718,7 +739,13 @@ class NextExperiment:
         amplitude: its gait.amplitude [m].
         period: its gait.period [s].
         sd_now: the coefficient's standard deviation now.
-        sd_after: about what it would be after those cycles.
+        sd_after: about what it would be after those cycles (linearised).
+        uncertainty: the per-cycle uncertainty the odometry seen in the bags would give
+            the stroke [m] (simulated); None if no odometry was seen.
+        samples_per_cycle: odometry samples a cycle at the rate seen; None likewise.
+        peak_rate: the stroke's fastest segment length rate [m/s]; None if not known.
+        limits: what bounded the search, by name (`commands.max_rate` [m/s], ...,
+            `odometry.rate` [Hz], `odometry.min_period` [s]); {} if nothing did.
     """
 
     coefficient: str
@@ -728,12 +755,25 @@ class NextExperiment:
     period: float
     sd_now: float
     sd_after: float
+    uncertainty: Optional[float] = None
+    samples_per_cycle: Optional[float] = None
+    peak_rate: Optional[float] = None
+    limits: dict = field(default_factory=dict)
+
+    _OPTIONAL: ClassVar[tuple] = ('uncertainty', 'samples_per_cycle', 'peak_rate')
 
     def to_dict(self) -> dict:
         """Return the JSON-able dict, keyed as the parameters are (`gait.type`, ...)."""
-        return {'coefficient': self.coefficient, 'cycles': self.cycles,
-                'gait.type': self.gait_type, 'gait.amplitude': self.amplitude,
-                'gait.period': self.period, 'sd_now': self.sd_now, 'sd_after': self.sd_after}
+        document = {'coefficient': self.coefficient, 'cycles': self.cycles,
+                    'gait.type': self.gait_type, 'gait.amplitude': self.amplitude,
+                    'gait.period': self.period, 'sd_now': self.sd_now,
+                    'sd_after': self.sd_after}
+        # what the hardware and the sensor said: only when known (older readers)
+        document.update({k: getattr(self, k) for k in self._OPTIONAL
+                         if getattr(self, k) is not None})
+        if self.limits:
+            document['limits'] = dict(self.limits)
+        return document
 
     @classmethod
     def from_dict(cls, document: Any) -> 'NextExperiment':
@@ -743,11 +783,213 @@ class NextExperiment:
 
         def number(name):
             return _number(_get(document, name, record), f'{key}.{name}', record)
+        limits = _mapping(document.get('limits', {}), f'{key}.limits', record)
         return cls(_text(_get(document, 'coefficient', record), f'{key}.coefficient', record),
                    _integer(_get(document, 'cycles', record), f'{key}.cycles', record),
                    _text(_get(document, 'gait.type', record), f'{key}.gait.type', record),
                    number('gait.amplitude'), number('gait.period'), number('sd_now'),
-                   number('sd_after'))
+                   number('sd_after'),
+                   *(_optional_number(document.get(k), f'{key}.{k}', record)
+                     for k in cls._OPTIONAL),
+                   {name: _number(v, f'{key}.limits.{name}', record)
+                    for name, v in limits.items()})
+
+
+@dataclass(frozen=True)
+class ModelScore:
+    """
+    One model of the comparison (core.comparison): how well it fits, with how much.
+
+    Attributes:
+        model: dry, newtonian or bingham.
+        admitted: whether the data can say anything of it (else `reason` says why).
+        coefficients: the coefficients the data determine, counted in the tests (the rank
+            of the fit's Jacobian: bingham on strokes at two rates has 2).
+        chi2: sum of (residual / uncertainty)^2 with the noise stated, else the residual sum
+            of squares [m^2] (`Comparison.noise` says which); None if not admitted.
+        identified: whether every coefficient is determined (it has intervals).
+        reason: why it is not admitted, or not identified ('' otherwise).
+    """
+
+    model: str
+    admitted: bool
+    coefficients: int = 0
+    chi2: Optional[float] = None
+    identified: bool = False
+    reason: str = ''
+
+    def to_dict(self) -> dict:
+        """Return the JSON-able dict."""
+        return {'model': self.model, 'admitted': self.admitted,
+                'coefficients': self.coefficients, 'chi2': self.chi2,
+                'identified': self.identified, 'reason': self.reason}
+
+    @classmethod
+    def from_dict(cls, document: Any) -> 'ModelScore':
+        """Read the dict of `to_dict` (ContractError if malformed)."""
+        record, key = IdentifiedLaw.RECORD, 'comparison.models'
+        document = _mapping(document, key, record)
+        return cls(_text(_get(document, 'model', record), f'{key}.model', record),
+                   _flag(_get(document, 'admitted', record), f'{key}.admitted', record),
+                   _integer(document.get('coefficients', 0), f'{key}.coefficients', record),
+                   _optional_number(document.get('chi2'), f'{key}.chi2', record),
+                   _flag(document.get('identified', False), f'{key}.identified', record),
+                   _text(document.get('reason', ''), f'{key}.reason', record))
+
+
+@dataclass(frozen=True)
+class ModelTest:
+    """
+    One comparison of two models: the statistic, its 95 % threshold, the outcome.
+
+    Attributes:
+        model: the model tested (the one with fewer coefficients, if they differ).
+        against: the model it is tested against.
+        statistic: `chi2` (the drop in chi2, the noise stated) or `F` (the noise from
+            the scatter, or stated but exceeded).
+        value: the statistic's value.
+        threshold: its 95 % quantile with `dof`.
+        dof: the degrees of freedom: (extra coefficients,) for chi2, (extra, residual) for F.
+        significant: value > threshold: `model` is rejected (nested), or the two differ.
+    """
+
+    model: str
+    against: str
+    statistic: str
+    value: float
+    threshold: float
+    dof: tuple
+    significant: bool
+
+    def to_dict(self) -> dict:
+        """Return the JSON-able dict."""
+        return {'model': self.model, 'against': self.against, 'statistic': self.statistic,
+                'value': self.value, 'threshold': self.threshold, 'dof': list(self.dof),
+                'significant': self.significant}
+
+    @classmethod
+    def from_dict(cls, document: Any) -> 'ModelTest':
+        """Read the dict of `to_dict` (ContractError if malformed)."""
+        record, key = IdentifiedLaw.RECORD, 'comparison.tests'
+        document = _mapping(document, key, record)
+        dof = _list(_get(document, 'dof', record), f'{key}.dof', record)
+
+        def text(name):
+            return _text(_get(document, name, record), f'{key}.{name}', record)
+        return cls(text('model'), text('against'), text('statistic'),
+                   _number(_get(document, 'value', record), f'{key}.value', record,
+                           infinite=True),
+                   _number(_get(document, 'threshold', record), f'{key}.threshold', record),
+                   tuple(_integer(d, f'{key}.dof', record) for d in dof),
+                   _flag(_get(document, 'significant', record), f'{key}.significant', record))
+
+
+@dataclass(frozen=True)
+class Separation:
+    """
+    The experiment that would tell models apart that fit the data equally.
+
+    Attributes:
+        models: the models it concerns.
+        possible: whether any stroke the robot can run tells them apart.
+        reason: why none can, or what tells them apart.
+        params: the gait parameters of the stroke to run ({} if none).
+        cycles: how many cycles (95 % power at the 5 % level), 0 if none.
+        predicted: the displacement per cycle each fitted law predicts [m], by model.
+        uncertainty: the per-cycle uncertainty expected [m]; None if not known.
+    """
+
+    models: tuple
+    possible: bool
+    reason: str
+    params: dict = field(default_factory=dict)
+    cycles: int = 0
+    predicted: dict = field(default_factory=dict)
+    uncertainty: Optional[float] = None
+
+    def to_dict(self) -> dict:
+        """Return the JSON-able dict."""
+        return {'models': list(self.models), 'possible': self.possible, 'reason': self.reason,
+                'params': dict(self.params), 'cycles': self.cycles,
+                'predicted': dict(self.predicted), 'uncertainty': self.uncertainty}
+
+    @classmethod
+    def from_dict(cls, document: Any) -> 'Separation':
+        """Read the dict of `to_dict` (ContractError if malformed)."""
+        record, key = IdentifiedLaw.RECORD, 'comparison.separation'
+        document = _mapping(document, key, record)
+        models = _list(_get(document, 'models', record), f'{key}.models', record)
+        predicted = _mapping(document.get('predicted', {}), f'{key}.predicted', record)
+        return cls(tuple(_text(m, f'{key}.models', record) for m in models),
+                   _flag(_get(document, 'possible', record), f'{key}.possible', record),
+                   _text(_get(document, 'reason', record), f'{key}.reason', record),
+                   _mapping(document.get('params', {}), f'{key}.params', record),
+                   _integer(document.get('cycles', 0), f'{key}.cycles', record),
+                   {m: _number(v, f'{key}.predicted.{m}', record) for m, v in predicted.items()},
+                   _optional_number(document.get('uncertainty'), f'{key}.uncertainty', record))
+
+
+@dataclass(frozen=True)
+class Comparison:
+    """
+    The models compared by their residuals, degrees of freedom counted (core.comparison).
+
+    Attributes:
+        verdict: the one line: which model the data prefer, or which fit equally.
+        preferred: the model preferred; None when none is (they fit equally).
+        equal: the models that fit equally (within the noise), () if none.
+        noise: `stated` (each cycle's uncertainty) or `scatter` (the residuals').
+        noise_scale: stated: the factor (>= 1) the uncertainties are scaled by, if the
+            scatter exceeds them; scatter: the noise's standard deviation [m].
+        residual_dof: cycles minus the largest model's coefficients.
+        models: one ModelScore per model.
+        tests: the ModelTests made.
+        separation: what would tell the equal models apart; None if none are equal.
+    """
+
+    verdict: str
+    preferred: Optional[str] = None
+    equal: tuple = ()
+    noise: str = 'stated'
+    noise_scale: Optional[float] = None
+    residual_dof: int = 0
+    models: tuple = ()
+    tests: tuple = ()
+    separation: Optional[Separation] = None
+
+    def to_pairs(self) -> list:
+        """Return its status values: comparison (the verdict), preferred, fit_equally."""
+        return [('comparison', self.verdict), ('preferred', self.preferred or ''),
+                ('fit_equally', ' '.join(self.equal))]
+
+    def to_dict(self) -> dict:
+        """Return the JSON-able dict (`comparison` of `crawler identify --json`)."""
+        return {'verdict': self.verdict, 'preferred': self.preferred,
+                'equal': list(self.equal), 'noise': self.noise,
+                'noise_scale': self.noise_scale, 'residual_dof': self.residual_dof,
+                'models': [m.to_dict() for m in self.models],
+                'tests': [t.to_dict() for t in self.tests],
+                'separation': (self.separation.to_dict()
+                               if self.separation is not None else None)}
+
+    @classmethod
+    def from_dict(cls, document: Any) -> 'Comparison':
+        """Read the dict of `to_dict` (ContractError if malformed)."""
+        record, key = IdentifiedLaw.RECORD, 'comparison'
+        document = _mapping(document, key, record)
+        lists = {name: _list(document.get(name, []), f'{key}.{name}', record)
+                 for name in ('equal', 'models', 'tests')}
+        preferred, separation = document.get('preferred'), document.get('separation')
+        return cls(
+            _text(_get(document, 'verdict', record), f'{key}.verdict', record),
+            None if preferred is None else _text(preferred, f'{key}.preferred', record),
+            tuple(_text(m, f'{key}.equal', record) for m in lists['equal']),
+            _text(document.get('noise', 'stated'), f'{key}.noise', record),
+            _optional_number(document.get('noise_scale'), f'{key}.noise_scale', record),
+            _integer(document.get('residual_dof', 0), f'{key}.residual_dof', record),
+            tuple(ModelScore.from_dict(m) for m in lists['models']),
+            tuple(ModelTest.from_dict(t) for t in lists['tests']),
+            None if separation is None else Separation.from_dict(separation))
 
 
 _BOUNDS = ('value', 'low', 'high')
@@ -773,6 +1015,8 @@ class IdentifiedLaw(_Record):
         next_experiment: the stroke that would shrink the widest interval most; None if
             none was looked for or found.
         reason: why there is no fit ('' when there is one).
+        comparison: every model the data admit, compared; None if not compared (the
+            status carries only its verdict, preferred and equal).
     """
 
     model: str
@@ -783,6 +1027,7 @@ class IdentifiedLaw(_Record):
     configured: Optional[dict] = None
     next_experiment: Optional[NextExperiment] = None
     reason: str = ''
+    comparison: Optional[Comparison] = None
 
     RECORD: ClassVar[str] = 'crawler/identified'
     STATUS: ClassVar[str] = RECORD
@@ -798,7 +1043,7 @@ class IdentifiedLaw(_Record):
         if not self.fitted:
             return f'{self.model}: not identifiable yet: {self.reason}'
         return f'{self.model}, {self.cycles} cycle(s): ' + ', '.join(
-            f'{name} {c.value:.6g} [{c.low:.6g}, {c.high:.6g}]' for name, c in self.law.items())
+            f'{name} {c.shown()}' for name, c in self.law.items())
 
     def to_pairs(self) -> list:
         """
@@ -806,15 +1051,19 @@ class IdentifiedLaw(_Record):
 
         Returns:
             model, cycles, and once fitted residual_rms, `<coefficient>.value`, `.low`,
-            `.high` for each coefficient, then `<coefficient>.configured` for each.
+            `.high` for each coefficient, then `<coefficient>.configured` for each; with a
+            comparison, `comparison` (its verdict), `preferred` ('' if none) and
+            `fit_equally` (the models, space-separated).
         """
         pairs = [('model', self.model), ('cycles', _wire(self.cycles, int))]
-        if not self.fitted:
-            return pairs
-        pairs.append(('residual_rms', _wire(self.residual_rms)))
-        for name, coefficient in self.law.items():
-            pairs += [(f'{name}.{k}', _wire(getattr(coefficient, k))) for k in _BOUNDS]
-        pairs += [(f'{name}.configured', _wire(v)) for name, v in (self.configured or {}).items()]
+        if self.fitted:
+            pairs.append(('residual_rms', _wire(self.residual_rms)))
+            for name, coefficient in self.law.items():
+                pairs += [(f'{name}.{k}', _wire(getattr(coefficient, k))) for k in _BOUNDS]
+            pairs += [(f'{name}.configured', _wire(v))
+                      for name, v in (self.configured or {}).items()]
+        if self.comparison is not None:
+            pairs += self.comparison.to_pairs()
         return pairs
 
     @classmethod
@@ -827,7 +1076,8 @@ class IdentifiedLaw(_Record):
             reason: the status's message, kept as the reason when there is no fit.
 
         Returns:
-            The record (no residuals and no next experiment: the status has none).
+            The record (no residuals and no next experiment: the status has none; of the
+            comparison only its verdict, preferred and equal).
 
         Raises:
             ContractError: a key is missing or a value does not parse.
@@ -843,16 +1093,21 @@ class IdentifiedLaw(_Record):
             elif name and part == 'configured':
                 configured[name] = _parse_float(values, key, record)
         law = {name: Coefficient.from_dict(entry, name) for name, entry in bounds.items()}
+        comparison = None
+        if 'comparison' in values:
+            comparison = Comparison(values['comparison'], values.get('preferred') or None,
+                                    tuple(values.get('fit_equally', '').split()))
         return cls(_get(values, 'model', record), _parse_int(values, 'cycles', record), law,
                    _parse_float(values, 'residual_rms', record) if law else None,
-                   configured=configured or None, reason='' if law else reason)
+                   configured=configured or None, reason='' if law else reason,
+                   comparison=comparison)
 
     def to_dict(self) -> dict:
         """
         Return the JSON-able dict of `crawler identify --json`.
 
         Keys: model, law, cycles, residual_rms, residuals, next_experiment ({} if none),
-        then configured if known and reason if there is no fit.
+        then configured if known, reason if there is no fit, comparison if compared.
         """
         document = {'model': self.model,
                     'law': {name: c.to_dict() for name, c in self.law.items()},
@@ -864,6 +1119,8 @@ class IdentifiedLaw(_Record):
             document['configured'] = dict(self.configured)
         if not self.fitted:
             document['reason'] = self.reason
+        if self.comparison is not None:
+            document['comparison'] = self.comparison.to_dict()
         return document
 
     @classmethod
@@ -873,11 +1130,10 @@ class IdentifiedLaw(_Record):
         document = _mapping(document, 'the document', record)
         law = {name: Coefficient.from_dict(entry, name) for name, entry in _mapping(
             _get(document, 'law', record, {}), 'law', record).items()}
-        residuals = _get(document, 'residuals', record, [])
-        if not isinstance(residuals, (list, tuple)):
-            raise ContractError(f'{record}: residuals must be a list, got {_shown(residuals)}')
+        residuals = _list(_get(document, 'residuals', record, []), 'residuals', record)
         configured = document.get('configured')
         following = document.get('next_experiment') or None
+        comparison = document.get('comparison')
         return cls(
             model=_text(_get(document, 'model', record), 'model', record),
             cycles=_integer(_get(document, 'cycles', record), 'cycles', record), law=law,
@@ -888,4 +1144,5 @@ class IdentifiedLaw(_Record):
                 name: _number(v, f'configured.{name}', record)
                 for name, v in _mapping(configured, 'configured', record).items()},
             next_experiment=None if following is None else NextExperiment.from_dict(following),
-            reason=_text(document.get('reason', ''), 'reason', record))
+            reason=_text(document.get('reason', ''), 'reason', record),
+            comparison=None if comparison is None else Comparison.from_dict(comparison))

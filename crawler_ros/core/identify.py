@@ -25,6 +25,7 @@ tau / mu sets a velocity scale (Table 1).
 The fit is weighted least squares (weights 1 / u^2 from each cycle's uncertainty, equal
 weights if unknown) by projected Levenberg-Marquardt; 95 % intervals come from the
 linearised covariance scaled by the residual variance, with Student's t quantile.
+core.comparison compares the models; core.experiment designs the next experiment.
 """
 
 from dataclasses import dataclass
@@ -121,6 +122,10 @@ class Fit:
     residual_rms: float
     covariance: np.ndarray
     next_experiment: dict
+    theta: np.ndarray = None       # the free coefficients (law_of)
+    typical_variance: float = 0.0  # [m^2] a cycle of the data's typical weight
+    scale: float = 1.0             # a cycle's variance over its stated u^2 (>= 1 if known)
+    information: np.ndarray = None  # Fisher information of theta (singular: not identified)
 
     def to_json(self) -> dict:
         return {'model': self.model, 'law': self.law, 'cycles': self.cycles,
@@ -158,31 +163,65 @@ def _jacobian(f, theta, names, base):
     return np.column_stack(columns)
 
 
-def fit(observations, model: str, predictor: Predictor = None, design: bool = True) -> Fit:
-    """
-    Fit `model` to observations [{'params': gait params, 'measured', 'uncertainty'}].
+@dataclass
+class Solution:
+    """A model's least-squares fit: its coefficients, residuals and weighted Jacobian."""
 
-    Raises ValueError naming what is missing if the model is not identifiable from them.
-    `design`: also find the next experiment (next_experiment).
-    """
-    if model not in MODELS:
-        raise ValueError(f'model must be one of {", ".join(MODELS)}, got {model!r}')
-    predictor = predictor or Predictor()
-    names = NAMES[model]
+    model: str
+    theta: np.ndarray
+    y: np.ndarray          # measured [m]
+    residual: np.ndarray   # measured - fitted [m]
+    weights: np.ndarray    # 1 / u^2 (an unknown u: the known ones' mean; all unknown: 1)
+    known: np.ndarray      # the cycles whose uncertainty is known
+    jacobian: np.ndarray   # d fitted / d theta, rows scaled by sqrt(weights / max)
+
+
+def observed(observations, predictor: Predictor):
+    """Return (stroke keys, measured, uncertainties) of observations; strokes registered."""
     keys = [stroke_key(o['params']) for o in observations]
     for o in observations:
         predictor.stroke(o['params'])
     y = np.array([o['measured'] for o in observations], dtype=float)
     u = np.array([o.get('uncertainty', -1.0) for o in observations], dtype=float)
-    if len(y) <= len(names):
-        raise ValueError(f'{model}: {len(y)} cycle(s) cannot fit {len(names)} coefficient(s)')
+    return keys, y, u
+
+
+def unidentifiable(model: str, keys, cycles: int) -> str:
+    """Return why `model` is not identifiable from cycles of strokes `keys`, else ''."""
+    names = NAMES[model]
+    if cycles <= len(names):
+        return f'{model}: {cycles} cycle(s) cannot fit {len(names)} coefficient(s)'
+    if model != 'bingham':
+        return ''
+    if len(periods(keys)) < 2:
+        return ('bingham: strokes at more than one rate (gait.period) are needed; '
+                'tau/mu sets a velocity scale')
     distinct = {(dict(k)['gait.period'], dict(k).get('gait.amplitude')) for k in keys}
-    if model == 'bingham' and len({dict(k)['gait.period'] for k in keys}) < 2:
-        raise ValueError('bingham: strokes at more than one rate (gait.period) are needed; '
-                         'tau/mu sets a velocity scale')
-    if model == 'bingham' and len(distinct) < 3:
-        raise ValueError('bingham: at least 3 distinct strokes (period, amplitude) are '
-                         f'needed for 3 ratios, got {len(distinct)}')
+    if len(distinct) < 3:
+        return ('bingham: at least 3 distinct strokes (period, amplitude) are needed for 3 '
+                f'ratios, got {len(distinct)}')
+    return ''
+
+
+def periods(keys) -> set:
+    """Return the distinct gait.period of stroke keys."""
+    return {dict(k)['gait.period'] for k in keys}
+
+
+def solve(observations, model: str, predictor: Predictor) -> Solution:
+    """
+    Fit `model` by weighted least squares, identifiable or not.
+
+    Args:
+        observations: [{'params': gait params, 'measured' [m], 'uncertainty' [m] or -1}].
+        model: dry, newtonian or bingham.
+        predictor: the stroke cache.
+
+    Returns:
+        The Solution at the best point found (on a ridge, one of its points).
+    """
+    names = NAMES[model]
+    keys, y, u = observed(observations, predictor)
     known = u > 0.0
     weights = np.where(known, 1.0 / np.where(known, u, 1.0) ** 2,
                        1.0 / np.mean(u[known]) ** 2 if known.any() else 1.0)
@@ -219,22 +258,50 @@ def fit(observations, model: str, predictor: Predictor = None, design: bool = Tr
             break
     values = model_values(theta)
     jac = _jacobian(model_values, theta, names, values) * sqrt_w[:, None]
-    dof = len(y) - len(names)
-    residual = y - values
-    variance = float(((residual * sqrt_w) ** 2).sum()) / dof
+    return Solution(model, theta, y, y - values, weights, known, jac)
+
+
+def fit(observations, model: str, predictor: Predictor = None, design: bool = True) -> Fit:
+    """
+    Fit `model` to observations [{'params': gait params, 'measured', 'uncertainty'}].
+
+    Raises ValueError naming what is missing if the model is not identifiable from them.
+    `design`: also find the next experiment (next_experiment; no hardware limits, the
+    data's typical noise: core.experiment.next_experiment takes both).
+    """
+    if model not in MODELS:
+        raise ValueError(f'model must be one of {", ".join(MODELS)}, got {model!r}')
+    predictor = predictor or Predictor()
+    keys, _, _ = observed(observations, predictor)
+    reason = unidentifiable(model, keys, len(observations))
+    if reason:
+        raise ValueError(reason)
+    solution = solve(observations, model, predictor)
+    result = fit_of(solution)
+    if design:
+        from .experiment import next_experiment
+        result.next_experiment = next_experiment(result, observations, predictor)
+    return result
+
+
+def fit_of(solution: Solution) -> Fit:
+    """Return the Fit of a Solution: intervals from the linearised covariance."""
+    names, weights, jac = NAMES[solution.model], solution.weights, solution.jacobian
+    sqrt_w = np.sqrt(weights / weights.max())
+    dof = len(solution.y) - len(names)
+    variance = float(((solution.residual * sqrt_w) ** 2).sum()) / dof
     # the variance of a weight-1 observation: the scatter, but never below what the cycles'
     # own uncertainties say (a few cycles can scatter less than their noise by chance)
-    if known.all():
+    if solution.known.all():
         variance = max(variance, 1.0 / float(weights.max()))
     covariance = variance * np.linalg.pinv(jac.T @ jac)
-    law = _intervals(model, theta, covariance, t975(dof))
+    law = _intervals(solution.model, solution.theta, covariance, t975(dof))
+    residual = solution.residual
     rms = float(np.sqrt(np.mean(residual ** 2)))
-    result = Fit(model, law, len(y), [float(r) for r in residual], rms, covariance, {})
-    if design:
-        result.next_experiment = next_experiment(
-            result, observations, theta, predictor,
-            variance / float(np.mean(weights / weights.max())))
-    return result
+    return Fit(solution.model, law, len(residual), [float(r) for r in residual], rms,
+               covariance, {}, solution.theta,
+               variance / float(np.mean(weights / weights.max())),
+               variance * float(weights.max()), jac.T @ jac / max(variance, 1e-200))
 
 
 def _intervals(model, theta, covariance, quantile) -> dict:
@@ -253,49 +320,6 @@ def _intervals(model, theta, covariance, quantile) -> dict:
     if model == 'newtonian':
         law['mu_plus'] = entry(1.0 - theta[0], quantile * sd[0], 0.0, 1.0)
     return law
-
-
-def next_experiment(result: Fit, observations, theta, predictor: Predictor,
-                    variance: float) -> dict:
-    """
-    Return the stroke whose cycles would shrink the widest interval most.
-
-    Candidates: each stroke seen, with its amplitude halved or doubled and its period
-    quartered to quadrupled; each adds as many cycles as the data have per stroke, of
-    the data's typical variance. Linearised (the Fisher information of the fit).
-    """
-    names = NAMES[result.model]
-    widths = [result.law[n]['high'] - result.law[n]['low'] for n in names]
-    widest = int(np.argmax(widths))
-    seen = {stroke_key(o['params']): o['params'] for o in observations}
-    per_stroke = max(1, round(len(observations) / len(seen)))
-    information = np.linalg.pinv(result.covariance)
-    best = None
-    for params in seen.values():
-        for amplitude in (0.5, 1.0, 2.0):
-            for period in (0.25, 0.5, 1.0, 2.0, 4.0):
-                candidate = dict(params)
-                candidate['gait.amplitude'] = params.get('gait.amplitude', 0.1) * amplitude
-                candidate['gait.period'] = params.get('gait.period', 1.0) * period
-                try:
-                    key = stroke_key(candidate)
-                    predictor.stroke(candidate)
-                except (schema.ParamError, ValueError):
-                    continue
-
-                def f(t, key=key):
-                    return predictor.displacements([key], law_of(result.model, t))
-                row = _jacobian(f, np.array(theta, dtype=float), names, f(theta))
-                after = np.linalg.pinv(information + per_stroke * row.T @ row / variance)
-                sd = math.sqrt(max(after[widest, widest], 0.0))
-                if best is None or sd < best[0]:
-                    best = (sd, candidate)
-    if best is None:
-        return {}
-    now = math.sqrt(max(result.covariance[widest, widest], 0.0))
-    return {'coefficient': names[widest], 'cycles': per_stroke,
-            'gait.type': best[1].get('gait.type'), 'gait.amplitude': best[1]['gait.amplitude'],
-            'gait.period': best[1]['gait.period'], 'sd_now': now, 'sd_after': best[0]}
 
 
 def default_model(friction: Friction) -> str:

@@ -23,6 +23,7 @@ dropped samples and a clock offset.
 
 from collections import deque
 from dataclasses import dataclass
+import math
 
 import numpy as np
 
@@ -166,3 +167,60 @@ def measured_run(schedule: Schedule, friction: Friction, cycles: int, sensor: Se
     stamps, x, _ = sensor.observe(times, positions(schedule, friction, cycles + 1, times,
                                                    sensor.point), rng)
     return stamps, x
+
+
+@dataclass(frozen=True)
+class SeenOdometry:
+    """
+    A sensor as its odometry shows it: a SensorModel to simulate it, and its worst gap.
+
+    Attributes:
+        sensor: rate, jitter, noise and drops estimated from the samples.
+        largest_gap: the longest interval between two samples [s].
+        samples: how many samples it was estimated from.
+    """
+
+    sensor: SensorModel
+    largest_gap: float
+    samples: int
+
+    def merged(self, other: 'SeenOdometry') -> 'SeenOdometry':
+        """Return the worse of two (the slower rate, more jitter, noise and drops)."""
+        a, b = self.sensor, other.sensor
+        return SeenOdometry(SensorModel(min(a.rate, b.rate), max(a.jitter, b.jitter),
+                                        max(a.noise, b.noise), drop=max(a.drop, b.drop)),
+                            max(self.largest_gap, other.largest_gap),
+                            self.samples + other.samples)
+
+
+def seen(stamps_ns, x, window: int = 8) -> SeenOdometry:
+    """
+    Estimate the sensor from its samples: (stamps [ns], x [m]), stamps increasing.
+
+    The rate is that of the intervals not widened by a drop (under 1.5 x the median); the
+    jitter their largest relative deviation; drops what the span misses at that rate; the
+    noise the median residual variance of quadratics in time over `window` consecutive
+    samples (the estimator's boundary rule), corrected to a mean (chi2 with window - 3
+    degrees of freedom: median / mean ~ 1 - 2 / (9 dof), cubed).
+    """
+    stamps = np.asarray(stamps_ns, dtype=np.int64)
+    x = np.asarray(x, dtype=float)
+    if len(stamps) < window + 1:
+        raise ValueError(f'sensor: {len(stamps)} sample(s) are too few to estimate it')
+    gaps = np.diff(stamps) / NS
+    median = float(np.median(gaps))
+    regular = gaps[gaps < 1.5 * median]
+    rate = 1.0 / float(np.mean(regular))
+    jitter = min(float(np.max(np.abs(regular * rate - 1.0))), 0.9)
+    expected = (stamps[-1] - stamps[0]) / NS * rate + 1.0
+    drop = min(max(1.0 - len(stamps) / expected, 0.0), 0.9)
+    variances = []
+    for start in range(0, len(stamps) - window + 1, window):
+        t = (stamps[start:start + window] - stamps[start]) / NS
+        y = x[start:start + window] - x[start]
+        _, residuals, *_ = np.polyfit(t / max(t[-1], 1e-9), y, 2, full=True)
+        variances.append(float(residuals[0]) / (window - 3) if len(residuals) else 0.0)
+    dof = window - 3
+    noise = math.sqrt(float(np.median(variances)) / (1.0 - 2.0 / (9.0 * dof)) ** 3)
+    return SeenOdometry(SensorModel(rate, jitter, noise, drop=drop), float(gaps.max()),
+                        len(stamps))

@@ -31,6 +31,8 @@ import time
 
 from crawler_ros.core import identify
 from crawler_ros.core import params as schema
+from crawler_ros.core.comparison import compare
+from crawler_ros.core.contract import Coefficient
 from crawler_ros.core.estimation import CycleTracker, within
 from crawler_ros.core.schedule import NS
 from crawler_ros.nodes import cdr, common
@@ -91,6 +93,7 @@ class Estimator(common.ParameterMixin, common.GracefulNode, Node):
         self.identified_pub = self.create_publisher(DiagnosticArray, 'identified',
                                                     common.PROGRESS_QOS)
         self.observations = deque(maxlen=IDENTIFY_CYCLES)
+        self.predictor = identify.Predictor()  # the strokes seen, built once
         self.observed = self.identified = 0   # cycles observed, and observed at the last fit
         self.observed_stamp = None
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
@@ -242,20 +245,29 @@ class Estimator(common.ParameterMixin, common.GracefulNode, Node):
         self.identified = self.observed
         model = identify.default_model(self.friction)
         values = {'model': model, 'cycles': len(self.observations)}
-        try:
-            fit = identify.fit(list(self.observations), model, design=False)
+        observations = list(self.observations)
+        fit = None
+        try:  # every model the cycles admit, compared: 3 fits at most (core.comparison)
+            comparison, scores = compare(observations, self.predictor)
+            if scores.scores[model].identified:
+                fit = identify.fit_of(scores.solutions[model])
+            else:
+                reason = scores.scores[model].reason
         except (ValueError, ArithmeticError, np.linalg.LinAlgError) as error:
-            message = f'{model}: not identifiable yet: {error}'
+            comparison, reason = None, str(error)
+        if fit is None:
+            message = f'{model}: not identifiable yet: {reason}'
         else:
             message = f'{model}, {fit.cycles} cycle(s): ' + ', '.join(
-                f'{name} {entry["value"]:.6g} [{entry["low"]:.6g}, {entry["high"]:.6g}]'
-                for name, entry in fit.law.items())
+                f'{name} {Coefficient(**entry).shown()}' for name, entry in fit.law.items())
             values['residual_rms'] = fit.residual_rms
             for name, entry in fit.law.items():
                 for key in ('value', 'low', 'high'):
                     values[f'{name}.{key}'] = entry[key]
             for name, value in identify.normalised(self.friction).items():
                 values[f'{name}.configured'] = value
+        if comparison is not None:
+            values.update(comparison.to_pairs())
         # information, not a verdict: the progress and the summary judge the cycles
         status = common.status('crawler/identified', common.OK, message, values)
         self.identified_pub.publish(common.diagnostic_array(self.observed_stamp, [status]))

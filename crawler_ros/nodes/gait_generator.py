@@ -27,6 +27,7 @@ from collections import deque
 import os
 import time
 
+from crawler_ros.core import hardware
 from crawler_ros.core import params as schema
 from crawler_ros.core.schedule import Schedule
 from crawler_ros.nodes import cdr, common
@@ -116,7 +117,9 @@ class GaitGenerator(common.ParameterMixin, common.GracefulNode, Node):
         schedule = Schedule.of(stroke, params['gait.rate'])
         description = {
             'type': stroke.kind, 'stroke': stroke.describe(),
-            'params': {k: v for k, v in params.items() if k.split('.')[0] in ('body', 'gait')},
+            # the hardware limits too: crawler identify designs experiments within them
+            'params': {k: v for k, v in params.items()
+                       if k.split('.')[0] in ('body', 'gait') or k in hardware.LIMITS},
             'rate': params['gait.rate'], 'fast': self.fast, 'epoch': epoch,
             'start_ns': start_ns, 'first_cycle': first_cycle, 'cycles': params['gait.cycles'],
             'run': self.run,
