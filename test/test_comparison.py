@@ -157,3 +157,15 @@ def test_two_segments_name_the_stroke_that_tells_dry_from_newtonian():
     assert separation.predicted['newtonian'] == pytest.approx(viscous, abs=1e-5)
     # enough cycles to see the difference: 95 % power at the 5 % level
     assert separation.cycles * (dry - viscous) ** 2 >= 12.9 * separation.uncertainty ** 2
+
+
+def test_a_stroke_that_stretches_the_segments_unequally_picks_dry():
+    """The separating stroke's cycles, run on the dry law: Newtonian fits worse."""
+    two = {'body.segments': 2, 'gait.type': 'constant_length', 'gait.amplitude': 0.1}
+    unequal = {'body.segments': 2, 'gait.type': 'polygon',
+               'gait.vertices': [0.5, 0.5, 0.45, 0.69]}
+    cycles, _ = emulated(DRY, [two, unequal], seed=2)
+    comparison, _ = compare(cycles)
+    print(comparison.verdict)
+    assert comparison.preferred == 'dry' and comparison.equal == ()
+    assert comparison.verdict.startswith('dry preferred: newtonian fits worse (')

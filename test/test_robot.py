@@ -187,6 +187,8 @@ def test_a_substrate_other_than_the_configured_one_is_reported(ros):
     print('identified tau_minus', identified['tau_minus.value'], [low, high])
     assert low <= 2.0 / 3.0 <= high and not low <= 0.75 <= high
     assert float(identified['tau_minus.configured']) == 0.75
+    # one breather: the comparison says dry and Newtonian fit equally (core.comparison)
+    assert identified['fit_equally'] == 'dry newtonian' and identified['preferred'] == ''
 
 
 def test_a_recorded_robot_run_replays_to_the_same_cycles(ros, tmp_path):

@@ -203,17 +203,18 @@ def _verdict(preferred, equal, tests, scores, admitted) -> str:
             s.reason for s in scores.scores.values())
     against = {t.model: t for t in tests if t.against == 'bingham'}
     if equal:
-        pair = tests[-1]
-        return (f'{equal[0]} and {equal[1]} fit equally (within the noise: '
-                f'{_shown(pair)})')
+        line = f'{equal[0]} and {equal[1]} fit equally (within the noise: {_shown(tests[-1])})'
+        if against:
+            line += '; bingham fits no better (' + ', '.join(
+                f'against {m}: {_shown(t)}' for m, t in against.items()) + ')'
+        return line
     if preferred == 'bingham':
         return 'bingham preferred: ' + ', '.join(
             f'{m} rejected ({_shown(t)})' for m, t in against.items())
     evidence = []
-    other = [t for t in tests if t.against != 'bingham']
-    if other:
-        evidence.append(f'{other[0].model if other[0].model != preferred else other[0].against}'
-                        f' fits worse ({_shown(other[0])})')
+    for pair in (t for t in tests if t.against != 'bingham'):
+        worse = pair.against if pair.model == preferred else pair.model
+        evidence.append(f'{worse} fits worse ({_shown(pair)})')
     evidence += [f'{m} rejected against bingham ({_shown(t)})' for m, t in against.items()
                  if t.significant]
     if preferred in against:
