@@ -241,7 +241,8 @@ def format_next(following) -> str:
     limit = following.limits.get('commands.max_rate')
     if following.peak_rate is not None:
         bounds.append(f'peak rate {following.peak_rate:.4g} m/s' + (
-            f' <= commands.max_rate {limit!r}' if limit is not None else ''))
+            f' <= commands.max_rate {limit!r}' if limit is not None else
+            ', no commands.max_rate known: --set it'))
     if following.samples_per_cycle is not None:
         bounds.append(f'{following.samples_per_cycle:.0f} odometry samples a cycle at the '
                       f'{following.limits["odometry.rate"]:.4g} Hz seen (period >= '

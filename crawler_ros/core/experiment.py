@@ -33,7 +33,7 @@ import numpy as np
 from . import params as schema
 from .contract import Separation
 from .estimation import CycleTracker
-from .hardware import check_limits, min_period, peak_rate
+from .hardware import check_limits, min_period, peak_rate, SAMPLES_PER_CYCLE
 from .identify import _jacobian, Fit, law_of, NAMES, Predictor, stroke_key
 from .schedule import Schedule
 from .sensor import measured_run, seen, SeenOdometry
@@ -76,7 +76,9 @@ class Bench:
                 check_limits(schedule, dict(schema.DEFAULTS, **self.limits))
         except (schema.ParamError, ValueError):
             return None
-        if stroke.period < self.shortest:
+        # the sensor's bound, and as many setpoints a cycle (the prediction is the stroke's,
+        # the robot runs its setpoints)
+        if stroke.period < self.shortest or schedule.samples < SAMPLES_PER_CYCLE:
             return None
         return peak_rate(schedule)
 
