@@ -28,8 +28,9 @@ import numpy as np
 from . import params as schema
 from .schedule import NS
 
-LIMITS = tuple(k for k in ('commands.min_length', 'commands.max_length', 'commands.max_rate',
-                           'commands.max_force') if k in schema.SPECS)
+# checked here (a commands.max_force needs the law's scale, which odometry cannot identify:
+# section 3.1; not checked until the gait generator checks it)
+LIMITS = ('commands.min_length', 'commands.max_length', 'commands.max_rate')
 # A cycle the odometry can judge: at least this many samples at the rate seen ...
 SAMPLES_PER_CYCLE = 20
 # ... and a quarter period (the estimator's rule for the samples bracketing a boundary,
