@@ -63,9 +63,13 @@ def write(tmp_path, document, name) -> str:
     return str(path)
 
 
-def start(argv) -> subprocess.Popen:
+def start(argv, ignore_sigint: bool = False) -> subprocess.Popen:
+    """Start `crawler sweep`; ignore_sigint: as a shell's background job starts it."""
+    def ignore():
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
     return subprocess.Popen([CRAWLER, 'sweep', *argv], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, start_new_session=True)
+                            stderr=subprocess.PIPE, text=True, start_new_session=True,
+                            preexec_fn=ignore if ignore_sigint else None)
 
 
 def finish(process, timeout: float):
@@ -169,7 +173,8 @@ def test_a_killed_worker_costs_nothing_but_time(tmp_path):
 def test_an_interrupted_sweep_resumes_where_it_stopped(tmp_path):
     spec = write(tmp_path, LONG, 'long.yaml')
     out = str(tmp_path / 'out.zarr')
-    process = start([spec, '--out', out, '--workers', '2'])
+    # started with SIGINT ignored, as `crawler sweep ... &` from a script: it stops all the same
+    process = start([spec, '--out', out, '--workers', '2'], ignore_sigint=True)
     try:
         wait_for_chunks(out, 1, process)
         process.send_signal(signal.SIGINT)

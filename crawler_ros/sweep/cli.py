@@ -23,6 +23,7 @@ parser.
 """
 
 import argparse
+import signal
 import sys
 import time
 
@@ -86,6 +87,7 @@ def run_sweep(spec_path: str, out: str, scheduler: str = None, workers: int = No
                                 if scheduler else f'--workers must be >= 0, got {workers}')
     spec = specs.load(spec_path)
     resumed = stores.check_existing(out, spec)
+    _stop_on_signals()
     with _engine(scheduler, workers) as engine:
         store = stores.open_store(out, spec)
         _say(stream, f'{spec.points} points ({" x ".join(map(str, spec.shape))} over '
@@ -110,6 +112,19 @@ def run_sweep(spec_path: str, out: str, scheduler: str = None, workers: int = No
          f'{done["seconds"]:.1f} s ({rate:.0f} points/s); {out} holds all {store.chunks} '
          f'({time.monotonic() - began:.1f} s in all, the start of the engine included)')
     return 0
+
+
+def _stop_on_signals() -> None:
+    """
+    Make SIGINT and SIGTERM stop the sweep as Ctrl-C does (KeyboardInterrupt).
+
+    A process started in the background by a non-interactive shell inherits SIGINT
+    ignored, and Python then installs no handler of its own: the sweep would not stop.
+    """
+    def interrupt(signum, frame):
+        raise KeyboardInterrupt
+    signal.signal(signal.SIGINT, interrupt)
+    signal.signal(signal.SIGTERM, interrupt)
 
 
 def _engine(scheduler, workers):
