@@ -20,16 +20,10 @@ import os
 from setuptools import find_packages, setup
 
 package_name = 'crawler_ros'
-here = os.path.dirname(os.path.abspath(__file__))
-
-# The nodes are added one by one as their modules appear, so that the package builds (and
-# `ros2 run` finds what exists) before every node is written.
+# The node executables (`ros2 run crawler_ros <node>`) and the `crawler` command.
 nodes = ['gait_generator', 'simulator', 'estimator', 'recorder', 'emulator']
 console_scripts = ['crawler = crawler_ros.cli:main'] + [
-    f'{node} = crawler_ros.nodes.{node}:main'
-    for node in nodes
-    if os.path.exists(os.path.join(here, package_name, 'nodes', f'{node}.py'))
-]
+    f'{node} = crawler_ros.nodes.{node}:main' for node in nodes]
 
 setup(
     name=package_name,

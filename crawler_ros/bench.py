@@ -48,6 +48,7 @@ import tempfile
 import time
 
 from crawler_ros import harness
+from crawler_ros.bag.completeness import header_stamp_ns
 from crawler_ros.core import params as schema
 from crawler_ros.core import theory
 from crawler_ros.core.balance import solve_velocity
@@ -89,24 +90,6 @@ def baseline_ratios(figures: dict) -> dict:
     batch = {b: round(rate / old['batch_segment_steps_per_s'][b], 2)
              for b, rate in figures['batch']['segment_steps_per_s'].items()}
     return {'numpy_figures': old, 'balance': balance, 'cycles': cycles, 'batch': batch}
-
-
-def add_parser(verbs):
-    bench = verbs.add_parser('bench', help='time the core, the batch API and the system '
-                             '(balance, cycles, batch, fast mode, latency, recorder)')
-    bench.add_argument('--json', action='store_true', help='print JSON instead of a table')
-    bench.add_argument('--quick', action='store_true',
-                       help='few repeats, no system figures (a smoke test)')
-    bench.set_defaults(func=cmd_bench)
-
-
-def cmd_bench(args) -> int:
-    figures = run(quick=args.quick)
-    if args.json:
-        print(json.dumps(figures, indent=2))
-    else:
-        print(format_figures(figures))
-    return 0
 
 
 def run(quick: bool = False) -> dict:
@@ -335,9 +318,8 @@ def _fast_run(cycles: int, rate: float, work: str, run: int) -> dict:
             last = log.read().strip().splitlines()[-1:]
         raise RuntimeError(f'crawler run exited {code}: {last}')
     arrivals = {}
-    for moment, _, values in listener.progress:
-        if 'cycle' in values:
-            arrivals.setdefault(int(values['cycle']), moment)
+    for moment, _, result in listener.progress:
+        arrivals.setdefault(result.cycle, moment)
     rows = json.loads(out)['cycles']
     topic = bag.summary(path).topic('/crawler/setpoints')
     stroke = schema.build_stroke(schema.resolve({'gait.rate': rate}))
@@ -390,12 +372,6 @@ def bench_latency(rate: int, repeats: int = 3, seconds: float = LATENCY_SECONDS)
                 p50_ms=float(np.median([r['p50_ms'] for r in runs])))
 
 
-def _stamp(data) -> int:
-    """Return the header stamp [ns] of a raw message (after the 4-byte CDR encapsulation, LE)."""
-    sec = int.from_bytes(data[4:8], 'little', signed=True)
-    return sec * 1_000_000_000 + int.from_bytes(data[8:12], 'little')
-
-
 def _spread(values_ns) -> dict:
     values = np.asarray(values_ns, dtype=float) * 1e-6
     return {'p50_ms': round(float(np.percentile(values, 50)), 3),
@@ -414,7 +390,8 @@ def _latency_once(rate: int, seconds: float = LATENCY_SECONDS) -> dict:
     same writer), `simulator` (that arrival to the simulator's odometry write: its wake-up,
     check, integration and publish), `to_listener` (the odometry's write to its arrival).
     """
-    from crawler_ros.nodes.common import drain, SETPOINT_QOS, STATE_QOS
+    from crawler_ros.nodes.drain import drain
+    from crawler_ros.nodes.qos import SETPOINT_QOS, STATE_QOS
     from nav_msgs.msg import Odometry
     from sensor_msgs.msg import JointState
     params = schema.resolve({'gait.rate': float(rate), 'gait.cycles': int(seconds)})
@@ -423,8 +400,8 @@ def _latency_once(rate: int, seconds: float = LATENCY_SECONDS) -> dict:
 
     def keep(into):
         def take(data, info):
-            into[_stamp(data)] = (info.get('source_timestamp') or 0,
-                                  info.get('received_timestamp') or time.time_ns())
+            into[header_stamp_ns(data)] = (info.get('source_timestamp') or 0,
+                                           info.get('received_timestamp') or time.time_ns())
 
         def on_message(data, info):
             take(data, info)
@@ -532,7 +509,7 @@ def bench_recorder_node() -> dict:
 
 def _recorder_at(rate: float) -> dict:
     from crawler_ros import bag
-    from crawler_ros.nodes.common import SETPOINT_QOS
+    from crawler_ros.nodes.qos import SETPOINT_QOS
     from rclpy.serialization import serialize_message
     from sensor_msgs.msg import JointState
     seconds, segments = 4.0, 10

@@ -30,7 +30,8 @@ import tempfile
 import time
 
 from crawler_ros import dds, system
-from crawler_ros.core import params as schema
+from crawler_ros.core.contract import (ContractError, CycleResult, pairs_dict, stamp_ns,
+                                       status_pairs)
 import yaml
 
 
@@ -59,17 +60,32 @@ def claim_domain(seed: int, avoid=()):
     return None
 
 
+class InstallError(Exception):
+    """The package is not installed where the harness looks (one line: what to do)."""
+
+
 def executable(name: str) -> str:
-    """`<prefix>/lib/crawler_ros/<name>`, as `ros2 run crawler_ros <name>` finds it."""
+    """
+    Return `<prefix>/lib/crawler_ros/<name>`, as `ros2 run crawler_ros <name>` finds it.
+
+    Args:
+        name: the executable.
+
+    Returns:
+        Its path.
+
+    Raises:
+        InstallError: the package is not in the ament index, or the executable is missing.
+    """
     from ament_index_python.packages import get_package_prefix, PackageNotFoundError
     try:
         prefix = get_package_prefix(system.PACKAGE)
     except PackageNotFoundError:
-        raise schema.ParamError('crawler_ros is not in the ament index (AMENT_PREFIX_PATH): '
-                                'source env.sh or install/setup.bash') from None
+        raise InstallError('crawler_ros is not in the ament index (AMENT_PREFIX_PATH): '
+                           'source env.sh or install/setup.bash') from None
     path = os.path.join(prefix, 'lib', system.PACKAGE, name)
     if not os.access(path, os.X_OK):
-        raise schema.ParamError(f'executable {path} is missing: rebuild with colcon build')
+        raise InstallError(f'executable {path} is missing: rebuild with colcon build')
     return path
 
 
@@ -110,31 +126,43 @@ class Listener:
         self.node = rclpy.create_node(name, context=self.context)
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
-        self.rows = {}        # namespace -> {cycle: values}
-        self.progress = []    # (monotonic time, namespace, values)
+        self.rows = {}        # namespace -> {cycle: CycleResult}
+        self.progress = []    # (monotonic time, namespace, CycleResult)
         self.statuses = []    # (monotonic time, name, level, message, values)
+        self.malformed = 0    # statuses dropped: not of their record's form
         self._diagnostics = False
 
     def watch_progress(self, namespace: str = system.DEFAULT_NAMESPACE) -> dict:
-        """Collect `<namespace>/progress`; return the dict its rows go into, by cycle."""
+        """
+        Collect `<namespace>/progress`.
+
+        Args:
+            namespace: the crawler's namespace.
+
+        Returns:
+            The dict its cycles go into: {cycle: CycleResult}. `progress` gets (monotonic
+            time, namespace, CycleResult) too; a malformed status is counted in `malformed`.
+        """
         from diagnostic_msgs.msg import DiagnosticArray
-        from crawler_ros.nodes.common import PROGRESS_QOS
+        from crawler_ros.nodes.qos import PROGRESS_QOS
         rows = self.rows.setdefault(namespace, {})
 
         def on_progress(msg):
             for status in msg.status:
-                values = {kv.key: kv.value for kv in status.values}
-                self.progress.append((time.monotonic(), namespace, values))
                 try:
-                    rows[int(values['cycle'])] = values
-                except (KeyError, ValueError):
-                    pass
+                    result = CycleResult.from_pairs(status_pairs(status),
+                                                    stamp_ns(msg.header.stamp))
+                except ContractError:
+                    self.malformed += 1
+                    continue
+                self.progress.append((time.monotonic(), namespace, result))
+                rows[result.cycle] = result
         self.node.create_subscription(DiagnosticArray, f'{namespace}/progress', on_progress,
                                       PROGRESS_QOS)
         return rows
 
     def watch_diagnostics(self):
-        """Collect every status on /diagnostics (once)."""
+        """Collect every status on /diagnostics (once): (time, name, level, message, values)."""
         from diagnostic_msgs.msg import DiagnosticArray
         if self._diagnostics:
             return
@@ -142,8 +170,12 @@ class Listener:
 
         def on_diagnostics(msg):
             for s in msg.status:
-                self.statuses.append((time.monotonic(), s.name, s.level, s.message,
-                                      {kv.key: kv.value for kv in s.values}))
+                try:
+                    values = pairs_dict(status_pairs(s), s.name)
+                except ContractError:
+                    self.malformed += 1
+                    continue
+                self.statuses.append((time.monotonic(), s.name, s.level, s.message, values))
         self.node.create_subscription(DiagnosticArray, '/diagnostics', on_diagnostics, 100)
 
     def spin(self, seconds: float):

@@ -24,13 +24,13 @@ are the /crawler/progress statuses recorded live, else those `crawler bag replay
 """
 
 from dataclasses import dataclass, field
-import json
 import math
 from pathlib import Path
-import sys
 from typing import Optional
 
 from crawler_ros.bag.errors import BagError
+from crawler_ros.core.contract import (ContractError, CycleResult, GaitDescription,
+                                       SimulatorConfig, stamp_ns, status_pairs)
 import numpy as np
 
 # the crawler's topics a report reads, by their names under the bag's namespace
@@ -54,19 +54,20 @@ class Run:
     storage: str = ''
     duration_s: float = 0.0
     messages: int = 0
-    gaits: list = field(default_factory=list)
-    config: Optional[dict] = None
+    gaits: list = field(default_factory=list)     # GaitDescriptions, in bag order
+    config: Optional[SimulatorConfig] = None
     odom_ns: np.ndarray = None
     x1: np.ndarray = None
     joints_ns: np.ndarray = None
     lengths: np.ndarray = None
-    cycles: dict = field(default_factory=dict)
+    cycles: dict = field(default_factory=dict)    # cycle -> CycleResult
+    levels: dict = field(default_factory=dict)    # cycle -> the recorded status's level
     cycles_source: str = ''
     replay: str = ''
     topics: dict = field(default_factory=dict)    # name in TYPES -> topic in the bag
 
     @property
-    def gait(self) -> Optional[dict]:
+    def gait(self) -> Optional[GaitDescription]:
         """Return the gait in force at the end (the last epoch), or None."""
         return self.gaits[-1] if self.gaits else None
 
@@ -76,15 +77,16 @@ class Run:
         from crawler_ros.core import params as schema
         values = dict(schema.DEFAULTS)
         if self.gait is not None:
-            values.update(self.gait.get('params', {}))
-        values.update(self.config or {})
+            values.update(self.gait.params)
+        if self.config is not None:
+            values.update(self.config.params)
         return values
 
     @property
     def origin_ns(self) -> int:
         """Return the time origin of the figures: the gait's start, else the first sample."""
         if self.gaits:
-            return min(int(g['start_ns']) for g in self.gaits)
+            return min(g.start_ns for g in self.gaits)
         for stamps in (self.odom_ns, self.joints_ns):
             if stamps is not None and len(stamps):
                 return int(stamps[0])
@@ -93,42 +95,33 @@ class Run:
     @property
     def tolerance(self) -> float:
         """Return estimator.tolerance from /crawler/config if it is there, else 0.01."""
-        value = (self.config or {}).get('estimator.tolerance')
+        value = (self.config.params if self.config else {}).get('estimator.tolerance')
         return float(value) if isinstance(value, (int, float)) else DEFAULT_TOLERANCE
 
     def boundaries_ns(self) -> list:
         """Return the cycle boundaries [ns]: the gait's schedule, else the statuses'."""
         end = max([int(s[-1]) for s in (self.odom_ns, self.joints_ns)
                    if s is not None and len(s)], default=None)
-        epochs = sorted({int(g['start_ns']): g for g in self.gaits}.items())
+        epochs = sorted({g.start_ns: g for g in self.gaits}.items())
         found = set()
         if epochs and end is not None:
             for i, (start, gait) in enumerate(epochs):
                 stop = epochs[i + 1][0] if i + 1 < len(epochs) else end
-                period = int(gait['schedule']['period_ns'])
-                found.update(range(start, stop + 1, period))
-        for values in () if found else self.cycles.values():
-            for key in ('t_start', 't_end'):
-                try:
-                    found.add(round(float(values[key]) * NS))
-                except (KeyError, ValueError):
-                    pass
+                found.update(range(start, stop + 1, gait.period_ns))
+        for result in () if found else self.cycles.values():
+            found.update(round(t * NS) for t in (result.t_start, result.t_end))
         return sorted(found)
-
-
-def _stamp_ns(stamp) -> int:
-    return int(stamp.sec) * NS + int(stamp.nanosec)
 
 
 def load(path) -> Run:
     """Read what the report needs from a bag; a BagError if it cannot be read."""
+    from crawler_ros.bag.names import CrawlerTopics
     from crawler_ros.bag.reader import expect_type, read_messages, summary
-    from crawler_ros.bag.names import namespace_of, topic as ns_topic
     info = summary(path)
     run = Run(info.path, info.storage, info.duration_ns / 1e9, info.message_count)
     # the crawler's topics under the bag's own namespace (default /crawler)
-    namespace = namespace_of(info)
-    run.topics = {name: ns_topic(namespace, name) for name in TYPES}
+    topics = CrawlerTopics.of(info)
+    run.topics = {name: topics[name] for name in TYPES}
     odom_topic, joints_topic = run.topics['odom'], run.topics['joint_states']
     present = [run.topics[name] for name, msgtype in TYPES.items()
                if expect_type(info, run.topics[name], msgtype)]
@@ -137,27 +130,23 @@ def load(path) -> Run:
                        'nothing to plot')
     odom, joints, statuses = [], [], {}
     for topic, _, _, msg in read_messages(run.bag, present):
-        if topic == odom_topic:
-            odom.append((_stamp_ns(msg.header.stamp), float(msg.pose.pose.position.x)))
-        elif topic == joints_topic:
-            joints.append((_stamp_ns(msg.header.stamp), np.asarray(msg.position, float)))
-        elif topic == run.topics['progress']:
-            for status in msg.status:
-                values = {kv.key: kv.value for kv in status.values}
-                values['level'] = int(status.level)
-                if 'cycle' in values:
-                    statuses.setdefault(int(values['cycle']), values)
-        else:
-            try:
-                document = json.loads(msg.data)
-            except ValueError:
-                continue  # malformed: the nodes ignore it too
-            if not isinstance(document, dict):
-                continue
-            if topic == run.topics['gait']:
-                run.gaits.append(document)
+        try:
+            if topic == odom_topic:
+                odom.append((stamp_ns(msg.header.stamp), float(msg.pose.pose.position.x)))
+            elif topic == joints_topic:
+                joints.append((stamp_ns(msg.header.stamp), np.asarray(msg.position, float)))
+            elif topic == run.topics['progress']:
+                for status in msg.status:
+                    result = CycleResult.from_pairs(status_pairs(status))
+                    if result.cycle not in statuses:
+                        statuses[result.cycle] = result
+                        run.levels[result.cycle] = int(status.level)
+            elif topic == run.topics['gait']:
+                run.gaits.append(GaitDescription.from_json(msg.data))
             else:
-                run.config = document  # the last one was in force at the end
+                run.config = SimulatorConfig.from_json(msg.data)  # the last one is in force
+        except ContractError:
+            continue  # malformed: the nodes ignore it too
     odom.sort(key=lambda s: s[0])
     joints.sort(key=lambda s: s[0])
     run.odom_ns = np.array([s for s, _ in odom], dtype=np.int64)
@@ -173,9 +162,9 @@ def load(path) -> Run:
 
 def _cycles(run: Run, statuses: dict) -> None:
     """Take the cycles from the recorded progress, else from a replay of the estimator."""
-    from crawler_ros.bag import replay
+    from crawler_ros.bag.reestimate import reestimate
     try:
-        outcome = replay.replay(run.bag)
+        outcome = reestimate(run.bag)
     except BagError as error:
         outcome = None
         run.replay = f'not possible ({error})'
@@ -186,7 +175,7 @@ def _cycles(run: Run, statuses: dict) -> None:
     if statuses:
         run.cycles, run.cycles_source = statuses, f'{run.topics["progress"]}, recorded live'
     elif outcome is not None and outcome.replayed:
-        run.cycles = outcome.replayed
+        run.cycles = outcome.results
         run.cycles_source = (f'replayed offline from {run.topics["odom"]} '
                              f'(no {run.topics["progress"]})')
     else:
@@ -206,7 +195,7 @@ def _figure(width: float = 9.0, height: float = 4.5, rows: int = 1, **kwargs):
 
 def _title(run: Run) -> str:
     params = run.params
-    kind = (run.gait or {}).get('type') or params['gait.type']
+    kind = (run.gait.kind if run.gait else '') or params['gait.type']
     friction = ', '.join(f'{symbol} = {params[name]!r}' for symbol, name in (
         ('τ₋', 'friction.tau_minus'), ('τ₊', 'friction.tau_plus'),
         ('μ₋', 'friction.mu_minus'), ('μ₊', 'friction.mu_plus')))
@@ -230,8 +219,8 @@ def _mark_cycles(ax, run: Run, label: bool = True, colour: str = '0.55') -> None
 
 
 def _first_cycle(run: Run) -> int:
-    gaits = sorted(run.gaits, key=lambda g: int(g['start_ns']))
-    return int(gaits[0].get('first_cycle', 0)) + 1 if gaits else 1
+    gaits = sorted(run.gaits, key=lambda g: g.start_ns)
+    return gaits[0].first_cycle + 1 if gaits else 1
 
 
 def plot_x1(run: Run, path: Path) -> None:
@@ -303,21 +292,14 @@ def plot_body(run: Run, path: Path) -> None:
     figure.savefig(path, dpi=120)
 
 
-def _number(values: dict, key: str) -> float:
-    try:
-        return float(values[key])
-    except (KeyError, ValueError, TypeError):
-        return math.nan
-
-
 def plot_cycles(run: Run, path: Path) -> None:
     """Draw measured against predicted displacement per cycle, tolerance as error bars."""
     figure, (top, bottom) = _figure(height=6.0, rows=2, sharex=True,
                                     gridspec_kw={'height_ratios': [3, 2]})
     cycles = sorted(run.cycles)
-    measured = np.array([_number(run.cycles[c], 'measured') for c in cycles])
-    predicted = np.array([_number(run.cycles[c], 'predicted') for c in cycles])
-    relative = np.array([_number(run.cycles[c], 'rel_error') for c in cycles])
+    measured = np.array([run.cycles[c].measured for c in cycles])
+    predicted = np.array([run.cycles[c].predicted for c in cycles])
+    relative = np.array([run.cycles[c].rel_error for c in cycles])
     tolerance = run.tolerance
     if cycles:
         top.errorbar(cycles, predicted, yerr=tolerance * np.abs(predicted), fmt='s',
@@ -358,13 +340,13 @@ def plot_cycles(run: Run, path: Path) -> None:
 
 def _stroke_lines(run: Run) -> list:
     params = run.params
-    gait = run.gait or {}
-    stroke = {k: v for k, v in (gait.get('stroke') or {}).items() if k not in ('kinks',)}
-    kind = gait.get('type') or params['gait.type']
+    gait = run.gait
+    stroke = {k: v for k, v in (gait.stroke if gait else {}).items() if k not in ('kinks',)}
+    kind = (gait.kind if gait else '') or params['gait.type']
+    fast = (gait is not None and gait.fast) or params.get('sim.fast')
     lines = [f'- gait: **{kind}**, N = {params["body.segments"]} segment(s), '
              f'L = {params["body.length"]!r} m, {params["gait.rate"]!r} setpoints/s'
-             + (', fast (sim time)' if gait.get('fast') or params.get('sim.fast') else
-                ', real time')]
+             + (', fast (sim time)' if fast else ', real time')]
     if stroke:
         lines.append('- stroke: ' + ', '.join(
             f'`{k} = {v!r}`' for k, v in stroke.items() if k != 'type'))
@@ -390,23 +372,21 @@ def _friction_lines(run: Run) -> list:
 def _cycle_lines(run: Run) -> list:
     origin = run.origin_ns / NS
     level = {0: 'OK', 1: 'WARN', 2: 'ERROR', 3: 'STALE'}
-    first = run.cycles[min(run.cycles)] if run.cycles else {}
+    first = run.cycles[min(run.cycles)] if run.cycles else None
     lines = [f'{len(run.cycles)} cycle(s), from {run.cycles_source}; tolerance '
              f'{run.tolerance!r} (relative). Replay of the estimator on this bag: '
              f'{run.replay}.', '']
-    if first:
-        lines += [f'Regime **{first.get("regime", "?")}**, equation '
-                  f'{first.get("equation", "?")}.', '']
+    if first is not None:
+        lines += [f'Regime **{first.regime}**, equation {first.equation}.', '']
     lines += ['| cycle | t_start [s] | t_end [s] | measured [m] | predicted [m] | rel_error | '
               'level |', '|---:|---:|---:|---:|---:|---:|:---|']
     for cycle in sorted(run.cycles):
-        values = run.cycles[cycle]
-        times = [f'{_number(values, k) - origin:.6g}' for k in ('t_start', 't_end')]
-        within = _number(values, 'rel_error') <= run.tolerance
-        status = level.get(values.get('level'), 'OK' if within else 'WARN')
-        lines.append(f'| {cycle} | {times[0]} | {times[1]} | {values.get("measured", "-")} | '
-                     f'{values.get("predicted", "-")} | {values.get("rel_error", "-")} | '
-                     f'{status} |')
+        result = run.cycles[cycle]
+        times = [f'{t - origin:.6g}' for t in (result.t_start, result.t_end)]
+        within = result.rel_error <= run.tolerance
+        status = level.get(run.levels.get(cycle), 'OK' if within else 'WARN')
+        lines.append(f'| {cycle} | {times[0]} | {times[1]} | {result.measured!r} | '
+                     f'{result.predicted!r} | {result.rel_error!r} | {status} |')
     return lines
 
 
@@ -445,30 +425,3 @@ def report(path, out=None) -> dict:
         written[key] = FIGURES[key]
     readme = write_readme(run, out, written)
     return {'readme': str(readme), **{k: str(out / v) for k, v in written.items()}}
-
-
-def cmd_report(args) -> int:
-    """Run `crawler report BAG [--out DIR]`."""
-    try:
-        written = report(args.bag, args.out)
-    except BagError as error:
-        print(f'crawler report: error: {error}', file=sys.stderr)
-        return 2
-    if args.json:
-        print(json.dumps(written, indent=2))
-    else:
-        print('\n'.join(f'wrote {p}' for p in written.values()))
-    return 0
-
-
-def add_parser(verbs) -> None:
-    """Add the `report` verb to the `crawler` command."""
-    verb = verbs.add_parser(
-        'report', help='plots from a bag: x1(t), the body over time, measured vs predicted',
-        description='Plot a recorded run (PNG) and summarize it in a README.md: x1(t) with '
-        'the cycles, the segment lengths and strain over time, measured vs predicted '
-        'displacement per cycle.')
-    verb.add_argument('bag', metavar='BAG', help='bag directory')
-    verb.add_argument('--out', metavar='DIR', help='output directory (default BAG/report)')
-    verb.add_argument('--json', action='store_true', help='print the paths written as JSON')
-    verb.set_defaults(func=cmd_report)

@@ -20,33 +20,36 @@ ros2_control command, commands.output); the simulator runs beside it as the twin
 same setpoints, publishing the exact prediction on /crawler/twin/odom and
 /crawler/twin/joint_states; the estimator reads the robot's odometry (remapped onto
 TOPIC) and, per cycle, the RMS deviation from the twin. The remaps and overrides are the
-system's (system.robot_links); run.py calls these helpers.
+system's (system.robot_links); run.py calls these helpers, verbs/run.py has the options.
 """
 
-
-def add_arguments(run):
-    run.add_argument('--robot-odom', metavar='TOPIC',
-                     help="a real robot's odometry (nav_msgs/Odometry, any QoS): the "
-                     'estimator reads it, the simulator runs beside it as the twin')
-    run.add_argument('--robot-commands', metavar='TOPIC',
-                     help='with --robot-odom: also send the stroke as ros2_control commands '
-                     'on TOPIC (commands.output: forward_command unless joint_trajectory)')
+from crawler_ros.core.contract import ContractError, RunningSummary, status_pairs, TwinCycle
 
 
-def wait_for_robot(args, listener, timeout: float = 30.0, recording: bool = False) -> str:
+def wait_for_robot(robot_odom: str, namespace: str, listener, timeout: float = 30.0,
+                   recording: bool = False) -> str:
     """
-    Wait until the estimator reports the robot's odometry: '' or what is missing.
+    Wait until the estimator reports the robot's odometry.
 
     The gait must not start before the estimator receives odometry (its best-effort
     reader is added when it sees the publisher), or the first boundary has no sample
     before it. The estimator's /diagnostics say so (`odometry_samples`), once a second.
+
+    Args:
+        robot_odom: the robot's odometry topic ('' without a robot: nothing to wait for).
+        namespace: the crawler's namespace (absolute).
+        listener: the harness's Listener.
+        timeout: how long to wait [s].
+        recording: the recorder must read the robot's topic too.
+
+    Returns:
+        '' once there, else what is missing.
     """
     import time
-    from crawler_ros import system
-    if not args.robot_odom:
+    if not robot_odom:
         return ''
     listener.watch_diagnostics()
-    name = f'{system.namespace(args.namespace)}/estimator: progress'
+    name = f'{namespace}/estimator: progress'
     deadline = time.monotonic() + timeout
     samples = 0
     while time.monotonic() < deadline:
@@ -56,35 +59,39 @@ def wait_for_robot(args, listener, timeout: float = 30.0, recording: bool = Fals
         samples = counts[-1] if counts else 0
         # the recorder too: it subscribes to the robot's topic when it appears
         readers = {i.node_name for i in
-                   listener.node.get_subscriptions_info_by_topic(args.robot_odom)}
+                   listener.node.get_subscriptions_info_by_topic(robot_odom)}
         if samples >= 10 and (not recording or 'recorder' in readers):
             settle = time.monotonic() + 0.5  # the recorder's match to complete
             while time.monotonic() < settle:
                 listener.spin(0.1)
             return ''
-    return (f'the estimator received {samples} odometry sample(s) on {args.robot_odom} '
+    return (f'the estimator received {samples} odometry sample(s) on {robot_odom} '
             f'in {timeout:.0f} s')
 
 
 class TwinWatch:
-    """Collects the estimator's crawler/twin and crawler/summary statuses."""
+    """Collects the estimator's crawler/twin and crawler/summary statuses, as records."""
 
     def __init__(self, listener, namespace: str):
-        from crawler_ros.nodes.common import PROGRESS_QOS
+        from crawler_ros.nodes.qos import PROGRESS_QOS
         from diagnostic_msgs.msg import DiagnosticArray
-        self.twin, self.samples, self.summary = {}, {}, {}
+        self.twin = {}        # cycle -> TwinCycle
+        self.summary = None   # the latest RunningSummary
+        self.malformed = 0
         for leaf in ('summary', 'twin/progress'):
             listener.node.create_subscription(DiagnosticArray, f'{namespace}/{leaf}', self._on,
                                               PROGRESS_QOS)
 
     def _on(self, msg):
         for status in msg.status:
-            values = {kv.key: kv.value for kv in status.values}
-            if status.name == 'crawler/twin' and 'twin_cycle' in values:
-                self.twin[int(values['twin_cycle'])] = float(values['twin_rms'])
-                self.samples[int(values['twin_cycle'])] = int(values.get('twin_samples', 0))
-            elif status.name == 'crawler/summary':
-                self.summary = values
+            try:
+                if status.name == TwinCycle.STATUS:
+                    twin = TwinCycle.from_pairs(status_pairs(status))
+                    self.twin[twin.cycle] = twin
+                elif status.name == RunningSummary.STATUS:
+                    self.summary = RunningSummary.from_pairs(status_pairs(status))
+            except ContractError:
+                self.malformed += 1
 
     def settle(self, listener, rows: dict, seconds: float = 5.0):
         """Take the last cycles' twin and summary statuses (they follow the progress)."""
@@ -94,21 +101,19 @@ class TwinWatch:
             listener.spin(0.05)
 
     def document(self) -> dict:
-        """Return the keys `--json` adds: twin RMS per cycle, the running summary."""
-        return {'twin': [{'cycle': c, 'rms': v, 'samples': self.samples.get(c, 0)}
-                         for c, v in sorted(self.twin.items())],
-                'summary': self.summary}
+        """Return the keys `--json` adds: twin RMS per cycle, the summary's values (strings)."""
+        return {'twin': [t.to_dict() for _, t in sorted(self.twin.items())],
+                'summary': dict(self.summary.to_pairs()) if self.summary else {}}
 
     def lines(self) -> list:
+        """Return the lines the table adds: the twin's deviation per cycle, the summary."""
         out = []
         if self.twin:
             out.append('twin: RMS deviation of the measured trajectory from the twin [m]: '
-                       + ', '.join(f'cycle {c} {v:.3g}' for c, v in sorted(self.twin.items())))
+                       + ', '.join(f'cycle {c} {t.rms:.3g}' for c, t in sorted(self.twin.items())))
         if self.summary:
             s = self.summary
-            out.append(f'summary: {s.get("n")} cycle(s), mean {float(s["mean"]):.6g} m, std '
-                       f'{float(s["std"]):.3g} m, standard error '
-                       f'{float(s["standard_error"]):.3g} m, predicted '
-                       f'{float(s["predicted"]):.6g} m: '
-                       + ('agrees' if s.get('agrees') == 'True' else 'does NOT agree'))
+            out.append(f'summary: {s.n} cycle(s), mean {s.mean:.6g} m, std {s.std:.3g} m, '
+                       f'standard error {s.standard_error:.3g} m, predicted '
+                       f'{s.predicted:.6g} m: ' + ('agrees' if s.agrees else 'does NOT agree'))
         return out

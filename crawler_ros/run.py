@@ -17,45 +17,84 @@
 
 The processes, their order and arguments are `crawler_ros.system.plan()`'s (the launch
 file's too), started by `crawler_ros.harness`: recorder, estimator and simulator, then,
-once they are matched, the gait generator. It waits for the cycles on <namespace>/progress,
-stops every process with SIGINT (the recorder last) and prints the per-cycle table (or
-the JSON of `simulate`).
+once they are matched, the gait generator. `run()` waits for the cycles on
+<namespace>/progress and stops every process with SIGINT (the recorder last); `finish()`
+checks the bag and gives the exit code. Plain values in, records out: the verb
+(verbs/run.py) prints.
 """
 
-import json
+from dataclasses import dataclass, field
 import os
 import shutil
 import signal
 import sys
 import tempfile
 import time
+from typing import Optional
 
-from crawler_ros import cli, harness, robot, system, tables
+from crawler_ros import harness, robot, system, tables
 from crawler_ros.core import params as schema
 
-NODES = tuple(spec.executable for spec in system.NODES)
-# kept for the callers of the former names
-executable, params_file = harness.executable, harness.params_file
+# Fast mode: how long [s] to look for another /clock source before starting (discovery).
+CLOCK_LOOK = 0.5
 
 
-def add_parser(verbs):
-    run = verbs.add_parser('run', help='start the four nodes as processes, run N cycles, '
-                           'print the table, leave the bag')
-    cli._params_arguments(run)
-    run.add_argument('--bag', metavar='DIR', help='bag directory (default bags/<time>)')
-    run.add_argument('--storage', choices=schema.STORAGES, help='bag storage (default mcap)')
-    run.add_argument('--no-bag', action='store_true', help='do not record')
-    run.add_argument('--fast', action='store_true',
-                     help='sim time: as fast as the simulator keeps up, /clock from it')
-    run.add_argument('--namespace', default=system.DEFAULT_NAMESPACE, metavar='NS',
-                     help=f'ROS namespace of this crawler (default {system.DEFAULT_NAMESPACE})')
-    run.add_argument('--log-level', default='info', choices=system.LOG_LEVELS,
-                     metavar='LEVEL', help='log level of the nodes: '
-                     f'{", ".join(system.LOG_LEVELS)} (default info)')
-    run.add_argument('--timeout', type=float, metavar='S',
-                     help='give up after S seconds (default: from the cycles and period)')
-    robot.add_arguments(run)  # a real robot in the loop (crawler_ros/robot.py)
-    run.set_defaults(func=cmd_run)
+@dataclass(frozen=True)
+class RunRequest:
+    """
+    What `crawler run` is asked to do.
+
+    Attributes:
+        params: every parameter, resolved (inputs.resolve_params).
+        fast: sim time, as fast as the simulator keeps up.
+        namespace: the crawler's ROS namespace.
+        log_level: the nodes' log level.
+        timeout: give up after this many seconds (None: from the cycles and the period).
+        robot_odom: a real robot's odometry topic ('' without a robot).
+        robot_commands: with a robot, the ros2_control command topic ('' for none).
+        record: record a bag.
+        bag: the bag directory (None: recorder.output, else bags/<time>).
+        storage: the bag's storage (None: recorder.storage).
+    """
+
+    params: dict
+    fast: bool = False
+    namespace: str = system.DEFAULT_NAMESPACE
+    log_level: str = 'info'
+    timeout: Optional[float] = None
+    robot_odom: str = ''
+    robot_commands: str = ''
+    record: bool = True
+    bag: Optional[str] = None
+    storage: Optional[str] = None
+
+
+@dataclass
+class RunOutcome:
+    """
+    What a run did.
+
+    Attributes:
+        params: the parameters as run (sim.fast, recorder.output and .storage set).
+        prediction: the paper's prediction (tables.prediction_dict).
+        stroke: the stroke run.
+        work: the directory of the nodes' logs and params file.
+        rows: the cycles reported, {cycle: CycleResult}.
+        twin: with a robot, the twin's deviations and the running summary (robot.TwinWatch).
+        failure: why the run failed ('' if it did not).
+        refusal: why it was refused (a second /clock source: exit 2), '' if it was not.
+        recording: a bag was recorded (to params['recorder.output']).
+    """
+
+    params: dict
+    prediction: dict
+    stroke: object
+    work: str
+    rows: dict = field(default_factory=dict)
+    twin: Optional[robot.TwinWatch] = None
+    failure: str = ''
+    refusal: str = ''
+    recording: bool = False
 
 
 class Interrupted(Exception):
@@ -64,10 +103,6 @@ class Interrupted(Exception):
 
 def _interrupt(signum, frame):
     raise Interrupted(signal.Signals(signum).name)
-
-
-# Fast mode: how long [s] to look for another /clock source before starting (discovery).
-CLOCK_LOOK = 0.5
 
 
 def clock_taken(listener, seconds: float = CLOCK_LOOK) -> str:
@@ -99,100 +134,162 @@ def simulator_refusal(processes) -> str:
                      if 'one clock per graph' in line), '')
 
 
-def cmd_run(args) -> int:
-    params = cli.resolve_params(args)
-    cycles = params['gait.cycles']
-    params['sim.fast'] = bool(args.fast)
-    namespace = system.namespace(args.namespace)
-    recording = not args.no_bag and os.path.exists(os.path.join(
-        os.path.dirname(executable('crawler')), 'recorder'))
-    if args.storage:
-        params['recorder.storage'] = args.storage
-    if recording:
-        bag = args.bag or params['recorder.output'] or os.path.join(
+def run_params(request: RunRequest) -> dict:
+    """
+    Return the parameters as the nodes get them.
+
+    Args:
+        request: the run asked for.
+
+    Returns:
+        Its parameters with sim.fast, and when recording recorder.storage and
+        recorder.output (absolute; default bags/<time>).
+    """
+    params = dict(request.params, **{'sim.fast': bool(request.fast)})
+    if request.storage:
+        params['recorder.storage'] = request.storage
+    if request.record:
+        bag = request.bag or params['recorder.output'] or os.path.join(
             'bags', time.strftime('%Y%m%d-%H%M%S'))
         params['recorder.output'] = os.path.abspath(bag)
+    return params
+
+
+def plan_for(request: RunRequest, params: dict, params_path: str) -> list:
+    """
+    Return the processes of a run: system.plan() given every input the run has.
+
+    Args:
+        request: the run asked for.
+        params: its parameters (run_params), written to `params_path`.
+        params_path: the params file the nodes get.
+
+    Returns:
+        The plan (system.Process, in start order).
+    """
+    return system.plan(params_path, request.namespace, fast=request.fast,
+                       record=request.record, log_level=request.log_level,
+                       robot_odom=request.robot_odom, robot_commands=request.robot_commands,
+                       params=params)
+
+
+def prepare(request: RunRequest):
+    """
+    Check the request and write the nodes' params file; nothing is started.
+
+    Args:
+        request: the run asked for.
+
+    Returns:
+        (the outcome to fill, the plan).
+
+    Raises:
+        ParamError: bad input (nothing is left behind).
+    """
+    params = run_params(request)
     stroke, friction = schema.build_stroke(params), schema.build_friction(params)
-    prediction = cli.prediction_dict(stroke, friction)
-    work = tempfile.mkdtemp(prefix='crawler-run-')
+    outcome = RunOutcome(params, tables.prediction_dict(stroke, friction), stroke,
+                         tempfile.mkdtemp(prefix='crawler-run-'), recording=request.record)
     try:
-        params_file(params, os.path.join(work, 'params.yaml'))
-        plan = system.plan(os.path.join(work, 'params.yaml'), namespace, fast=args.fast,
-                           record=recording, log_level=args.log_level,
-                           robot_odom=args.robot_odom or '',
-                           robot_commands=args.robot_commands or '',
-                           commands_output=params['commands.output'],
-                           recorder_topics=params['recorder.topics'])
+        path = os.path.join(outcome.work, 'params.yaml')
+        harness.params_file(params, path)
+        return outcome, plan_for(request, params, path)
     except BaseException:   # bad input (exit 2): nothing ran, nothing to keep
-        shutil.rmtree(work, ignore_errors=True)
+        shutil.rmtree(outcome.work, ignore_errors=True)
         raise
-    budget = args.timeout or (30.0 + (2.0 if args.fast else 1.5) * cycles * stroke.period)
+
+
+def run(request: RunRequest) -> RunOutcome:
+    """
+    Start the plan, wait for every cycle on <namespace>/progress, stop the processes.
+
+    Args:
+        request: the run asked for.
+
+    Returns:
+        What it did; `finish` checks the bag and gives the exit code.
+    """
+    outcome, plan = prepare(request)
+    namespace = system.namespace(request.namespace)
+    budget = request.timeout or (30.0 + (2.0 if request.fast else 1.5)
+                                 * outcome.params['gait.cycles'] * outcome.stroke.period)
     deadline = time.monotonic() + budget
     listener = harness.Listener('crawler_run')
-    rows = listener.watch_progress(namespace)
-    twin = robot.TwinWatch(listener, namespace) if args.robot_odom else None
-    system_ = harness.Harness(work, harness.loopback_env(), listener)
-    refusal = clock_taken(listener) if args.fast else ''
-    if refusal:
-        system_.close()
-        shutil.rmtree(work, ignore_errors=True)   # no node was started
-        print(f'crawler run: error: {refusal}', file=sys.stderr)
-        return 2
-    failure = ''
+    outcome.rows = listener.watch_progress(namespace)
+    outcome.twin = robot.TwinWatch(listener, namespace) if request.robot_odom else None
+    processes = harness.Harness(outcome.work, harness.loopback_env(), listener)
+    outcome.refusal = clock_taken(listener) if request.fast else ''
+    if outcome.refusal:
+        processes.close()
+        shutil.rmtree(outcome.work, ignore_errors=True)   # no node was started
+        return outcome
     previous = {sig: signal.signal(sig, _interrupt) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
-        failure = system_.start_plan(plan, odom=args.robot_odom,
-                                     ready=lambda: robot.wait_for_robot(args, listener,
-                                                                        recording=recording))
-        if not failure:
-            failure = system_.wait(lambda: all(c in rows for c in range(1, cycles + 1)),
-                                   max(0.0, deadline - time.monotonic()),
-                                   f'cycles 1..{cycles} on {namespace}/progress')
-        if twin is not None:
-            twin.settle(listener, rows)
-            if failure and rows:
-                # a robot may lose a cycle: only none judged at all is a failure
-                print(f'crawler run: {failure}', file=sys.stderr)
-                failure = ''
+        outcome.failure = _drive(request, outcome, plan, processes, listener, deadline)
     except Interrupted as signalled:
-        failure = f'stopped by {signalled}'
+        outcome.failure = f'stopped by {signalled}'
     finally:
         # a second signal must not cut the stop short: the nodes would be orphaned
         for sig in previous:
             signal.signal(sig, signal.SIG_IGN)
-        system_.close()
+        processes.close()
         for sig, handler in previous.items():
             signal.signal(sig, handler)
-    refusal = simulator_refusal(system_)
-    if refusal:
-        print(f'crawler run: error: {refusal} (logs in {work})', file=sys.stderr)
-        return 2
-    failure = failure or next(iter(system_.failures()), '')
-    table = [tables.cycle_row(c, float(v['t_start']), float(v['t_end']),
-                              float(v['measured']), float(v['predicted']))
-             for c, v in sorted(rows.items())]
-    if args.json:
-        document = tables.json_document(params, prediction, table)
-        if twin is not None:
-            document.update(twin.document())
-        print(json.dumps(document, indent=2))
-    else:
-        mode = 'fast (sim time)' if args.fast else 'real time'
-        print(tables.format_table(table, prediction, f'crawler run, {mode}: '
-                                  + cli.header(params, stroke)))
-        for line in twin.lines() if twin is not None else ():
-            print(line)
-    if recording:
-        print(f'bag: {params["recorder.output"]}', file=sys.stderr)
-    # the bag holds every stamped sample up to the last cycle, or the run fails (exit 3)
+    outcome.refusal = simulator_refusal(processes)
+    outcome.failure = outcome.failure or next(iter(processes.failures()), '')
+    return outcome
+
+
+def _drive(request: RunRequest, outcome: RunOutcome, plan: list, processes, listener,
+           deadline: float) -> str:
+    """Start the plan and wait for the cycles: '' or why not."""
+    namespace, cycles = system.namespace(request.namespace), outcome.params['gait.cycles']
+    failure = processes.start_plan(plan, odom=request.robot_odom or None,
+                                   ready=lambda: robot.wait_for_robot(
+                                       request.robot_odom, namespace, listener,
+                                       recording=request.record))
+    rows = outcome.rows
+    if not failure:
+        failure = processes.wait(lambda: all(c in rows for c in range(1, cycles + 1)),
+                                 max(0.0, deadline - time.monotonic()),
+                                 f'cycles 1..{cycles} on {namespace}/progress')
+    if outcome.twin is not None:
+        outcome.twin.settle(listener, rows)
+        if failure and rows:
+            # a robot may lose a cycle: only none judged at all is a failure
+            print(f'crawler run: {failure}', file=sys.stderr)
+            failure = ''
+    return failure
+
+
+def finish(outcome: RunOutcome, out=sys.stderr) -> int:
+    """
+    Say how the run ended, check its bag and clean up; return the exit code.
+
+    Args:
+        outcome: what `run` did.
+        out: where the lines go (stderr).
+
+    Returns:
+        0 done; 1 a failure (takes precedence over 3); 2 refused (a second /clock
+        source); 3 the bag is incomplete. The work directory is removed after 0.
+    """
     from crawler_ros.bag.completeness import check_run
-    complete = not recording or check_run(params['recorder.output'], not failure, sys.stderr)
-    if failure:
-        print(f'crawler run: error: {failure} (logs in {work})', file=sys.stderr)
+    if outcome.refusal:
+        logs = f' (logs in {outcome.work})' if os.path.isdir(outcome.work) else ''
+        print(f'crawler run: error: {outcome.refusal}{logs}', file=out)
+        return 2
+    bag = outcome.params['recorder.output']
+    if outcome.recording:
+        print(f'bag: {bag}', file=out)
+    # the bag holds every stamped sample up to the last cycle, or the run fails (exit 3)
+    complete = not outcome.recording or check_run(bag, not outcome.failure, out)
+    if outcome.failure:
+        print(f'crawler run: error: {outcome.failure} (logs in {outcome.work})', file=out)
         return 1
     if not complete:
-        print(f'crawler run: the logs are in {work}', file=sys.stderr)
+        print(f'crawler run: the logs are in {outcome.work}', file=out)
         return 3
     # a run that went well leaves nothing behind: its logs and params file are for failures
-    shutil.rmtree(work, ignore_errors=True)
+    shutil.rmtree(outcome.work, ignore_errors=True)
     return 0

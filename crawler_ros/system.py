@@ -27,8 +27,9 @@ exits with a one-line error; `crawler run --fast` checks before it starts anythi
 
 from dataclasses import dataclass, field
 import re
+from typing import Optional
 
-from crawler_ros.core.params import load_file, ParamError
+from crawler_ros.core.params import DEFAULTS, load_file, ParamError
 
 PACKAGE = 'crawler_ros'
 DEFAULT_NAMESPACE = '/crawler'
@@ -139,15 +140,32 @@ def _yaml(value) -> str:
 
 def plan(params_file: str, namespace_: str = DEFAULT_NAMESPACE, fast=False, record=True,
          use_sim_time=None, log_level: str = 'info', robot_odom: str = '',
-         robot_commands: str = '', commands_output: str = 'setpoints',
-         recorder_topics: str = None) -> list:
+         robot_commands: str = '', params: Optional[dict] = None) -> list:
     """
     Return the processes of one crawler, in start order (stage 0, then stage 1).
 
-    `use_sim_time` None or '' follows `fast`. The overrides each node gets on top of the
-    params file: `sim.fast` and `use_sim_time`. `robot_odom`: a real robot in the loop
-    (robot_links), real time only. `recorder_topics`: the recorder's own extra topics, to
-    which the robot's are added; None reads them from the params file (the launch file).
+    `crawler run` and the launch file both call this, with the same inputs: the launch
+    file's arguments are `crawler run`'s options.
+
+    Args:
+        params_file: the params file every node gets.
+        namespace_: the crawler's namespace.
+        fast: fast mode (a bool or a launch-style 'true'/'false').
+        record: start the recorder.
+        use_sim_time: None or '' follows `fast`.
+        log_level: the nodes' log level.
+        robot_odom: a real robot in the loop (robot_links), real time only.
+        robot_commands: with `robot_odom`, the ros2_control command topic.
+        params: the parameters in `params_file` (`crawler run` has them resolved); None
+            reads what the plan needs of them (commands.output, recorder.topics) from the
+            file, and only when a robot needs them.
+
+    Returns:
+        The processes. Each gets, on top of the params file, `sim.fast` and `use_sim_time`,
+        and what its part in the plan needs (gait.wait_readers, a robot's links).
+
+    Raises:
+        ParamError: one line naming the bad input.
     """
     fast = flag(fast)
     if robot_commands and not robot_odom:
@@ -160,10 +178,12 @@ def plan(params_file: str, namespace_: str = DEFAULT_NAMESPACE, fast=False, reco
         raise ParamError(f'log level must be one of {", ".join(LOG_LEVELS)}, '
                          f'got {log_level!r}')
     switches = {'record': flag(record)}
-    if recorder_topics is None:
-        # read only when they are extended: a plan without a robot needs no readable file
-        recorder_topics = (load_file(params_file).get('recorder.topics', '')
-                           if robot_odom and switches['record'] else '')
+    if params is None:
+        # read only when a robot's links need them: a plan without one needs no readable file
+        needed = robot_odom and (robot_commands or switches['record'])
+        params = load_file(params_file) if needed else {}
+    commands_output = params.get('commands.output', DEFAULTS['commands.output'])
+    recorder_topics = params.get('recorder.topics', DEFAULTS['recorder.topics'])
     chosen = namespace(namespace_)
     processes = []
     for spec in sorted(NODES, key=lambda s: s.stage):

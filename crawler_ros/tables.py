@@ -14,6 +14,7 @@
 
 """Per-cycle results as rows, a text table and the JSON of docs/interfaces.md (no ROS)."""
 
+import dataclasses
 import math
 
 
@@ -71,3 +72,18 @@ def json_document(params: dict, prediction: dict, rows) -> dict:
             'prediction': {k: prediction[k] for k in
                            ('displacement', 'regime', 'equation', 'admissible')},
             'cycles': [{k: row[k] for k in keys} for row in rows]}
+
+
+def prediction_dict(stroke, friction) -> dict:
+    """Return the paper's prediction for a stroke on a law, as the `--json` prints it."""
+    from crawler_ros.core.theory import predict
+    return dataclasses.asdict(predict(stroke, friction))
+
+
+def header(params: dict, stroke) -> str:
+    """Return a table's title: the stroke, its period and rate, the friction."""
+    friction = ' '.join(f'{k.split(".")[1]}={params[k]!r}' for k in
+                        ('friction.tau_minus', 'friction.tau_plus',
+                         'friction.mu_minus', 'friction.mu_plus'))
+    return (f'{stroke.kind}, N={stroke.n_segments}, period {stroke.period!r} s, '
+            f'{params["gait.rate"]!r} setpoints/s; friction {friction}')

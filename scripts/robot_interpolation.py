@@ -22,6 +22,7 @@ the RMS of error / uncertainty. Run: . ./env.sh && python scripts/robot_interpol
 """
 
 from crawler_ros.core import params as schema
+from crawler_ros.core.contract import GaitDescription
 from crawler_ros.core.estimation import CycleTracker
 from crawler_ros.core.friction import Friction
 from crawler_ros.core.schedule import cycle_displacements, Schedule
@@ -34,8 +35,8 @@ LAW = Friction(3.0, 1.0)
 def main():
     params = dict(schema.DEFAULTS, **{'gait.rate': 200.0})
     schedule = Schedule.of(schema.build_stroke(params), 200.0)
-    description = {'params': params, 'start_ns': 0, 'first_cycle': 0, 'epoch': 0,
-                   'schedule': schedule.describe()}
+    description = GaitDescription.from_dict({'params': params, 'start_ns': 0,
+                                             'schedule': schedule.describe()})
     exact = cycle_displacements(schedule, LAW, 1)[0]
     print('rate [Hz]  noise [m]  cycles  max|err| [m]  rms err [m]  mean u [m]  rms(err/u)')
     for rate in (10.0, 50.0, 87.0, 200.0):
@@ -48,8 +49,8 @@ def main():
                 tracker.set_gait(description, LAW)
                 for stamp, value in zip(stamps, x):
                     for result in tracker.add(int(stamp), float(value), LAW):
-                        errors.append(result['measured'] - exact)
-                        bounds.append(result['uncertainty'])
+                        errors.append(result.measured - exact)
+                        bounds.append(-1.0 if result.uncertainty is None else result.uncertainty)
             errors, bounds = np.array(errors), np.array(bounds)
             known = bounds > 0.0  # too few samples before the first boundary: unknown (-1)
             z = np.sqrt(np.mean((errors[known] / bounds[known]) ** 2))

@@ -31,7 +31,8 @@ import sys
 import tempfile
 import time
 
-from crawler_ros import bench, harness, system
+from crawler_ros import harness, system
+from crawler_ros.bag.completeness import header_stamp_ns
 from crawler_ros.core import params as schema
 from crawler_ros.core.schedule import Schedule
 import numpy as np
@@ -92,8 +93,7 @@ def main(argv=None) -> int:
     cycles = sorted(rows)
     if cycles and cycles != list(range(cycles[0], cycles[-1] + 1)):
         failure = failure or 'a cycle is missing from /crawler/progress'
-    errors = [abs(float(v['rel_error'])) for v in rows.values()
-              if v.get('rel_error') not in (None, 'None')]
+    errors = [v.rel_error for v in rows.values()]
     print(f'{len(cycles)} cycles at {args.rate:g} setpoints/s in '
           f'{60.0 * args.minutes:.0f} s (one cycle per {params["gait.period"]:g} s); worst '
           f'relative error against the closed form {max(errors, default=float("nan")):.2g}; '
@@ -122,12 +122,13 @@ def main(argv=None) -> int:
 
 def watch_latency(listener) -> array:
     """Collect stamp-to-receipt delays [ns] of /crawler/odom (DDS's received timestamp)."""
-    from crawler_ros.nodes.common import drain, STATE_QOS
+    from crawler_ros.nodes.drain import drain
+    from crawler_ros.nodes.qos import STATE_QOS
     from nav_msgs.msg import Odometry
     latencies = array('q')
 
     def on_odom(data, info):
-        latencies.append(info['received_timestamp'] - bench._stamp(data))
+        latencies.append(info['received_timestamp'] - header_stamp_ns(data))
 
     def on_message(data, info):
         on_odom(data, info)

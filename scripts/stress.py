@@ -39,7 +39,7 @@ import time
 
 from crawler_ros import harness
 from crawler_ros.bag import completeness
-from crawler_ros.run import executable
+from crawler_ros.harness import executable
 
 CONDITIONS = ('hog', 'twin', 'slow_disk', 'sigstop', 'all')
 # the slow disk: every 2 s the write path sleeps 0.4 s (the recorder falls behind)
@@ -125,7 +125,8 @@ def one_run(k: int, condition: str, fast: bool, args, domains, work: str) -> dic
     if 'hog' in active:
         code = HOG.format(seconds=budget + 60.0)
         hogs = [subprocess.Popen([sys.executable, '-c', code]) for _ in range(os.cpu_count())]
-    extra = {'CRAWLER_RECORDER_STALL': STALL} if 'slow_disk' in active else {}
+    extra = ({'CRAWLER_RECORDER_STALL': STALL, 'CRAWLER_FAULTS': '1'}
+             if 'slow_disk' in active else {})
     bag = os.path.join(work, f'run-{k}')
     started = time.monotonic()
     main = crawler_run(domains[0], bag, fast, cycles, rate, budget, extra)

@@ -97,7 +97,7 @@ def test_rviz_config_installed():
 
 def test_rosbag2_qos_overrides_installed():
     # `ros2 bag record --qos-profile-overrides-path` (docs/interfaces.md, "QoS and native tools")
-    from crawler_ros.nodes import common
+    from crawler_ros.nodes.qos import PROGRESS_QOS, STATE_QOS
     path = os.path.join(get_package_share_directory(PACKAGE), 'rosbag2', 'qos_overrides.yaml')
     with open(path) as stream:
         overrides = yaml.safe_load(stream)
@@ -106,7 +106,7 @@ def test_rosbag2_qos_overrides_installed():
         assert (qos['reliability'], qos['durability'], qos['history']) == (
             'reliable', 'volatile', 'keep_last'), name
     # as deep as what the streams' publishers hold: a burst fits
-    assert overrides['/crawler/odom']['depth'] >= common.STATE_QOS.depth
-    assert overrides['/crawler/progress']['depth'] >= common.PROGRESS_QOS.depth
+    assert overrides['/crawler/odom']['depth'] >= STATE_QOS.depth
+    assert overrides['/crawler/progress']['depth'] >= PROGRESS_QOS.depth
     # the latched descriptions keep rosbag2's adaptation (transient local)
     assert '/crawler/gait' not in overrides and '/crawler/config' not in overrides

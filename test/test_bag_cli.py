@@ -12,16 +12,15 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""`crawler bag info | repair | play` on bags made in tmp_path, through argparse."""
+"""`crawler bag info | repair | play` on bags made in tmp_path, through `crawler` itself."""
 
-import argparse
 import json
 import os
 import threading
 import time
 
+from crawler_ros import cli
 from crawler_ros.bag import BagWriter
-from crawler_ros.bag import cli as bag_cli
 from crawler_ros.bag.metadata import qos_from_dicts
 import numpy as np
 import pytest
@@ -93,11 +92,7 @@ def make_bag(path, storage: str = 'mcap', gait_type: str = 'std_msgs/msg/String'
 
 
 def run(*argv) -> int:
-    parser = argparse.ArgumentParser(prog='crawler')
-    verbs = parser.add_subparsers(dest='verb')
-    bag_cli.add_parser(verbs)
-    args = parser.parse_args(list(argv))
-    return args.func(args)
+    return cli.main(list(argv))
 
 
 def test_info(tmp_path, capsys):
@@ -121,7 +116,6 @@ def test_info(tmp_path, capsys):
 
 
 def test_crawler_command_finds_the_bag_verb(tmp_path, capsys):
-    from crawler_ros import cli
     bag = make_bag(tmp_path / 'bag', 'sqlite3')
     assert cli.main(['bag', 'info', str(bag)]) == 0
     assert 'storage:    sqlite3' in capsys.readouterr().out

@@ -34,6 +34,7 @@ from crawler_ros import cli
 from crawler_ros.bag import BagWriter, read_messages
 from crawler_ros.bag.metadata import qos_from_dicts
 from crawler_ros.core import params as schema
+from crawler_ros.core.contract import GaitDescription
 from crawler_ros.core.estimation import CycleTracker
 from crawler_ros.core.schedule import NS, run_cycles, Schedule
 import numpy as np
@@ -192,7 +193,7 @@ class Listener:
 
     def __init__(self):
         import rclpy
-        from crawler_ros.nodes.common import PROGRESS_QOS
+        from crawler_ros.nodes.qos import PROGRESS_QOS
         from diagnostic_msgs.msg import DiagnosticArray
         from rclpy.executors import SingleThreadedExecutor
         self.rclpy = rclpy
@@ -342,12 +343,14 @@ def diagnostics(ns: int, values: dict):
 
 
 def make_bag(path, cycles: int = 2, tamper=None, gait: bool = True, config=None,
-             namespace: str = '/crawler'):
+             namespace: str = '/crawler', change=None):
     """
     Write a bag as a run would leave it: config, gait, odometry, progress.
 
     The progress is what the estimator's tracker makes of the odometry; `tamper(cycle,
     values)` may change it before it is written. The topics are under `namespace`.
+    `change`: (cycle, config) a new config announced once that cycle closed, which the
+    estimator follows from then on.
     """
     params = schema.resolve({'gait.rate': 20.0, 'gait.cycles': cycles})
     stroke, friction = schema.build_stroke(params), schema.build_friction(params)
@@ -369,16 +372,19 @@ def make_bag(path, cycles: int = 2, tamper=None, gait: bool = True, config=None,
     if gait:
         writer.write(topic['gait'], 0, serialize(string(data=json.dumps(description))))
     tracker = CycleTracker()
-    tracker.set_gait(description, friction)
+    tracker.set_gait(GaitDescription.from_dict(description), friction)
     for k, value in enumerate(x):
         stamp = schedule.stamp_ns(k)
         writer.write(topic['odom'], stamp, serialize(odometry(stamp, float(value))))
         for result in tracker.add(stamp, float(value), friction):
-            values = {key: v if isinstance(v, str) else repr(v) for key, v in result.items()
-                      if key != 'stamp_ns'}
+            values = dict(result.to_pairs())
             if tamper is not None:
-                tamper(result['cycle'], values)
+                tamper(result.cycle, values)
             writer.write(topic['progress'], stamp, serialize(diagnostics(stamp, values)))
+            if change is not None and result.cycle == change[0]:
+                writer.write(topic['config'], stamp + 1,
+                             serialize(string(data=json.dumps(change[1]))))
+                friction = schema.build_friction(dict(schema.DEFAULTS, **change[1]))
     writer.close()
     return path
 
@@ -387,6 +393,35 @@ def test_replay_of_a_consistent_bag_is_identical(tmp_path, capsys):
     bag = make_bag(tmp_path / 'bag')
     assert cli.main(['bag', 'replay', str(bag)]) == 0
     assert 'identical' in capsys.readouterr().out
+
+
+def test_identify_and_replay_take_the_same_cycles_from_a_bag_whose_config_changes(
+        tmp_path, capsys):
+    from crawler_ros.bag.reestimate import reestimate
+    from crawler_ros.bag.feed import bag_observations
+    config = {'body.length': 1.0, 'body.segments': 1, 'friction.tau_minus': 3.0,
+              'friction.tau_plus': 1.0}
+    bag = make_bag(tmp_path / 'bag', cycles=4, config=config,
+                   change=(2, dict(config, **{'friction.tau_minus': 5.0})))
+    live = {}
+    for _, _, _, msg in read_messages(bag, ['/crawler/progress']):
+        live.update(progress_of(msg))
+    # the live estimator followed the change: cycles 3 and 4 have the new prediction
+    alpha_before, alpha_after = 3.0 / 4.0, 5.0 / 6.0
+    amplitude = schema.DEFAULTS['gait.amplitude']
+    assert [float(live[c]['predicted']) for c in (1, 2, 3, 4)] == pytest.approx(
+        [(2 * alpha_before - 1) * amplitude] * 2 + [(2 * alpha_after - 1) * amplitude] * 2)
+    outcome = reestimate(bag)
+    assert outcome.identical, outcome.differences    # the replay followed it too
+    found, configured = bag_observations(bag)
+    assert configured.tau_minus == 3.0               # the first config: the one configured
+    assert [o['cycle'] for o in found] == sorted(outcome.replayed) == [1, 2, 3, 4]
+    assert [repr(o['measured']) for o in found] == [
+        outcome.replayed[c]['measured'] for c in (1, 2, 3, 4)]
+    assert cli.main(['bag', 'replay', str(bag)]) == 0
+    capsys.readouterr()
+    assert cli.main(['identify', '--json', str(bag)]) == 0
+    assert json.loads(capsys.readouterr().out)['cycles'] == 4
 
 
 def test_replay_prints_where_it_differs(tmp_path, capsys):

@@ -19,7 +19,7 @@ import json
 
 from crawler_ros.bag import BagWriter
 from crawler_ros.bag import completeness as comp
-from crawler_ros.bag.cli import bag_info, format_info
+from crawler_ros.bag.info import bag_info, format_info
 from crawler_ros.core import params as schema
 from crawler_ros.core.schedule import Schedule
 import numpy as np
@@ -189,7 +189,7 @@ def test_stamps_off_the_schedule_and_repeats():
     timeline = comp.Timeline()
     track = comp.StreamTrack('setpoints', timeline)
     track.feed(0)  # before the gait: held, then placed
-    assert timeline.add_gait(description)
+    assert timeline.add_gait_json(json.dumps(description))
     for stamp in (schedule.stamp_ns(1), schedule.stamp_ns(1), schedule.stamp_ns(1) + 123,
                   schedule.stamp_ns(3)):
         track.feed(stamp)
@@ -203,5 +203,5 @@ BAD_GAITS = [{}, {'start_ns': 0, 'schedule': {'period_ns': 0, 'offsets_ns': [0]}
 @pytest.mark.parametrize('bad', BAD_GAITS)
 def test_bad_gait_descriptions_are_ignored(bad):
     timeline = comp.Timeline()
-    assert not timeline.add_gait(bad) and not timeline
+    assert not timeline.add_gait_json(json.dumps(bad)) and not timeline
     assert not timeline.add_gait_json('not json')

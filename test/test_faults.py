@@ -21,7 +21,7 @@ ROS domain; a listener here reads /diagnostics and /crawler/progress. The faults
 applied one after another to the same system, the order of the tests below.
 
 A vanished or stopped peer is reported through its heartbeat's QoS events (a liveliness
-lease of LEASE s, crawler_ros.nodes.common.PeerWatch): the waits for it are a few seconds.
+lease of LEASE s, crawler_ros.nodes.liveness.PeerWatch): the waits for it are a few seconds.
 """
 
 import dataclasses
@@ -33,7 +33,7 @@ import time
 from crawler_ros import harness, system as description
 from crawler_ros.bag import read_raw, repair
 from crawler_ros.core import params as schema
-from crawler_ros.nodes.common import LEASE
+from crawler_ros.nodes.liveness import LEASE
 import pytest
 
 NODES = tuple(spec.executable for spec in description.NODES)
@@ -158,7 +158,7 @@ def system(tmp_path_factory):
 
 def assert_exact(rows):
     for row in rows:
-        assert float(row['measured']) == pytest.approx(PER_CYCLE, rel=1e-9), row
+        assert row.measured == pytest.approx(PER_CYCLE, rel=1e-9), row
 
 
 def test_sigstop_of_the_simulator_loses_no_setpoint(system):
@@ -203,7 +203,7 @@ def test_simulator_killed_and_restarted(system):
 
 
 def test_gait_generator_killed_and_restarted(system):
-    before = max(int(v['cycle']) for _, v in system.progress)
+    before = max(v.cycle for _, v in system.progress)
     killed = system.kill('gait_generator')
     try:
         system.wait(lambda: system.warned('simulator', 'no setpoint', killed), NOTICE,
@@ -218,7 +218,7 @@ def test_gait_generator_killed_and_restarted(system):
     rows = system.cycles_after(restarted)
     assert_exact(rows)
     # a new run of the stroke: numbered on, not reported as the old cycles again
-    numbers = [int(r['cycle']) for r in rows]
+    numbers = [r.cycle for r in rows]
     assert min(numbers) > before and numbers == sorted(set(numbers)), numbers
 
 

@@ -81,6 +81,7 @@ def test_bingham_needs_more_than_one_rate():
 
 def test_identification_recovers_an_emulated_robots_law_from_its_odometry():
     """The emulator's sensor model (87 Hz +-30 %, noise, drops) through the estimator's tracker."""
+    from crawler_ros.core.contract import GaitDescription
     from crawler_ros.core.estimation import CycleTracker
     from crawler_ros.core.schedule import Schedule
     from crawler_ros.core.sensor import measured_run, SensorModel
@@ -90,13 +91,14 @@ def test_identification_recovers_an_emulated_robots_law_from_its_odometry():
         params = dict(schema.DEFAULTS, **{'gait.amplitude': amplitude, 'gait.rate': 100.0})
         schedule = Schedule.of(schema.build_stroke(params), params['gait.rate'])
         tracker = CycleTracker()
-        tracker.set_gait({'params': params, 'start_ns': 0, 'first_cycle': 0, 'epoch': 0,
-                          'schedule': schedule.describe()}, law)
+        tracker.set_gait(GaitDescription.from_dict({
+            'params': params, 'start_ns': 0, 'first_cycle': 0, 'epoch': 0,
+            'schedule': schedule.describe()}), law)
         stamps, x = measured_run(schedule, law, 4, SensorModel(), seed)
         for stamp, value in zip(stamps, x):
             for result in tracker.add(int(stamp), float(value), law):
-                cycles.append({'params': params, 'measured': result['measured'],
-                               'uncertainty': result['uncertainty']})
+                cycles.append({'params': params, 'measured': result.measured,
+                               'uncertainty': result.uncertainty})
     assert len(cycles) == 8
     result = fit(cycles, 'dry')
     entry = result.law['tau_minus']

@@ -167,6 +167,30 @@ def test_launch_with_a_robot_starts_what_crawler_run_starts(launch_file, tmp_pat
         launched(launch_file, robot_odom='/robot/odom', fast='true')
 
 
+@pytest.mark.parametrize('output', [None, 'forward_command', 'joint_trajectory', 'all'])
+def test_launch_and_crawler_run_give_the_same_plan_for_the_same_inputs(
+        launch_file, tmp_path, output):
+    from crawler_ros import inputs, run
+    params = str(tmp_path / 'params.yaml')
+    with open(params, 'w') as stream:
+        stream.write('/**:\n  ros__parameters:\n    recorder:\n      topics: /imu\n'
+                     + (f'    commands:\n      output: {output}\n' if output else ''))
+    robot = {'robot_odom': '/robot/odom', 'robot_commands': '/arm/commands'}
+    _, nodes = launched(launch_file, params_file=params, log_level='warn', **robot)
+    # `crawler run --params F --robot-odom ... --robot-commands ... --log-level warn`
+    request = run.RunRequest(inputs.resolve_params(params), log_level='warn',
+                             bag=str(tmp_path / 'bag'), **robot)
+    plan = run.plan_for(request, run.run_params(request), params)
+    assert [as_command(n) for n in nodes] == [harness.command(p) for p in plan]
+    gait = next(n for n in nodes if n.kwargs['executable'] == 'gait_generator')
+    # the params file's joint_trajectory (or all) is kept, not forced to forward_command
+    trajectory = output in ('joint_trajectory', 'all')
+    assert gait.kwargs['parameters'][1]['commands.output'] == (
+        output if trajectory else 'forward_command')
+    assert dict(gait.kwargs['remappings']) == {
+        'joint_trajectory' if trajectory else 'commands': '/arm/commands'}
+
+
 def test_launch_arguments_record_rviz_and_the_default_params(launch_file):
     _, nodes = launched(launch_file, record='false')
     assert 'recorder' not in [n.kwargs['executable'] for n in nodes]

@@ -19,9 +19,9 @@ import math
 
 from crawler_ros.core import params as schema
 from crawler_ros.core.schedule import NS, run_cycles, Schedule
-from crawler_ros.nodes.common import PROGRESS_QOS
 from crawler_ros.nodes.estimator import Estimator
 from crawler_ros.nodes.gait_generator import GaitGenerator
+from crawler_ros.nodes.qos import PROGRESS_QOS
 from crawler_ros.nodes.simulator import Simulator
 from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Odometry

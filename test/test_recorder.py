@@ -19,6 +19,7 @@ import os
 import time
 import types
 
+from crawler_ros.nodes.faults import recorder_faults, RecorderFaults
 from crawler_ros.nodes.recorder import Recorder, RecorderError
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 import pytest
@@ -188,14 +189,15 @@ def test_wind_down_takes_every_sample_the_readers_hold(context, tmp_path):
 
 
 def test_missing_samples_are_reported_on_diagnostics_and_at_exit(
-        context, tmp_path, capfd, monkeypatch):
-    monkeypatch.setenv('CRAWLER_RECORDER_DROP', '/crawler/setpoints:20:7')
+        context, tmp_path, capfd):
     bag = tmp_path / 'bag'
     talker = rclpy.create_node('talker', context=context)
     gait_pub = talker.create_publisher(String, '/crawler/gait', LATCHED)
     gait_pub.publish(String(data=gait_json()))
     pub = talker.create_publisher(JointState, '/crawler/setpoints', RELIABLE)
-    recorder = Recorder(context=context, parameter_overrides=[
+    # seven setpoints from the 21st left out, as a loss would (nodes/faults.py)
+    dropped = RecorderFaults(drop='/crawler/setpoints:20:7')
+    recorder = Recorder(faults=dropped, context=context, parameter_overrides=[
         Parameter('recorder.output', value=str(bag))])
     health = []
     listener = rclpy.create_node('listener', context=context)
@@ -241,3 +243,14 @@ def test_samples_lost_by_dds_are_said_at_exit_an_error_only_on_a_stamped_stream(
     said = [line for line in capfd.readouterr().err.splitlines()
             if 'reported lost by DDS' in line]
     assert len(said) == 1 and said[0].startswith(f'[{level}]') and f'{topic} 3' in said[0]
+
+
+def test_fault_hooks_need_the_test_flag_as_well():
+    env = {'CRAWLER_RECORDER_DROP': '/crawler/setpoints:20:7'}
+    faults, warning = recorder_faults(env)
+    assert not faults.drop('/crawler/setpoints') and 'CRAWLER_FAULTS=1' in warning
+    faults, warning = recorder_faults(dict(env, CRAWLER_FAULTS='1'))
+    assert warning == '' and [faults.drop('/crawler/setpoints') for _ in range(28)] == (
+        [False] * 20 + [True] * 7 + [False])
+    with pytest.raises(ValueError, match='bad fault hook'):
+        recorder_faults({'CRAWLER_RECORDER_STALL': 'often', 'CRAWLER_FAULTS': '1'})

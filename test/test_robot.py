@@ -22,8 +22,8 @@ from crawler_ros.core import params as schema
 from crawler_ros.core.friction import Friction
 from crawler_ros.core.schedule import NS, Schedule
 from crawler_ros.core.sensor import measured_run, SensorModel
-from crawler_ros.nodes.common import PROGRESS_QOS
 from crawler_ros.nodes.estimator import Estimator
+from crawler_ros.nodes.qos import PROGRESS_QOS
 from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Odometry
 import numpy as np
@@ -190,10 +190,10 @@ def test_a_substrate_other_than_the_configured_one_is_reported(ros):
 
 
 def test_a_recorded_robot_run_replays_to_the_same_cycles(ros, tmp_path):
-    from crawler_ros.bag.replay import replay
+    from crawler_ros.bag.reestimate import reestimate
     rows, _, _, _ = robot_run(ros, {'clock_offset': 5.0, 'seed': 7}, bag=tmp_path / 'bag')
     assert [int(r['cycle']) for r in rows] == [1, 2]
-    outcome = replay(tmp_path / 'bag', '/robot/odom', clock_offset=-5.0)
+    outcome = reestimate(tmp_path / 'bag', '/robot/odom', clock_offset=-5.0)
     assert outcome.odometry > 50
     assert sorted(outcome.replayed) == [1, 2] and outcome.identical, outcome.differences
 

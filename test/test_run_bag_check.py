@@ -26,7 +26,9 @@ def test_a_bag_short_of_setpoints_fails_the_run(tmp_path):
     bag = tmp_path / 'bag'
     scratch = tmp_path / 'tmp'
     scratch.mkdir()
-    env = dict(os.environ, CRAWLER_RECORDER_DROP='/crawler/odom:100:25', TMPDIR=str(scratch))
+    # fault injection is for tests: it needs CRAWLER_FAULTS=1 beside the hook
+    env = dict(os.environ, CRAWLER_RECORDER_DROP='/crawler/odom:100:25', CRAWLER_FAULTS='1',
+               TMPDIR=str(scratch))
     result = subprocess.run([CRAWLER, 'run', '--fast', '--cycles', '2', '--set',
                              'gait.rate=100.0', '--bag', str(bag), '--json'],
                             capture_output=True, text=True, timeout=120, env=env)

@@ -92,8 +92,8 @@ def test_run_reports_a_bad_parameter_in_one_line(tmp_path):
 def test_two_crawlers_side_by_side_in_one_domain(simulated, tmp_path):
     """Each in its namespace: its bag holds only its own robot, its table is exact."""
     from crawler_ros import bag, harness
-    from crawler_ros.bag.cli import bag_info
-    from crawler_ros.bag.replay import replay
+    from crawler_ros.bag.info import bag_info
+    from crawler_ros.bag.reestimate import reestimate
     robots = {'r1': 'breathing_dry', 'r2': 'composite_stride'}
     processes = harness.Harness(str(tmp_path), harness.loopback_env())
     try:
@@ -118,13 +118,13 @@ def test_two_crawlers_side_by_side_in_one_domain(simulated, tmp_path):
         info = bag_info(tmp_path / robot)
         assert info['namespace'] == f'/{robot}' and info['cycles'] == 2, info
         assert info['gait']['type'] == simulated[family]['params']['gait.type']
-        assert replay(tmp_path / robot).identical
+        assert reestimate(tmp_path / robot).identical
 
 
 def test_a_second_clock_source_is_refused(tmp_path):
     """One /clock per graph: `crawler run --fast` and a fast simulator refuse a second."""
     from crawler_ros import harness, system
-    from crawler_ros.nodes.common import SETPOINT_QOS
+    from crawler_ros.nodes.qos import SETPOINT_QOS
     from rosgraph_msgs.msg import Clock
     from sensor_msgs.msg import JointState
     listener = harness.Listener('rival_clock')
@@ -205,22 +205,22 @@ def test_a_peer_that_matched_and_never_asserted_liveliness_is_gone_after_a_lease
     import time
     import rclpy
     from rclpy.qos import LivelinessPolicy
-    from crawler_ros.nodes import common
+    from crawler_ros.nodes import liveness
     from std_msgs.msg import Empty
     context, executor = ros
     peer = rclpy.create_node('simulator', namespace='/t2', context=context)
     watcher = rclpy.create_node('estimator', namespace='/t2', context=context)
     # MANUAL_BY_TOPIC satisfies the watcher's AUTOMATIC request; never published, it
     # asserts nothing: a peer killed before its first assertion reached us
-    silent_qos = copy.copy(common.ALIVE_QOS)
+    silent_qos = copy.copy(liveness.ALIVE_QOS)
     silent_qos.liveliness = LivelinessPolicy.MANUAL_BY_TOPIC
-    peer.create_publisher(Empty, common.ALIVE_TOPIC, silent_qos)
-    watch = common.PeerWatch(watcher, ('simulator',))
+    peer.create_publisher(Empty, liveness.ALIVE_TOPIC, silent_qos)
+    watch = liveness.PeerWatch(watcher, ('simulator',))
     executor.add_node(watcher)
     assert spin_until(executor, lambda: 'simulator' in watch.matched_at, 10.0)
     matched = watch.matched_at['simulator']
     assert watch.gone() == [] and not watch.alive['simulator']
-    spin_until(executor, lambda: time.monotonic() > matched + common.LEASE + 0.5, 10.0)
+    spin_until(executor, lambda: time.monotonic() > matched + liveness.LEASE + 0.5, 10.0)
     assert watch.gone() == ['/t2/simulator'] and 'simulator' not in watch.seen
 
 
@@ -228,12 +228,12 @@ def test_a_stuck_peer_misses_its_deadline_and_a_gone_one_its_lease(ros):
     """Peers by QoS events: no heartbeat but alive is silent, destroyed is gone."""
     import time
     import rclpy
-    from crawler_ros.nodes import common
+    from crawler_ros.nodes import liveness
     context, executor = ros
     peer = rclpy.create_node('simulator', namespace='/t1', context=context)
     watcher = rclpy.create_node('estimator', namespace='/t1', context=context)
-    beat = common.heartbeat(peer)
-    watch = common.PeerWatch(watcher, ('simulator',))
+    beat = liveness.heartbeat(peer)
+    watch = liveness.PeerWatch(watcher, ('simulator',))
     executor.add_node(peer)
     executor.add_node(watcher)
     assert spin_until(executor, lambda: watch.alive['simulator'], 10.0)
@@ -241,11 +241,11 @@ def test_a_stuck_peer_misses_its_deadline_and_a_gone_one_its_lease(ros):
     assert watch.silent() == [] and watch.gone() == []
     peer.destroy_timer(beat)   # the process lives (its lease holds), the beat stops
     began = time.monotonic()
-    assert spin_until(executor, lambda: watch.silent() == ['/t1/simulator'], 3 * common.LEASE)
-    assert time.monotonic() - began >= 0.5 * common.LEASE and watch.gone() == []
+    assert spin_until(executor, lambda: watch.silent() == ['/t1/simulator'], 3 * liveness.LEASE)
+    assert time.monotonic() - began >= 0.5 * liveness.LEASE and watch.gone() == []
     executor.remove_node(peer)
     peer.destroy_node()
-    assert spin_until(executor, lambda: watch.gone() == ['/t1/simulator'], 3 * common.LEASE)
+    assert spin_until(executor, lambda: watch.gone() == ['/t1/simulator'], 3 * liveness.LEASE)
     assert watch.silent() == []
 
 
@@ -254,7 +254,7 @@ def test_a_spinning_node_freezes_what_it_made_at_start_up_out_of_the_collector(r
     import gc
     import types
     from rclpy.node import Node
-    from crawler_ros.nodes import common
+    from crawler_ros.nodes import spin
 
     class Quiet(Node):
 
@@ -263,7 +263,7 @@ def test_a_spinning_node_freezes_what_it_made_at_start_up_out_of_the_collector(r
     node = Quiet('frozen', namespace='/t3', context=ros[0])
     before = gc.get_freeze_count()
     try:
-        common.spin_until_stopped(node, types.SimpleNamespace(requested=True))
+        spin.spin_until_stopped(node, types.SimpleNamespace(requested=True))
         assert gc.get_freeze_count() > before + 1000
     finally:
         gc.unfreeze()   # this test process goes on collecting as before
@@ -272,9 +272,9 @@ def test_a_spinning_node_freezes_what_it_made_at_start_up_out_of_the_collector(r
 
 def test_the_collectors_pauses_are_counted():
     import gc
-    from crawler_ros.nodes import common
-    pauses = common.CollectorPauses.watch()
-    assert common.CollectorPauses.watch() is pauses    # one per process
+    from crawler_ros.nodes.collector import CollectorPauses
+    pauses = CollectorPauses.watch()
+    assert CollectorPauses.watch() is pauses    # one per process
     before = pauses.values()
     gc.collect(0)
     gc.collect()

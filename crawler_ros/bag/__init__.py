@@ -13,10 +13,13 @@
 # limitations under the License.
 
 """
-Crash-safe rosbag2 bags over `rosbags`: writer, repair, reader and the `crawler bag` verbs.
+Crash-safe rosbag2 bags over `rosbags`: writer, repair, reader, and what the tools read.
 
-Nothing here imports rclpy at module level (except `play` and `ros`, which only the recorder
-and the `play` verb load), so bags can be written, repaired and read offline. The names
+`info` (what a bag holds), `completeness` (every scheduled sample there?), `feed` (a bag
+through the estimator's tracker), `reestimate` (that, against what the estimator published),
+`playback` (a bag played onto the graph). Nothing here imports rclpy at module level (except
+`playback` and `ros`, which only the recorder and `crawler bag play` load), so bags can be
+written, repaired and read offline. The names
 below are loaded on first use, so that `crawler` itself starts without importing rosbags.
 """
 

@@ -25,12 +25,15 @@ missing, with the stamps of the first gap. No rclpy: bags are checked offline.
 
 import bisect
 from dataclasses import dataclass
-import json
 import struct
 from typing import Optional
 
+from crawler_ros.core.contract import ContractError, GaitDescription
+
+# The stamped streams of a crawler, and their topics in the default namespace.
+STAMPED_LEAVES = ('setpoints', 'joint_states', 'odom')
 GAIT_TOPIC = '/crawler/gait'
-STAMPED_TOPICS = ('/crawler/setpoints', '/crawler/joint_states', '/crawler/odom')
+STAMPED_TOPICS = tuple(f'/crawler/{leaf}' for leaf in STAMPED_LEAVES)
 # Stamps held while no gait is known yet (the recorder may get setpoints before it).
 PENDING_LIMIT = 200_000
 
@@ -82,19 +85,11 @@ class Timeline:
     def __bool__(self) -> bool:
         return bool(self.segments)
 
-    def add_gait(self, description: dict) -> bool:
-        """Add an epoch from a gait description (JSON dict); False if it is not one."""
-        try:
-            schedule = description['schedule']
-            segment = _Segment(int(description['start_ns']), int(schedule['period_ns']),
-                               tuple(int(v) for v in schedule['offsets_ns']),
-                               str(description.get('run', '')))
-            cycles = int(description.get('cycles') or 0)
-            first = int(description.get('first_cycle') or 0)
-        except (KeyError, TypeError, ValueError):
-            return False
-        if segment.period <= 0 or not segment.offsets:
-            return False
+    def add_gait(self, description: GaitDescription) -> None:
+        """Add an epoch (or replace the one with the same start) from a gait description."""
+        schedule = description.schedule
+        segment = _Segment(description.start_ns, schedule.period_ns, schedule.offsets_ns,
+                           description.run)
         self.segments = [s for s in self.segments if s.start != segment.start]
         self.segments.append(segment)
         self.segments.sort(key=lambda s: s.start)
@@ -102,15 +97,15 @@ class Timeline:
             before.stop = after.start
         self.segments[-1].stop = None
         if self.segments[-1] is segment:
-            self.end_ns = (segment.start + (cycles - first) * segment.period
-                           if cycles else None)
-        return True
+            self.end_ns = description.end_ns()
 
     def add_gait_json(self, text: str) -> bool:
+        """Add an epoch from the JSON text of /crawler/gait; False if it is not one."""
         try:
-            return self.add_gait(json.loads(text))
-        except ValueError:
+            self.add_gait(GaitDescription.from_json(text))
+        except ContractError:
             return False
+        return True
 
     def _segment_of(self, t: int) -> Optional[_Segment]:
         starts = [s.start for s in self.segments]
@@ -262,6 +257,7 @@ class Completeness:
     streams: dict
     end_ns: Optional[int]
     gait: bool
+    gait_topic: str = GAIT_TOPIC
 
     @property
     def complete(self) -> bool:
@@ -275,7 +271,7 @@ class Completeness:
     def lines(self) -> list:
         """One line per stream that is short (all of them with `everything`)."""
         if not self.gait:
-            return [f'no {GAIT_TOPIC} description: the expected stamps are unknown']
+            return [f'no {self.gait_topic} description: the expected stamps are unknown']
         return [t.line() for t in self.streams.values() if t.missing or t.unexpected]
 
     def to_dict(self) -> dict:
@@ -288,9 +284,12 @@ def tracks(timeline: Timeline, topics=STAMPED_TOPICS) -> dict:
     return {name: StreamTrack(name, timeline) for name in topics}
 
 
-def conclude(timeline: Timeline, streams: dict, through_end: bool) -> Completeness:
+def conclude(timeline: Timeline, streams: dict, through_end: bool,
+             gait_topic: str = GAIT_TOPIC) -> Completeness:
     """
     Finish every track and return the verdict.
+
+    `gait_topic`: where the gait descriptions were (named when there was none).
 
     Each stream must reach the gait's last setpoint if `through_end` (a finished run),
     else the latest stamp any stream reached (a stream short of the others is short).
@@ -305,23 +304,23 @@ def conclude(timeline: Timeline, streams: dict, through_end: bool) -> Completene
         # is known to have finished
         if through_end or track.received:
             track.finish(end)
-    return Completeness(streams, end, bool(timeline))
+    return Completeness(streams, end, bool(timeline), gait_topic)
 
 
 def check(path, through_end: bool = False) -> Completeness:
     """Check the stamped streams of a bag against its gait descriptions (BagError if unread)."""
-    from crawler_ros.bag.names import namespace_of, topic as ns_topic
+    from crawler_ros.bag.names import CrawlerTopics
     from crawler_ros.bag.reader import read_raw, summary
     info = summary(path)
     present = {t.name for t in info.topics}
     timeline = Timeline()
     # the streams of the bag's own namespace (default /crawler)
-    namespace = namespace_of(info)
-    stamped = [ns_topic(namespace, name.rsplit('/', 1)[1]) for name in STAMPED_TOPICS]
-    twin = [ns_topic(namespace, f'twin/{name.rsplit("/", 1)[1]}') for name in stamped[1:]]
+    topics = CrawlerTopics.of(info)
+    stamped = [topics[leaf] for leaf in STAMPED_LEAVES]
+    twin = [topics[f'twin/{leaf}'] for leaf in STAMPED_LEAVES[1:]]
     if any(t in present for t in twin):  # a robot in the loop: the simulator is its twin
         stamped = stamped[:1] + twin
-    gait = ns_topic(namespace, 'gait')
+    gait = topics.gait
     streams = tracks(timeline, [t for t in stamped if t in present])
     if gait in present:
         for _, _, _, data in read_raw(path, [gait]):
@@ -337,7 +336,7 @@ def check(path, through_end: bool = False) -> Completeness:
     for name, track in streams.items():
         for stamp in stamps[name]:
             track.feed(stamp)
-    return conclude(timeline, streams, through_end)
+    return conclude(timeline, streams, through_end, gait)
 
 
 def cdr_string(data: bytes) -> str:

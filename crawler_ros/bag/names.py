@@ -14,6 +14,8 @@
 
 """Which crawler a bag holds: its namespace, found from the bag's own topics."""
 
+from dataclasses import dataclass
+
 from crawler_ros.bag.errors import BagError
 
 DEFAULT_NAMESPACE = '/crawler'
@@ -41,3 +43,29 @@ def namespace_of(info, default: str = DEFAULT_NAMESPACE) -> str:
 def topic(namespace: str, leaf: str) -> str:
     """Join a namespace and a topic: '/r1' and 'odom' make '/r1/odom'."""
     return f'{namespace.rstrip("/")}/{leaf}'
+
+
+@dataclass(frozen=True)
+class CrawlerTopics:
+    """The topics of the crawler a bag holds, under its namespace (default /crawler)."""
+
+    namespace: str
+    gait: str
+    config: str
+    odom: str
+    progress: str
+
+    @classmethod
+    def of(cls, info) -> 'CrawlerTopics':
+        """Return the topics of the crawler in a bag (a `summary`); BagError if several."""
+        return cls.under(namespace_of(info))
+
+    @classmethod
+    def under(cls, namespace: str) -> 'CrawlerTopics':
+        """Return the topics of the crawler in `namespace`."""
+        return cls(namespace, *(topic(namespace, leaf)
+                                for leaf in ('gait', 'config', 'odom', 'progress')))
+
+    def __getitem__(self, leaf: str) -> str:
+        """Return the topic `leaf` ('joint_states', 'twin/odom') of this crawler."""
+        return topic(self.namespace, leaf)

@@ -105,13 +105,32 @@ def _mapping(value: Any, key: str, record: str) -> dict:
     return dict(value)
 
 
-def _document(text: Union[str, bytes], record: str) -> dict:
-    """Parse JSON text that must hold an object."""
+def raw_json(text: Union[str, bytes], record: str) -> Any:
+    """
+    Parse the JSON text of a document and check nothing else.
+
+    For tools that show what was recorded as it is (`crawler bag info`); every other reader
+    takes a record's `from_json`.
+
+    Args:
+        text: the JSON text.
+        record: what it should be, for the error ('gait description').
+
+    Returns:
+        The JSON value.
+
+    Raises:
+        ContractError: not JSON.
+    """
     try:
-        document = json.loads(text)
+        return json.loads(text)
     except (TypeError, ValueError) as error:
         raise ContractError(f'{record}: not JSON ({error}): {_shown(text)}') from None
-    return _mapping(document, 'the document', record)
+
+
+def _document(text: Union[str, bytes], record: str) -> dict:
+    """Parse JSON text that must hold an object."""
+    return _mapping(raw_json(text, record), 'the document', record)
 
 
 class _Record:
@@ -346,8 +365,8 @@ class GaitDescription(_Record):
 
         `start_ns` and `schedule` are required; the other keys, which every gait generator
         writes, default to what a reader assumes without them: no type or stroke, the
-        default parameters, the rate from the parameters, real time, forever, epoch 0,
-        no cycle before, run ''.
+        default parameters, the rate and the cycles from the parameters (else 0: forever),
+        real time, epoch 0, no cycle before, run ''.
 
         Args:
             document: the JSON document, as a dict.
@@ -365,7 +384,8 @@ class GaitDescription(_Record):
         kind = _get(document, 'type', record, stroke.get('type', params.get('gait.type', '')))
         rate = _get(document, 'rate', record, params.get('gait.rate', 0.0))
         first_cycle = _integer(_get(document, 'first_cycle', record, 0), 'first_cycle', record)
-        cycles = _integer(_get(document, 'cycles', record, 0), 'cycles', record)
+        cycles = _integer(_get(document, 'cycles', record, params.get('gait.cycles', 0)),
+                          'cycles', record)
         if first_cycle < 0 or cycles < 0:
             raise ContractError(f'{record}: cycles and first_cycle must be >= 0, got '
                                 f'{cycles} and {first_cycle}')

@@ -13,12 +13,13 @@
 # limitations under the License.
 
 """
-Cycle accounting and substrate identification from measured x1 (no ROS).
+Cycle accounting from measured x1, against the paper (no ROS).
 
-The estimator node and `crawler bag replay` share this: odometry samples (stamp, x1)
-in, one result per finished cycle out, compared with the paper's closed form for the
-stroke and friction in force, or with the core's exact simulation where the paper has
-none (or its formula is not admissible for these parameters).
+The estimator node and the bag-to-tracker feed (bag/feed.py) share this: odometry samples
+(stamp, x1) in, one CycleResult (core.contract) per finished cycle out, compared with the
+paper's closed form for the stroke and friction in force, or with the core's exact
+simulation where the paper has none (or its formula is not admissible for these
+parameters).
 
 Samples may come at any rate and stamps (a real sensor): a cycle closes at its boundary
 time, with x there interpolated linearly between the two samples that bracket it (a
@@ -28,13 +29,14 @@ shape returns (2.2), so every point moves by the same displacement as x1.
 """
 
 from collections import deque
-import dataclasses
 from dataclasses import dataclass
 import math
+from typing import Optional
 
 import numpy as np
 
 from . import params as schema
+from .contract import CycleResult, GaitDescription, RunningSummary, SimulatorConfig
 from .friction import Friction
 from .schedule import cycle_displacements, NS, Schedule
 from .theory import predict
@@ -53,42 +55,89 @@ Z95 = 1.959963984540054  # two-sided 95 % of the normal law
 
 
 @dataclass(frozen=True)
-class Gait:
-    """One epoch of the gait as published on /crawler/gait."""
+class Epoch:
+    """
+    One epoch of the gait as the tracker counts it.
 
+    Attributes:
+        description: the gait description of the epoch, as announced.
+        params: the default parameters, then the description's: what the prediction takes.
+        first_cycle: the cycles before this epoch, numbered on across restarted gait
+            generators (the description's own count starts again at each run).
+    """
+
+    description: GaitDescription
     params: dict
-    start_ns: int
-    period_ns: int
     first_cycle: int
-    epoch: int
 
     @classmethod
-    def from_description(cls, description: dict) -> 'Gait':
-        params = dict(schema.DEFAULTS, **description['params'])
-        return cls(params, int(description['start_ns']),
-                   int(description['schedule']['period_ns']),
-                   int(description['first_cycle']), int(description['epoch']))
+    def of(cls, description: GaitDescription, cycles_before_run: int = 0) -> 'Epoch':
+        """Return the epoch of a description whose run began after `cycles_before_run`."""
+        return cls(description, dict(schema.DEFAULTS, **description.params),
+                   description.first_cycle + cycles_before_run)
+
+    @property
+    def start_ns(self) -> int:
+        """Return the stamp of the epoch's first setpoint [ns]."""
+        return self.description.start_ns
+
+    @property
+    def period_ns(self) -> int:
+        """Return the stroke's period [ns]."""
+        return self.description.period_ns
+
+    @property
+    def epoch(self) -> int:
+        """Return the epoch's number within its run."""
+        return self.description.epoch
 
 
-def reference(gait: Gait, friction: Friction) -> dict:
+def friction_of(config: SimulatorConfig) -> Friction:
+    """
+    Return the friction law a simulator config announces.
+
+    Args:
+        config: /crawler/config (its friction.* on top of the defaults).
+
+    Returns:
+        The law.
+
+    Raises:
+        ParamError: the law is not one (a ValueError).
+    """
+    return schema.build_friction(dict(schema.DEFAULTS, **config.params))
+
+
+def reference(epoch: Epoch, friction: Friction) -> dict:
     """Predict one cycle: the paper's closed form, else exact simulation."""
-    stroke = schema.build_stroke(gait.params)
+    stroke = schema.build_stroke(epoch.params)
     paper = predict(stroke, friction)
     if paper.displacement is not None and paper.admissible:
         return {'predicted': paper.displacement, 'regime': paper.regime,
                 'equation': paper.equation}
-    schedule = Schedule.of(stroke, gait.params['gait.rate'])
+    schedule = Schedule.of(stroke, epoch.params['gait.rate'])
     simulated = float(cycle_displacements(schedule, friction, 1)[0])
     return {'predicted': simulated, 'regime': paper.regime,
             'equation': f'simulation (paper: {paper.equation})'}
 
 
-def identify(gait: Gait, friction: Friction, measured: float) -> dict:
-    """Identify alpha from a dry breather (3.15), beta from a Newtonian one (3.17)."""
-    kind = gait.params['gait.type']
+def breather_ratios(params: dict, friction: Friction, measured: float) -> dict:
+    """
+    Return a breather's friction ratio from one cycle, beside the configured one.
+
+    Args:
+        params: the gait's parameters (gait.type, gait.amplitude).
+        friction: the law in force.
+        measured: the cycle's displacement [m].
+
+    Returns:
+        `identified_alpha`, `configured_alpha` for a dry law (3.15), `identified_beta`,
+        `configured_beta` for a Newtonian one (3.17), or {} (another stroke or law).
+    """
+    kind = params['gait.type']
     if kind not in ('breathing', 'constant_length'):
         return {}
-    ratio = measured / abs(gait.params['gait.amplitude'])
+    ratio = measured / abs(params['gait.amplitude'])
     if friction.is_dry:
         return {'identified_alpha': 0.5 * (ratio + 1.0), 'configured_alpha': friction.alpha}
     if friction.is_newtonian and ratio < 1.0:
@@ -175,24 +224,39 @@ class CycleTracker:
 
     @property
     def missed(self) -> int:
+        """Return how many cycles were missed: no boundary opened them."""
         return len(self.missed_cycles)
 
     @property
-    def gait(self):
+    def gait(self) -> Optional[Epoch]:
+        """Return the latest epoch, None before any gait."""
         return self.epochs[max(self.epochs)] if self.epochs else None
 
-    def set_gait(self, description: dict, friction: Friction):
+    def epoch_of(self, stamp_ns: int) -> Optional[Epoch]:
+        """
+        Return the epoch a cycle closing at `stamp_ns` belongs to.
+
+        Args:
+            stamp_ns: the cycle's closing boundary [ns] (CycleResult.stamp_ns).
+
+        Returns:
+            The latest epoch begun before it (a new epoch begins at the boundary that
+            closes the old one's last cycle), None if there is none.
+        """
+        begun = [start for start in self.epochs if start < stamp_ns]
+        return self.epochs[max(begun)] if begun else None
+
+    def set_gait(self, description: GaitDescription, friction: Friction) -> list:
         """Add an epoch (or replace one with the same start); rescan odometry after it."""
-        gait = Gait.from_description(description)
-        run = description.get('run')
+        run = description.run
         if run not in self.runs:
             self.runs[run] = max(self.reported, default=0)
-        gait = dataclasses.replace(gait, first_cycle=gait.first_cycle + self.runs[run])
+        gait = Epoch.of(description, self.runs[run])
         known = self.epochs.get(gait.start_ns)
         if known is not None and known.epoch >= gait.epoch:
             return []
         self.epochs[gait.start_ns] = gait
-        cycles = int(gait.params.get('gait.cycles') or 0)
+        cycles = description.cycles
         self.last_cycle[gait.start_ns] = cycles + self.runs[run] if cycles else None
         self.spans = self._epoch_spans()
         samples = list(self.buffer)
@@ -210,12 +274,18 @@ class CycleTracker:
         return [(self.epochs[s], s, starts[i + 1] if i + 1 < len(starts) else None)
                 for i, s in enumerate(starts)]
 
-    def add(self, stamp_ns: int, x1: float, friction: Friction):
+    def add(self, stamp_ns: int, x1: float, friction: Friction) -> list:
         """
-        Feed one odometry sample; returns the results of cycles it finishes.
+        Feed one odometry sample.
 
-        A result holds the keys of /crawler/progress plus `stamp_ns`, the exact stamp
-        of the cycle's boundary.
+        Args:
+            stamp_ns: the sample's time [ns].
+            x1: x of a material point [m].
+            friction: the law in force (the prediction's).
+
+        Returns:
+            The CycleResults of the cycles it closes (each with `stamp_ns`, the exact stamp
+            of its closing boundary).
         """
         buffer = self.buffer
         if buffer and stamp_ns <= buffer[-1][0]:
@@ -267,7 +337,7 @@ class CycleTracker:
                                           friction)
         return results
 
-    def _boundary(self, gait: Gait, cycle: int, boundary: int, window, friction):
+    def _boundary(self, gait: Epoch, cycle: int, boundary: int, window, friction):
         number = gait.first_cycle + cycle
         end = self.last_cycle.get(gait.start_ns)
         if end is not None and number > end:
@@ -296,8 +366,8 @@ class CycleTracker:
         return [self._result(gait, number, opening, (boundary, x, uncertainty), samples,
                              friction)]
 
-    def _result(self, gait: Gait, number: int, opening, closing, samples: int,
-                friction: Friction) -> dict:
+    def _result(self, gait: Epoch, number: int, opening, closing, samples: int,
+                friction: Friction) -> CycleResult:
         key = (gait.epoch, gait.start_ns, friction)
         if key not in self.references:
             self.references[key] = reference(gait, friction)
@@ -306,44 +376,47 @@ class CycleTracker:
         measured = x1 - x0
         uncertainty = math.hypot(u0, u1)
         absolute, relative = errors(measured, ref['predicted'])
-        result = {'cycle': number, 't_start': t0 / NS, 't_end': t1 / NS,
-                  'measured': measured, 'predicted': ref['predicted'],
-                  'abs_error': absolute, 'rel_error': relative, 'regime': ref['regime'],
-                  'equation': ref['equation'],
-                  'uncertainty': uncertainty if math.isfinite(uncertainty) else -1.0,
-                  'samples': samples, 'stamp_ns': t1}
-        result.update(identify(gait, friction, measured))
-        self.closed.append((ref['predicted'], measured, result['uncertainty']))
+        result = CycleResult(
+            number, t0 / NS, t1 / NS, measured, ref['predicted'], absolute, relative,
+            ref['regime'], ref['equation'],
+            uncertainty if math.isfinite(uncertainty) else None, samples,
+            **breather_ratios(gait.params, friction, measured), stamp_ns=t1)
+        self.closed.append((ref['predicted'], measured, result.uncertainty))
         return result
 
-    def summary(self, tolerance: float, upto: int = None) -> dict:
+    def summary(self, tolerance: float, upto: Optional[int] = None) -> Optional[RunningSummary]:
         """
         Return the running summary of the cycles with the latest prediction.
 
         n, mean, std (sample standard deviation), standard_error: the larger of std/sqrt(n)
         and the propagated per-cycle uncertainty sqrt(sum u^2)/n; `agrees`: |mean -
-        predicted| <= tolerance |predicted| + 1.96 standard_error. `upto`: over the first
-        `upto` cycles reported only.
+        predicted| <= tolerance |predicted| + 1.96 standard_error.
+
+        Args:
+            tolerance: estimator.tolerance, relative.
+            upto: over the first `upto` cycles reported only (default all).
+
+        Returns:
+            The summary (its cycle_reported unset), None before the first cycle.
         """
         closed = self.closed[:upto]
         if not closed:
-            return {}
+            return None
         predicted = closed[-1][0]
         same = [(m, u) for p, m, u in closed if p == predicted]
         values = np.array([m for m, _ in same])
         n = len(values)
         mean = float(values.mean())
         std = float(values.std(ddof=1)) if n > 1 else 0.0
-        known = [u for _, u in same if u >= 0.0]
+        known = [u for _, u in same if u is not None]
         propagated = math.sqrt(sum(u * u for u in known)) / len(known) if known else 0.0
         standard_error = max(std / math.sqrt(n), propagated)
         margin = tolerance * abs(predicted) + Z95 * standard_error
-        return {'n': n, 'mean': mean, 'std': std, 'standard_error': standard_error,
-                'predicted': predicted, 'mean_error': mean - predicted,
-                'agrees': abs(mean - predicted) <= margin}
+        return RunningSummary(n, mean, std, standard_error, predicted, mean - predicted,
+                              bool(abs(mean - predicted) <= margin))
 
 
-def within(result: dict, tolerance: float) -> bool:
-    """Tell whether a cycle agrees: |error| <= tolerance |predicted| + 1.96 u."""
-    u = max(result.get('uncertainty', 0.0), 0.0)
-    return result['abs_error'] <= tolerance * abs(result['predicted']) + Z95 * u
+def within(result: CycleResult, tolerance: float) -> bool:
+    """Tell whether a cycle agrees: |error| <= tolerance |predicted| + 1.96 u (u unknown: 0)."""
+    u = result.uncertainty or 0.0
+    return result.abs_error <= tolerance * abs(result.predicted) + Z95 * u

@@ -29,10 +29,12 @@ linearised covariance scaled by the residual variance, with Student's t quantile
 
 from dataclasses import dataclass
 import math
+from typing import Optional
 
 import numpy as np
 
 from . import params as schema
+from .contract import Coefficient, IdentifiedLaw, NextExperiment
 from .friction import Friction
 from .schedule import batch_cycle_displacements
 from .theory import predict
@@ -122,10 +124,26 @@ class Fit:
     covariance: np.ndarray
     next_experiment: dict
 
-    def to_json(self) -> dict:
-        return {'model': self.model, 'law': self.law, 'cycles': self.cycles,
-                'residual_rms': self.residual_rms, 'residuals': self.residuals,
-                'next_experiment': self.next_experiment}
+    def record(self, configured: Optional[Friction] = None) -> IdentifiedLaw:
+        """
+        Return the fit as the identified-law record of the contract.
+
+        Args:
+            configured: the law configured in force, if known (reported normalised).
+
+        Returns:
+            What `crawler identify --json` prints and /crawler/identified carries.
+        """
+        following = self.next_experiment
+        return IdentifiedLaw(
+            self.model, self.cycles,
+            {name: Coefficient(e['value'], e['low'], e['high']) for name, e in self.law.items()},
+            self.residual_rms, tuple(self.residuals),
+            None if configured is None else normalised(configured),
+            NextExperiment(following['coefficient'], following['cycles'],
+                           following['gait.type'], following['gait.amplitude'],
+                           following['gait.period'], following['sd_now'],
+                           following['sd_after']) if following else None)
 
 
 def _clip(names, theta):
@@ -162,6 +180,8 @@ def fit(observations, model: str, predictor: Predictor = None, design: bool = Tr
     """
     Fit `model` to observations [{'params': gait params, 'measured', 'uncertainty'}].
 
+    `uncertainty` None (or absent) is unknown.
+
     Raises ValueError naming what is missing if the model is not identifiable from them.
     `design`: also find the next experiment (next_experiment).
     """
@@ -173,7 +193,9 @@ def fit(observations, model: str, predictor: Predictor = None, design: bool = Tr
     for o in observations:
         predictor.stroke(o['params'])
     y = np.array([o['measured'] for o in observations], dtype=float)
-    u = np.array([o.get('uncertainty', -1.0) for o in observations], dtype=float)
+    # an unknown uncertainty (None) weighs as the known ones on average
+    u = np.array([-1.0 if o.get('uncertainty') is None else o['uncertainty']
+                  for o in observations], dtype=float)
     if len(y) <= len(names):
         raise ValueError(f'{model}: {len(y)} cycle(s) cannot fit {len(names)} coefficient(s)')
     distinct = {(dict(k)['gait.period'], dict(k).get('gait.amplitude')) for k in keys}

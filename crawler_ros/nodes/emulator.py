@@ -22,15 +22,18 @@ sensor does: its own jittered rate, latency, Gaussian noise, dropped samples, a 
 offset, best-effort QoS (sensor data). Remap `odom` onto the robot's topic.
 """
 
-import json
+from dataclasses import dataclass
 import time
 
 from crawler_ros.core import params as schema
+from crawler_ros.core.contract import ContractError, GaitDescription, stamp_ns
 from crawler_ros.core.friction import Friction
 from crawler_ros.core.schedule import NS
 from crawler_ros.core.sensor import Body, SensorModel
-from crawler_ros.nodes import common
-from diagnostic_msgs.msg import DiagnosticArray
+from crawler_ros.nodes.diagnostics import Health, OK
+from crawler_ros.nodes.parameters import ParameterMixin
+from crawler_ros.nodes.qos import LATCHED_QOS, LIVE_QOS, SETPOINT_QOS
+from crawler_ros.nodes.spin import GracefulNode, spin_node
 from nav_msgs.msg import Odometry
 import numpy as np
 from rclpy.event_handler import PublisherEventCallbacks
@@ -49,6 +52,7 @@ STALLED = 5.0  # [s] without a command even within the plan: the robot stands
 
 
 def emulated_law(params: dict) -> Friction:
+    """Return the emulated robot's own law (emulator.tau_minus ...); ParamError if not one."""
     try:
         return Friction(params['emulator.tau_minus'], params['emulator.tau_plus'],
                         params['emulator.mu_minus'], params['emulator.mu_plus'])
@@ -57,6 +61,7 @@ def emulated_law(params: dict) -> Friction:
 
 
 def sensor_of(params: dict) -> SensorModel:
+    """Return the emulated sensor (emulator.rate ...); ParamError naming a bad value."""
     try:
         return SensorModel(params['emulator.rate'], params['emulator.jitter'],
                            params['emulator.noise'], params['emulator.latency_min'],
@@ -66,18 +71,49 @@ def sensor_of(params: dict) -> SensorModel:
         raise schema.ParamError(str(error)) from None
 
 
-class Emulator(common.ParameterMixin, common.GracefulNode, Node):
+@dataclass(frozen=True)
+class EmulatorSettings:
+    """
+    The emulated robot and its sensor, from emulator.*, body.* and commands.*.
+
+    Attributes:
+        sensor: the sensor model (rate, jitter, noise, latency, drops, clock offset, point).
+        law: the robot's own substrate (emulator.tau_minus ..., not friction.*).
+        seed: the sensor's random seed (read at start).
+        segments: body.segments.
+        length: body.length [m] (read at start: the body's rest lengths).
+        zero_offset: commands.zero_offset [m]: a command plus it is a length.
+    """
+
+    sensor: SensorModel
+    law: Friction
+    seed: int
+    segments: int
+    length: float
+    zero_offset: float
+
+    @classmethod
+    def of(cls, params: dict) -> 'EmulatorSettings':
+        """Read the settings from the parameters (ParamError naming a bad one)."""
+        return cls(sensor_of(params), emulated_law(params), params['emulator.seed'],
+                   params['body.segments'], params['body.length'],
+                   params['commands.zero_offset'])
+
+
+class Emulator(ParameterMixin, GracefulNode, Node):
     """A crawler of its own substrate, measured by a noisy, late, jittered sensor."""
+
+    Settings = EmulatorSettings
 
     def __init__(self, **kwargs):
         super().__init__('emulator', namespace=kwargs.pop('namespace', 'crawler'), **kwargs)
         self.declare_crawler_parameters(('body', 'commands', 'emulator'))
-        params = self.crawler_params()
-        self.sensor = sensor_of(params)
-        self.rng = np.random.default_rng(params['emulator.seed'])
-        segments = params['body.segments']
-        self.offset_m = params['commands.zero_offset']
-        self.body = Body(emulated_law(params), [params['body.length'] / segments] * segments,
+        settings = self.settings
+        self.sensor = settings.sensor
+        self.rng = np.random.default_rng(settings.seed)
+        segments = settings.segments
+        self.offset_m = settings.zero_offset
+        self.body = Body(settings.law, [settings.length / segments] * segments,
                          self.get_clock().now().nanoseconds)
         self._warm_up()
         self.last_command_at = time.monotonic()
@@ -90,15 +126,15 @@ class Emulator(common.ParameterMixin, common.GracefulNode, Node):
         self.odom_pub = self.create_publisher(
             Odometry, 'odom', SENSOR_QOS,
             event_callbacks=PublisherEventCallbacks(incompatible_qos=lambda event: None))
-        self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.health = Health(self, 'robot emulator')
         # transient local, like the simulator: setpoints sent before the match still come
         self.create_subscription(JointState, 'setpoints', self._on_setpoint,
-                                 common.SETPOINT_QOS)
+                                 SETPOINT_QOS)
         self.create_subscription(Float64MultiArray, 'commands', self._on_array,
-                                 common.LIVE_QOS)
+                                 LIVE_QOS)
         # the plan: within it a late command is waited for, not taken for a halt
         self.plan = None
-        self.create_subscription(String, 'gait', self._on_gait, common.LATCHED_QOS)
+        self.create_subscription(String, 'gait', self._on_gait, LATCHED_QOS)
         self.next_sample_ns = self.get_clock().now().nanoseconds + int(NS / self.sensor.rate)
         self.timer = self.create_timer(1.0 / self.sensor.rate, self._measure)
         self.create_timer(1.0, self._publish_diagnostics)
@@ -112,20 +148,20 @@ class Emulator(common.ParameterMixin, common.GracefulNode, Node):
         body.at(NS // 200)
 
     def check_params(self, params: dict):
-        emulated_law(params)
-        sensor_of(params)
+        EmulatorSettings.of(params)
 
     def on_parameters_applied(self, params: dict):
-        self.sensor = sensor_of(params)
-        self.body.friction = emulated_law(params)
+        self.sensor = self.settings.sensor
+        self.body.friction = self.settings.law
 
     def _on_gait(self, msg: String):
         try:
-            gait = json.loads(msg.data)
-            self.plan = (int(gait['start_ns']), common.gait_end_ns(gait))
-            self.last_command_at = time.monotonic()  # its commands are due: wait for them
-        except (ValueError, KeyError, TypeError):
+            gait = GaitDescription.from_json(msg.data)
+        except ContractError:
             self.plan = None
+            return
+        self.plan = (gait.start_ns, gait.end_ns())
+        self.last_command_at = time.monotonic()  # its commands are due: wait for them
 
     def _holds(self, t_ns: int, now_ns: int) -> bool:
         """Tell whether the body is at rest at t_ns after its last command."""
@@ -141,7 +177,7 @@ class Emulator(common.ParameterMixin, common.GracefulNode, Node):
         return end is not None and self.body.stamp_ns >= end and quiet > HOLD
 
     def _on_setpoint(self, msg: JointState):
-        stamp = msg.header.stamp.sec * NS + msg.header.stamp.nanosec
+        stamp = stamp_ns(msg.header.stamp)
         self._command(stamp, msg.position)
 
     def _on_array(self, msg: Float64MultiArray):
@@ -199,14 +235,11 @@ class Emulator(common.ParameterMixin, common.GracefulNode, Node):
             self.counts['published'] += 1
 
     def _publish_diagnostics(self):
-        self.diag_pub.publish(common.diagnostic_array(
-            self.get_clock().now().to_msg(),
-            [common.status(f'{self.get_fully_qualified_name()}: robot emulator', common.OK,
-                           'emulating', dict(self.counts, law=repr(self.body.friction)))]))
+        self.health.publish(OK, 'emulating', dict(self.counts, law=repr(self.body.friction)))
 
 
 def main(args=None):
-    return common.spin_node(Emulator, args=args)
+    return spin_node(Emulator, args=args)
 
 
 if __name__ == '__main__':

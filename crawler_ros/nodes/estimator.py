@@ -25,93 +25,114 @@ the RMS deviation of the measured trajectory from the twin's.
 """
 
 from collections import deque
-import json
+import dataclasses
+from dataclasses import dataclass
 import math
 import time
 
 from crawler_ros.core import identify
 from crawler_ros.core import params as schema
-from crawler_ros.core.estimation import CycleTracker, within
+from crawler_ros.core.contract import (ContractError, GaitDescription, IdentifiedLaw,
+                                       SimulatorConfig, TwinCycle)
+from crawler_ros.core.estimation import CycleTracker, friction_of, within
+from crawler_ros.core.friction import Friction
 from crawler_ros.core.schedule import NS
-from crawler_ros.nodes import cdr, common
+from crawler_ros.nodes import cdr
+from crawler_ros.nodes.diagnostics import diagnostic_array, Health, OK, status, WARN
+from crawler_ros.nodes.history import HistoryReader
+from crawler_ros.nodes.liveness import heartbeat, PeerWatch
+from crawler_ros.nodes.parameters import ParameterMixin
+from crawler_ros.nodes.qos import LATCHED_QOS, PROGRESS_QOS, SENSOR_QOS, STATE_QOS
+from crawler_ros.nodes.silence import SILENCE, silence
+from crawler_ros.nodes.spin import GracefulNode, spin_node, SpinSettings
+from crawler_ros.nodes.timers import steady_timer
 from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Odometry
 import numpy as np
-from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
-from rclpy.qos import qos_profile_sensor_data, QoSProfile, ReliabilityPolicy
+from rclpy.qos import ReliabilityPolicy
 from rclpy.time import Time
 from std_msgs.msg import String
 
-# A best-effort reader (sensor data QoS, volatile) matches reliable and best-effort
-# writers alike; it is added when a best-effort odometry publisher appears (rclpy 7.1.6
-# has BEST_AVAILABLE too, but it is fixed when the reader is created).
-SENSOR_QOS = QoSProfile(history=qos_profile_sensor_data.history, depth=1000,
-                        reliability=ReliabilityPolicy.BEST_EFFORT,
-                        durability=qos_profile_sensor_data.durability)
 TRAJECTORY = 20000  # measured and twin samples kept for the twin's comparison
 # Live identification fits the latest cycles, on the 1 s diagnostics tick (a fit is
 # milliseconds to a fraction of a second: not on the odometry's path)
 IDENTIFY_CYCLES = 200
 
 
-class QuietHistoryReader(common.HistoryReader):
-    """The history reader, without rclpy's warning when a best-effort source appears."""
+@dataclass(frozen=True)
+class EstimatorSettings:
+    """
+    The estimator's parameters, as it reads them.
 
-    def _subscribe(self, topic: str, qos):
-        index = len(self.readers)
-        self.readers.append(self.node.create_subscription(
-            self.msg_type, topic, lambda msg: self._on_message(index, msg), qos,
-            raw=self.raw, event_callbacks=SubscriptionEventCallbacks(
-                incompatible_qos=lambda event: None)))
+    Attributes:
+        friction: its own friction law (the simulator's /crawler/config takes precedence).
+        tolerance: estimator.tolerance, relative.
+        clock_offset_ns: estimator.clock_offset, added to every odometry stamp [ns].
+        use_receive_time: stamp odometry with its receive time instead of its header's.
+    """
+
+    friction: Friction
+    tolerance: float
+    clock_offset_ns: int
+    use_receive_time: bool
+
+    @classmethod
+    def of(cls, params: dict) -> 'EstimatorSettings':
+        """Read the settings from the parameters (ParamError if the law is not one)."""
+        return cls(schema.build_friction(params), params['estimator.tolerance'],
+                   int(round(params['estimator.clock_offset'] * NS)),
+                   params['estimator.use_receive_time'])
 
 
-class Estimator(common.ParameterMixin, common.GracefulNode, Node):
+class Estimator(ParameterMixin, GracefulNode, Node):
     """Segments odometry into cycles and compares each with the theory."""
 
-    batch_pause = 0.005  # [s] between executor wake-ups: nothing here is latency-bound
+    Settings = EstimatorSettings
+    # nothing here is latency-bound: 5 ms between executor wake-ups
+    spin_settings = SpinSettings(batch_pause=0.005)
 
     def __init__(self, **kwargs):
         super().__init__('estimator', namespace=kwargs.pop('namespace', 'crawler'), **kwargs)
         self.declare_crawler_parameters(('friction', 'estimator'))
         self.tracker = CycleTracker()
-        self.friction = schema.build_friction(self.crawler_params())
+        self.friction = self.settings.friction
         self.friction_source = 'estimator parameters'
         self.published = 0
         self.warned = 0
         self.progress_pub = self.create_publisher(DiagnosticArray, 'progress',
-                                                  common.PROGRESS_QOS)
+                                                  PROGRESS_QOS)
         # beside progress (one status per message there, for its readers): the running
         # summary, and the twin's deviation; recorded like progress
         self.summary_pub = self.create_publisher(DiagnosticArray, 'summary',
-                                                 common.PROGRESS_QOS)
+                                                 PROGRESS_QOS)
         self.twin_pub = self.create_publisher(DiagnosticArray, 'twin/progress',
-                                              common.PROGRESS_QOS)
+                                              PROGRESS_QOS)
         # the substrate identified from the cycles so far (core.identify, as crawler identify)
         self.identified_pub = self.create_publisher(DiagnosticArray, 'identified',
-                                                    common.PROGRESS_QOS)
+                                                    PROGRESS_QOS)
         self.observations = deque(maxlen=IDENTIFY_CYCLES)
         self.observed = self.identified = 0   # cycles observed, and observed at the last fit
         self.observed_stamp = None
-        self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
-        self.create_subscription(String, 'config', self._on_config, common.LATCHED_QOS)
-        self.create_subscription(String, 'gait', self._on_gait, common.LATCHED_QOS)
+        self.health = Health(self, 'progress')
+        self.create_subscription(String, 'config', self._on_config, LATCHED_QOS)
+        self.create_subscription(String, 'gait', self._on_gait, LATCHED_QOS)
         # history: the opening sample of cycle 1 cannot be missed (duplicates are harmless)
-        self.odom_reader = QuietHistoryReader(self, Odometry, 'odom', self._on_odom,
-                                              raw=True)
+        self.odom_reader = HistoryReader(self, Odometry, 'odom', self._on_odom, raw=True,
+                                         quiet=True)
         self.best_effort = None
         self._match_best_effort()
-        common.steady_timer(self, 0.1, self._match_best_effort)
+        steady_timer(self, 0.1, self._match_best_effort)
         # transient local: the twin's first samples are not lost to a late match
-        self.create_subscription(Odometry, 'twin/odom', self._on_twin, common.STATE_QOS,
+        self.create_subscription(Odometry, 'twin/odom', self._on_twin, STATE_QOS,
                                  raw=True)
         self.measured = deque(maxlen=TRAJECTORY)
         self.odometry_samples = 0
         self.twin = deque(maxlen=TRAJECTORY)
         self.twin_pending = deque()
-        common.steady_timer(self, 1.0, self._publish_diagnostics)
-        self.peers = common.PeerWatch(self, ('simulator', 'gait_generator'))
-        common.heartbeat(self)
+        steady_timer(self, 1.0, self._publish_diagnostics)
+        self.peers = PeerWatch(self, ('simulator', 'gait_generator'))
+        heartbeat(self)
         self.gait_end_ns = None
         self.last_odom_at = self.last_stamp_ns = None
         self.first_odom_at = self.last_closed_at = None
@@ -121,24 +142,23 @@ class Estimator(common.ParameterMixin, common.GracefulNode, Node):
 
     def on_parameters_applied(self, params: dict):
         if self.friction_source == 'estimator parameters':
-            self.friction = schema.build_friction(params)
+            self.friction = self.settings.friction
 
     def _on_config(self, msg: String):
         try:
-            self.friction = schema.build_friction(dict(schema.DEFAULTS, **json.loads(msg.data)))
+            self.friction = friction_of(SimulatorConfig.from_json(msg.data))
             self.friction_source = 'simulator /crawler/config'
         except (ValueError, TypeError) as error:
             self.get_logger().warn(f'ignoring malformed /crawler/config: {error}')
 
     def _on_gait(self, msg: String):
         try:
-            gait = json.loads(msg.data)
-            results = self.tracker.set_gait(gait, self.friction)
-            self.gait_end_ns = common.gait_end_ns(gait)
-        except (ValueError, KeyError, TypeError) as error:
-            self.get_logger().warn(f'ignoring malformed /crawler/gait: {error!r}')
+            gait = GaitDescription.from_json(msg.data)
+        except ContractError as error:
+            self.get_logger().warn(f'ignoring malformed /crawler/gait: {error}')
             return
-        self._publish(results)
+        self.gait_end_ns = gait.end_ns()
+        self._publish(self.tracker.set_gait(gait, self.friction))
 
     def _match_best_effort(self):
         """Add a best-effort reader once a best-effort odometry publisher is on the graph."""
@@ -154,10 +174,9 @@ class Estimator(common.ParameterMixin, common.GracefulNode, Node):
 
     def _stamp(self, header_ns: int) -> int:
         """Return the sample's time on the ROS clock: header stamp (or receive time) + offset."""
-        if self.get_parameter('estimator.use_receive_time').value:
+        if self.settings.use_receive_time:
             header_ns = self.get_clock().now().nanoseconds
-        offset = self.get_parameter('estimator.clock_offset').value
-        return header_ns + int(round(offset * NS))
+        return header_ns + self.settings.clock_offset_ns
 
     def _on_odom(self, data: bytes):
         stamp, x1 = cdr.odometry_stamp_x(data)
@@ -181,57 +200,50 @@ class Estimator(common.ParameterMixin, common.GracefulNode, Node):
         """For each closed cycle the twin has covered: RMS of measured minus twin."""
         while self.twin_pending and self.twin and self.twin[-1][0] >= self.twin_pending[0][2]:
             cycle, start, end = self.twin_pending.popleft()
-            values = twin_deviation(self.measured, self.twin, start, end)
-            if values is None:
+            deviation = twin_deviation(self.measured, self.twin, start, end)
+            if deviation is None:
                 continue
-            self.twin_pub.publish(common.diagnostic_array(
+            twin = TwinCycle(cycle, *deviation, stamp_ns=end)
+            self.twin_pub.publish(diagnostic_array(
                 Time(nanoseconds=end).to_msg(),
-                [common.status('crawler/twin', common.OK, f'cycle {cycle}: RMS deviation '
-                               f'from the twin {values["twin_rms"]!r} m',
-                               dict(twin_cycle=cycle, **values))]))
+                [status(twin.STATUS, OK, twin.message(), twin.to_pairs())]))
 
-    def _publish(self, results):
-        tolerance = self.get_parameter('estimator.tolerance').value
+    def _publish(self, results: list):
+        tolerance = self.settings.tolerance
         first = len(self.tracker.closed) - len(results)
         for index, result in enumerate(results):
             agrees = within(result, tolerance)
-            level = common.OK if agrees else common.WARN
-            message = (f'cycle {result["cycle"]}: measured {result["measured"]!r} m, '
-                       f'predicted {result["predicted"]!r} m, {result["equation"]}')
+            level = OK if agrees else WARN
+            message = result.message()
             if not agrees:
                 self.warned += 1
-                self.get_logger().warn(f'{message}: relative error {result["rel_error"]!r} '
+                self.get_logger().warn(f'{message}: relative error {result.rel_error!r} '
                                        f'above tolerance {tolerance!r}')
             else:
                 self.get_logger().info(message)
-            result = dict(result)
-            stamp_ns = result.pop('stamp_ns')
-            summary = self.tracker.summary(tolerance, upto=first + index + 1)
-            summary_level = common.OK if summary['agrees'] else common.WARN
-            summary_text = (f'{summary["n"]} cycle(s): mean {summary["mean"]!r} m, std '
-                            f'{summary["std"]!r} m, predicted {summary["predicted"]!r} m: '
-                            + ('agrees' if summary['agrees'] else 'does not agree'))
-            stamp = Time(nanoseconds=stamp_ns).to_msg()
-            self.progress_pub.publish(common.diagnostic_array(
-                stamp, [common.status('crawler/progress', level, message, result)]))
-            self.summary_pub.publish(common.diagnostic_array(
-                stamp, [common.status('crawler/summary', summary_level, summary_text,
-                                      dict(summary, cycle_reported=result['cycle']))]))
+            summary = dataclasses.replace(
+                self.tracker.summary(tolerance, upto=first + index + 1),
+                cycle_reported=result.cycle)
+            summary_level = OK if summary.agrees else WARN
+            stamp = Time(nanoseconds=result.stamp_ns).to_msg()
+            self.progress_pub.publish(diagnostic_array(
+                stamp, [status(result.STATUS, level, message, result.to_pairs())]))
+            self.summary_pub.publish(diagnostic_array(
+                stamp, [status(summary.STATUS, summary_level, summary.message(),
+                               summary.to_pairs())]))
             self.published += 1
             self.last_closed_at = time.monotonic()
-            self.twin_pending.append((result['cycle'], round(result['t_start'] * NS),
-                                      stamp_ns))
-            self._observe(result, stamp_ns, stamp)
+            self.twin_pending.append((result.cycle, round(result.t_start * NS),
+                                      result.stamp_ns))
+            self._observe(result, stamp)
         if results:
             self._compare_twin()
 
-    def _observe(self, result: dict, stamp_ns: int, stamp):
-        # the cycle ends at stamp_ns: its epoch began before that
-        begun = [start for start in self.tracker.epochs if start < stamp_ns]
-        if begun:
-            self.observations.append({'params': self.tracker.epochs[max(begun)].params,
-                                      'measured': result['measured'],
-                                      'uncertainty': result.get('uncertainty', -1.0)})
+    def _observe(self, result, stamp):
+        epoch = self.tracker.epoch_of(result.stamp_ns)
+        if epoch is not None:
+            self.observations.append({'params': epoch.params, 'measured': result.measured,
+                                      'uncertainty': result.uncertainty})
             self.observed += 1
             self.observed_stamp = stamp
 
@@ -241,28 +253,19 @@ class Estimator(common.ParameterMixin, common.GracefulNode, Node):
             return
         self.identified = self.observed
         model = identify.default_model(self.friction)
-        values = {'model': model, 'cycles': len(self.observations)}
         try:
             fit = identify.fit(list(self.observations), model, design=False)
         except (ValueError, ArithmeticError, np.linalg.LinAlgError) as error:
-            message = f'{model}: not identifiable yet: {error}'
+            law = IdentifiedLaw(model, len(self.observations), reason=str(error))
         else:
-            message = f'{model}, {fit.cycles} cycle(s): ' + ', '.join(
-                f'{name} {entry["value"]:.6g} [{entry["low"]:.6g}, {entry["high"]:.6g}]'
-                for name, entry in fit.law.items())
-            values['residual_rms'] = fit.residual_rms
-            for name, entry in fit.law.items():
-                for key in ('value', 'low', 'high'):
-                    values[f'{name}.{key}'] = entry[key]
-            for name, value in identify.normalised(self.friction).items():
-                values[f'{name}.configured'] = value
+            law = fit.record(self.friction)
         # information, not a verdict: the progress and the summary judge the cycles
-        status = common.status('crawler/identified', common.OK, message, values)
-        self.identified_pub.publish(common.diagnostic_array(self.observed_stamp, [status]))
+        self.identified_pub.publish(diagnostic_array(
+            self.observed_stamp, [status(law.STATUS, OK, law.message(), law.to_pairs())]))
 
     def _stuck(self) -> float:
         """Seconds odometry has flowed without closing a cycle (beyond two periods), or 0."""
-        if self.last_odom_at is None or time.monotonic() - self.last_odom_at > common.SILENCE:
+        if self.last_odom_at is None or time.monotonic() - self.last_odom_at > SILENCE:
             return 0.0
         if self.gait_end_ns is not None and self.last_stamp_ns >= self.gait_end_ns:
             return 0.0  # the gait is done: nothing more to close
@@ -280,11 +283,11 @@ class Estimator(common.ParameterMixin, common.GracefulNode, Node):
 
     def _publish_diagnostics(self):
         self._identify()
-        silent = common.silence(self.last_odom_at, self.last_stamp_ns, self.gait_end_ns)
+        silent = silence(self.last_odom_at, self.last_stamp_ns, self.gait_end_ns)
         stuck = self._stuck()
         gone, quiet = self.peers.gone(), self.peers.silent()
         missed = self.tracker.missed
-        level = common.WARN if missed or silent or gone or quiet or stuck else common.OK
+        level = WARN if missed or silent or gone or quiet or stuck else OK
         reason = self.tracker.obstacle or 'no boundary bracketed yet'
         message = (f'no odometry for {silent:.1f} s' if silent else
                    f'odometry arrives but no cycle closed for {stuck:.1f} s: {reason}'
@@ -300,10 +303,7 @@ class Estimator(common.ParameterMixin, common.GracefulNode, Node):
                   'peers_silent': ' '.join(quiet), 'obstacle': self.tracker.obstacle,
                   'best_effort_reader': self.best_effort is not None,
                   'odometry_samples': self.odometry_samples}
-        self.diag_pub.publish(common.diagnostic_array(
-            self.get_clock().now().to_msg(),
-            [common.status(f'{self.get_fully_qualified_name()}: progress', level, message,
-                           values)]))
+        self.health.publish(level, message, values)
 
 
 def twin_deviation(measured, twin, start_ns: int, end_ns: int):
@@ -311,8 +311,8 @@ def twin_deviation(measured, twin, start_ns: int, end_ns: int):
     RMS of measured x minus the twin's over [start_ns, end_ns], their origins aligned.
 
     The twin's x is interpolated linearly to the measured stamps it brackets; the mean
-    difference (the two origins, a material point other than x1) is removed. None
-    without data.
+    difference (the two origins, a material point other than x1) is removed. Returns
+    (the RMS [m], the measured samples compared), None without data.
     """
     reference = [(t, x) for t, x in twin if start_ns - NS <= t <= end_ns + NS]
     if len(reference) < 2:
@@ -328,11 +328,11 @@ def twin_deviation(measured, twin, start_ns: int, end_ns: int):
     xt = np.array([v for _, v in reference])
     difference = x - np.interp(t, tt, xt)
     difference -= difference.mean()
-    return {'twin_rms': float(np.sqrt(np.mean(difference ** 2))), 'twin_samples': len(t)}
+    return float(np.sqrt(np.mean(difference ** 2))), len(t)
 
 
 def main(args=None):
-    return common.spin_node(Estimator, args=args)
+    return spin_node(Estimator, args=args)
 
 
 if __name__ == '__main__':

@@ -24,13 +24,24 @@ on /crawler/gait.
 """
 
 from collections import deque
+from dataclasses import dataclass
 import os
 import time
 
 from crawler_ros.core import params as schema
+from crawler_ros.core.contract import GaitDescription, GaitSchedule, stamp_ns
 from crawler_ros.core.schedule import Schedule
-from crawler_ros.nodes import cdr, common
+from crawler_ros.nodes import cdr
+from crawler_ros.nodes.collector import CollectorPauses
 from crawler_ros.nodes.commands import check_limits, CommandOutputs
+from crawler_ros.nodes.diagnostics import Health, OK, WARN
+from crawler_ros.nodes.drain import drain
+from crawler_ros.nodes.liveness import heartbeat, PeerWatch
+from crawler_ros.nodes.parameters import ParameterMixin
+from crawler_ros.nodes.qos import LATCHED_QOS, PROGRESS_QOS, SETPOINT_QOS, STATE_QOS
+from crawler_ros.nodes.silence import SILENCE
+from crawler_ros.nodes.spin import GracefulNode, spin_node, SpinSettings
+from crawler_ros.nodes.timers import steady_timer
 from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
@@ -48,52 +59,75 @@ MIN_WAIT_NS = 50_000
 RECORDER_WINDOW = 3000
 
 
-class GaitGenerator(common.ParameterMixin, common.GracefulNode, Node):
+@dataclass(frozen=True)
+class GaitGeneratorSettings:
+    """
+    The gait generator's parameters that are not the gait (the gait is `params`).
+
+    Attributes:
+        fast: sim.fast.
+        params: every body.*, gait.*, sim.* and commands.* parameter (a change to the
+            stroke applies at the next cycle boundary).
+    """
+
+    fast: bool
+    params: dict
+
+    @classmethod
+    def of(cls, params: dict) -> 'GaitGeneratorSettings':
+        """Read the settings from the parameters."""
+        return cls(params['sim.fast'], dict(params))
+
+
+class GaitGenerator(ParameterMixin, GracefulNode, Node):
     """Turns the configured stroke into a stream of stamped JointState setpoints."""
+
+    Settings = GaitGeneratorSettings
 
     def __init__(self, **kwargs):
         super().__init__('gait_generator', namespace=kwargs.pop('namespace', 'crawler'),
                          **kwargs)
         self.declare_crawler_parameters(('body', 'gait', 'sim', 'commands'))
-        self.fast = self.get_parameter('sim.fast').value
-        # fast mode is throughput, not latency: take the setpoints in batches
-        self.batch_pause = 0.003 if self.fast else 0.0
-        self.events_executor = not self.fast  # CRAWLER_EXECUTOR=events (common.make_executor)
-        self.gait_pub = self.create_publisher(String, 'gait', common.LATCHED_QOS)
+        self.fast = self.settings.fast
+        # fast mode is throughput, not latency: take the setpoints in batches; real time
+        # is the latency path (CRAWLER_EXECUTOR=events, spin.make_executor)
+        self.spin_settings = SpinSettings(batch_pause=0.003 if self.fast else 0.0,
+                                          events_executor=not self.fast)
+        self.gait_pub = self.create_publisher(String, 'gait', LATCHED_QOS)
         self.setpoint_pub = self.create_publisher(JointState, 'setpoints',
-                                                  common.SETPOINT_QOS)
+                                                  SETPOINT_QOS)
         # the controllers' commands (nodes/commands.py), after the limits were checked
-        self.commands = CommandOutputs(self, self.crawler_params())
+        self.commands = CommandOutputs(self, self.settings.params)
         self.pending = None
         self.epoch = 0
         self.in_flight = deque()
         self.published = 0
         self.last_ack = time.monotonic()
-        self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
-        common.steady_timer(self, 1.0, self._publish_diagnostics)
-        self.peers = common.PeerWatch(self, ('simulator', 'estimator', 'recorder'))
-        common.heartbeat(self)
+        self.health = Health(self, 'setpoints')
+        steady_timer(self, 1.0, self._publish_diagnostics)
+        self.peers = PeerWatch(self, ('simulator', 'estimator', 'recorder'))
+        heartbeat(self)
         # the estimator answers every cycle: its silence shows long before the DDS lease ends
         self.last_progress_at = None
         self.create_subscription(DiagnosticArray, 'progress', self._on_progress,
-                                 common.PROGRESS_QOS)
+                                 PROGRESS_QOS)
         self.started = False
         self.finished = False
         # tells a restart from a stroke change: the estimator numbers a new run's cycles on
         self.run = f'{time.time_ns()}-{os.getpid()}'
         self.matched_at = None
         self.resume_after_ns = -1
-        self._new_epoch(self.crawler_params(), start_ns=0, first_cycle=0)
+        self._new_epoch(self.settings.params, start_ns=0, first_cycle=0)
         if self.fast:
             # transient local: an acknowledgement sent before we matched still arrives
             self.odom_sub = self.create_subscription(Odometry, 'odom', self._on_odom,
-                                                     common.STATE_QOS, raw=True)
+                                                     STATE_QOS, raw=True)
             self.unrecorded = deque()
             self.recorded_ns = -1
             self.recorded_sub = self.create_subscription(Header, 'recorder/recorded',
                                                          self._on_recorded,
-                                                         common.LATCHED_QOS)
-            self.timer = common.steady_timer(self, 0.01, self._pump)
+                                                         LATCHED_QOS)
+            self.timer = steady_timer(self, 0.01, self._pump)
         else:
             self.timer = self.create_timer(1.0 / max(self.params['gait.rate'], 1.0),
                                            self._pump)
@@ -114,14 +148,13 @@ class GaitGenerator(common.ParameterMixin, common.GracefulNode, Node):
     def _publish_gait(self, params: dict, start_ns: int, first_cycle: int, epoch: int):
         stroke = schema.build_stroke(params)
         schedule = Schedule.of(stroke, params['gait.rate'])
-        description = {
-            'type': stroke.kind, 'stroke': stroke.describe(),
-            'params': {k: v for k, v in params.items() if k.split('.')[0] in ('body', 'gait')},
-            'rate': params['gait.rate'], 'fast': self.fast, 'epoch': epoch,
-            'start_ns': start_ns, 'first_cycle': first_cycle, 'cycles': params['gait.cycles'],
-            'run': self.run,
-            'schedule': schedule.describe()}
-        self.gait_pub.publish(String(data=common.to_json(description)))
+        description = GaitDescription(
+            kind=stroke.kind, stroke=stroke.describe(),
+            params={k: v for k, v in params.items() if k.split('.')[0] in ('body', 'gait')},
+            rate=params['gait.rate'], fast=self.fast, cycles=params['gait.cycles'],
+            epoch=epoch, start_ns=start_ns, first_cycle=first_cycle, run=self.run,
+            schedule=GaitSchedule(schedule.period_ns, schedule.offsets_ns))
+        self.gait_pub.publish(String(data=description.to_json()))
 
     def on_parameters_applied(self, params: dict):
         """Announce the new gait now, for the next cycle boundary, and switch there."""
@@ -143,7 +176,7 @@ class GaitGenerator(common.ParameterMixin, common.GracefulNode, Node):
 
     def _on_odom(self, data: bytes):
         self._acknowledge(data)
-        common.drain(self.odom_sub, lambda taken, info: self._acknowledge(taken))
+        drain(self.odom_sub, lambda taken, info: self._acknowledge(taken))
         self._pump()
 
     def _acknowledge(self, data: bytes):
@@ -157,7 +190,7 @@ class GaitGenerator(common.ParameterMixin, common.GracefulNode, Node):
             self.last_ack = time.monotonic()
 
     def _on_recorded(self, msg: Header):
-        self.recorded_ns = msg.stamp.sec * 1_000_000_000 + msg.stamp.nanosec
+        self.recorded_ns = stamp_ns(msg.stamp)
         while self.unrecorded and self.unrecorded[0] <= self.recorded_ns:
             self.unrecorded.popleft()
         self._pump()
@@ -223,7 +256,7 @@ class GaitGenerator(common.ParameterMixin, common.GracefulNode, Node):
         if self.last_progress_at is None or self.finished or not self.started:
             return 0.0
         quiet = time.monotonic() - self.last_progress_at
-        limit = max(common.SILENCE, 2.5 * self.stroke.period)
+        limit = max(SILENCE, 2.5 * self.stroke.period)
         return quiet if quiet > limit and not self.fast else 0.0
 
     def _recorder_unmatched(self) -> bool:
@@ -278,7 +311,7 @@ class GaitGenerator(common.ParameterMixin, common.GracefulNode, Node):
         waiting = not self.started
         gone, silent = self.peers.gone(), self.peers.silent()
         quiet = self._estimator_quiet()
-        level = common.WARN if stalled or waiting or gone or silent or quiet else common.OK
+        level = WARN if stalled or waiting or gone or silent or quiet else OK
         message = ('no acknowledgement from the simulator for '
                    f'{time.monotonic() - self.last_ack:.1f} s' if stalled else
                    'waiting for a setpoint subscriber' if waiting else
@@ -290,15 +323,12 @@ class GaitGenerator(common.ParameterMixin, common.GracefulNode, Node):
                   'cycle': self.first_cycle + self.index // self.schedule.samples,
                   'in_flight': len(self.in_flight), 'finished': self.finished,
                   'peers_gone': ' '.join(gone), 'peers_silent': ' '.join(silent),
-                  **common.CollectorPauses.watch().values()}
-        self.diag_pub.publish(common.diagnostic_array(
-            self.get_clock().now().to_msg(),
-            [common.status(f'{self.get_fully_qualified_name()}: setpoints', level, message,
-                           values)]))
+                  **CollectorPauses.watch().values()}
+        self.health.publish(level, message, values)
 
 
 def main(args=None):
-    return common.spin_node(GaitGenerator, args=args)
+    return spin_node(GaitGenerator, args=args)
 
 
 if __name__ == '__main__':

@@ -30,33 +30,31 @@ The stamped crawler streams are followed against the gait's schedule as they are
 (`crawler_ros.bag.completeness`): every sample missing from the bag is counted on
 /diagnostics and reported at exit, with the stamps of the first gap.
 
-Test hooks (environment): CRAWLER_RECORDER_DROP=<topic>:<first>:<count> leaves out `count`
-messages of a topic from its `first`-th (0-based), as a loss would; CRAWLER_RECORDER_STALL=
-<every>:<seconds> makes the write path sleep `seconds` every `every` seconds (a slow disk).
+Faults for the tests (a dropped message, a stalling disk) come from nodes/faults.py, and
+only when CRAWLER_FAULTS=1 says so.
 """
 
+from dataclasses import dataclass
 import functools
-import os
 from pathlib import Path
 import sys
 import time
 
-from crawler_ros import dds
 from crawler_ros.bag import BagError, BagWriter
 from crawler_ros.bag import completeness
 from crawler_ros.bag import ros as bag_ros
-from crawler_ros.core import params as schema
-from crawler_ros.nodes import common
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from rcl_interfaces.msg import ParameterDescriptor
-import rclpy
-from rclpy.clock import Clock, ClockType
+from crawler_ros.nodes.diagnostics import Health, OK, WARN
+from crawler_ros.nodes.drain import drain
+from crawler_ros.nodes.faults import recorder_faults
+from crawler_ros.nodes.liveness import heartbeat
+from crawler_ros.nodes.parameters import ParameterMixin
+from crawler_ros.nodes.qos import (CLOCK_QOS, LATCHED_QOS, PROGRESS_QOS, SETPOINT_QOS,
+                                   STATE_QOS)
+from crawler_ros.nodes.spin import GracefulNode, spin_node, SpinSettings
+from crawler_ros.nodes.timers import steady_timer
 from rclpy.event_handler import SubscriptionEventCallbacks
-from rclpy.exceptions import InvalidParameterTypeException
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.signals import SignalHandlerOptions
 from std_msgs.msg import Header
 
 DISCOVERY_PERIOD = 0.5
@@ -70,12 +68,12 @@ DRAIN_LIMIT = 10.0
 # The crawler's own topics are subscribed from the start, with the QoS their publishers
 # offer: a topic whose publisher comes up later (the setpoints) loses nothing.
 KNOWN_TOPICS = {
-    'setpoints': ('sensor_msgs/msg/JointState', common.SETPOINT_QOS),
-    'gait': ('std_msgs/msg/String', common.LATCHED_QOS),
-    'config': ('std_msgs/msg/String', common.LATCHED_QOS),
-    'joint_states': ('sensor_msgs/msg/JointState', common.STATE_QOS),
-    'odom': ('nav_msgs/msg/Odometry', common.STATE_QOS),
-    'progress': ('diagnostic_msgs/msg/DiagnosticArray', common.PROGRESS_QOS),
+    'setpoints': ('sensor_msgs/msg/JointState', SETPOINT_QOS),
+    'gait': ('std_msgs/msg/String', LATCHED_QOS),
+    'config': ('std_msgs/msg/String', LATCHED_QOS),
+    'joint_states': ('sensor_msgs/msg/JointState', STATE_QOS),
+    'odom': ('nav_msgs/msg/Odometry', STATE_QOS),
+    'progress': ('diagnostic_msgs/msg/DiagnosticArray', PROGRESS_QOS),
 }
 
 
@@ -90,41 +88,30 @@ header_stamp_ns = completeness.header_stamp_ns
 QUIET = 0.3
 
 
-class TestHooks:
-    """Faults injected through the environment (see the module docstring); off by default."""
-
-    def __init__(self, environ=os.environ):
-        self.drop_topic, self.drop_first, self.drop_count = None, 0, 0
-        self.stall_every, self.stall_for, self.stalled_at = 0.0, 0.0, time.monotonic()
-        self.seen = 0
-        drop, stall = environ.get('CRAWLER_RECORDER_DROP'), environ.get('CRAWLER_RECORDER_STALL')
-        try:
-            if drop:
-                topic, first, count = drop.rsplit(':', 2)
-                self.drop_topic, self.drop_first, self.drop_count = topic, int(first), int(count)
-            if stall:
-                every, seconds = stall.split(':')
-                self.stall_every, self.stall_for = float(every), float(seconds)
-        except ValueError:
-            raise RecorderError(f'bad test hook CRAWLER_RECORDER_DROP={drop!r} or '
-                                f'CRAWLER_RECORDER_STALL={stall!r}') from None
-
-    def drop(self, topic: str) -> bool:
-        """Tell whether to leave this message out."""
-        if topic != self.drop_topic:
-            return False
-        self.seen += 1
-        return self.drop_first < self.seen <= self.drop_first + self.drop_count
-
-    def stall(self) -> None:
-        """Sleep now and then, as a disk that stalls would."""
-        if self.stall_every and time.monotonic() - self.stalled_at >= self.stall_every:
-            time.sleep(self.stall_for)
-            self.stalled_at = time.monotonic()
+class RecorderError(SystemExit):
+    """A recorder that cannot start: bad parameters or an unusable bag directory (exit 2)."""
 
 
-class RecorderError(Exception):
-    """A recorder that cannot start: bad parameters or an unusable bag directory."""
+@dataclass(frozen=True)
+class RecorderSettings:
+    """
+    The recorder's parameters (read only: the bag is chosen once, at start).
+
+    Attributes:
+        output: recorder.output, the bag directory ('' for bags/<time>).
+        storage: recorder.storage, mcap or sqlite3.
+        topics: recorder.topics: recorded beside the own namespace.
+    """
+
+    output: str
+    storage: str
+    topics: tuple
+
+    @classmethod
+    def of(cls, params: dict) -> 'RecorderSettings':
+        """Read the settings from the parameters."""
+        return cls(params['recorder.output'], params['recorder.storage'],
+                   tuple(params['recorder.topics'].split()))
 
 
 def default_output(now: float = None) -> Path:
@@ -137,34 +124,49 @@ def default_output(now: float = None) -> Path:
     return candidate
 
 
-class Recorder(Node):
+class Recorder(ParameterMixin, GracefulNode, Node):
     """Subscribes to its namespace (and what it is told to), raw, and writes it to a bag."""
 
-    batch_pause = 0.005  # [s] between executor wake-ups: nothing here is latency-bound
+    Settings = RecorderSettings
+    start_error = RecorderError
+    # nothing here is latency-bound: 5 ms between executor wake-ups
+    spin_settings = SpinSettings(batch_pause=0.005)
 
-    def __init__(self, **kwargs):
+    def __init__(self, faults=None, **kwargs):
+        """
+        Start recording.
+
+        Args:
+            faults: faults to inject into the write path (nodes/faults.py), default those
+                the environment asks for (none unless CRAWLER_FAULTS=1).
+            **kwargs: rclpy's Node arguments (context, parameter_overrides, ...).
+        """
         super().__init__('recorder', namespace=kwargs.pop('namespace', 'crawler'), **kwargs)
-        output = self._declare_read_only('recorder.output')
-        storage = self._declare_read_only('recorder.storage')
-        self.extra = self._declare_read_only('recorder.topics').split()
-        if storage not in schema.STORAGES:
-            raise RecorderError(f'recorder.storage must be one of '
-                                f'{", ".join(schema.STORAGES)}, got {storage!r}')
-        path = Path(output) if output else default_output()
+        self.declare_crawler_parameters(('recorder',), read_only=True)
+        settings = self.settings
+        self.extra = list(settings.topics)
+        path = Path(settings.output) if settings.output else default_output()
         try:
-            self.writer = BagWriter(path, storage).open()
+            self.writer = BagWriter(path, settings.storage).open()
         except BagError as error:
-            raise RecorderError(str(error)) from None
+            raise RecorderError(f'{self.get_name()}: {error}') from None
         self.bag = path.resolve()
         self.recording = {}
         self.skipped = {}
         self.lost = 0
         self.lost_by_topic = {}
         self.write_errors = 0
-        self.hooks = TestHooks()
-        self.health_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.faults = faults
+        if faults is None:
+            try:
+                self.faults, warning = recorder_faults()
+            except ValueError as error:
+                raise RecorderError(f'{self.get_name()}: {error}') from None
+            if warning:
+                self.get_logger().warning(warning)
+        self.health = Health(self, 'bag')
         # how far the stamped crawler streams are in the bag: fast mode paces on it
-        self.recorded_pub = self.create_publisher(Header, '~/recorded', common.LATCHED_QOS)
+        self.recorded_pub = self.create_publisher(Header, '~/recorded', LATCHED_QOS)
         self.stamped = {}
         # what the stamped streams must hold, from the gait: counts what the bag misses
         self.timeline = completeness.Timeline()
@@ -172,13 +174,12 @@ class Recorder(Node):
         self.recorded_ns = -1
         self.recorded_sent = 0.0
         # Steady-clock timers: with use_sim_time and no /clock, ROS-time timers never fire.
-        steady = Clock(clock_type=ClockType.STEADY_TIME)
-        self.create_timer(DISCOVERY_PERIOD, self.discover, clock=steady)
-        self.create_timer(TICK_PERIOD, self._tick, clock=steady)
-        self.create_timer(HEALTH_PERIOD, self.publish_health, clock=steady)
-        common.heartbeat(self)
+        steady_timer(self, DISCOVERY_PERIOD, self.discover)
+        steady_timer(self, TICK_PERIOD, self._tick)
+        steady_timer(self, HEALTH_PERIOD, self.publish_health)
+        heartbeat(self)
         self.get_logger().info(f'recording {self.get_namespace()}/ '
-                               f'{" ".join(self.extra)} to {self.bag} ({storage})')
+                               f'{" ".join(self.extra)} to {self.bag} ({settings.storage})')
         namespace = self.get_namespace().rstrip('/')
         self.latched_known = {}
         self.undeclared = {}
@@ -191,17 +192,8 @@ class Recorder(Node):
                     name, self.timeline)
         self.gait_topic = f'{namespace}/gait'
         if self.wanted('/clock'):
-            self._record('/clock', 'rosgraph_msgs/msg/Clock', None, common.CLOCK_QOS)
+            self._record('/clock', 'rosgraph_msgs/msg/Clock', None, CLOCK_QOS)
         self.discover()
-
-    def _declare_read_only(self, name: str) -> str:
-        spec = schema.SPECS[name]
-        # read only: the bag is chosen once, at start
-        desc = ParameterDescriptor(description=spec.description, read_only=True)
-        try:
-            return self.declare_parameter(name, spec.default, desc).value
-        except InvalidParameterTypeException as error:
-            raise RecorderError(f'{name} must be a string: {error}') from None
 
     # -- discovery ----------------------------------------------------------------------
 
@@ -297,7 +289,7 @@ class Recorder(Node):
         self._write(topic, data, info)
         subscription = self.recording.get(topic)
         if subscription is not None:
-            common.drain(subscription, functools.partial(self._write, topic))
+            drain(subscription, functools.partial(self._write, topic))
         if topic in self.stamped:
             self._publish_recorded()
 
@@ -314,9 +306,9 @@ class Recorder(Node):
             self.recorded_pub.publish(msg)
 
     def _write(self, topic: str, data: bytes, info) -> None:
-        if self.hooks.drop(topic):
+        if self.faults.drop(topic):
             return
-        self.hooks.stall()
+        self.faults.stall()
         clock = self.get_clock()
         if clock.ros_time_is_active:
             stamp = clock.now().nanoseconds
@@ -362,7 +354,7 @@ class Recorder(Node):
         """Publish messages written, topics, drops and missing samples on /diagnostics."""
         missing = self.missing()
         drops = self.lost + self.write_errors + missing
-        level = DiagnosticStatus.WARN if drops or self.skipped else DiagnosticStatus.OK
+        level = WARN if drops or self.skipped else OK
         message = f'recording to {self.bag}' + (f', {drops} dropped' if drops else '')
         if missing:
             message += f' ({missing} scheduled samples missing)'
@@ -379,13 +371,7 @@ class Recorder(Node):
             'lost_topics': ' '.join(f'{k}={v}' for k, v in sorted(self.lost_by_topic.items())),
             'splits': len(self.writer.splits), 'unsplit_messages': self.writer.open_messages,
         }
-        msg = DiagnosticArray()
-        msg.header.stamp = self.get_clock().now().to_msg()
-        msg.status = [DiagnosticStatus(
-            level=level, name=f'{self.get_fully_qualified_name()}: bag', message=message,
-            hardware_id=str(self.bag),
-            values=[KeyValue(key=k, value=str(v)) for k, v in values.items()])]
-        self.health_pub.publish(msg)
+        self.health.publish(level, message, values, hardware_id=str(self.bag))
 
     def wind_down(self, executor) -> None:
         """
@@ -398,7 +384,7 @@ class Recorder(Node):
         deadline = time.monotonic() + DRAIN_LIMIT
         quiet_since = time.monotonic()
         while time.monotonic() < deadline and self.context.ok():
-            taken = sum(common.drain(subscription, functools.partial(self._write, topic))
+            taken = sum(drain(subscription, functools.partial(self._write, topic))
                         for topic, subscription in list(self.recording.items()))
             now = time.monotonic()
             if taken:
@@ -407,12 +393,17 @@ class Recorder(Node):
                 break
             executor.spin_once(timeout_sec=0.02)
 
+    def shutdown(self) -> None:
+        """Close the bag before the node is destroyed."""
+        self.close()
+
     def close(self) -> Path:
         """Close the bag (metadata.yaml over every split); idempotent."""
         for topic, (msgtype, qos) in list(self.undeclared.items()):
             self.writer.add_topic(topic, msgtype, [bag_ros.qos_to_rosbags(qos)])  # silent
         self.undeclared.clear()
-        verdict = completeness.conclude(self.timeline, self.tracks, through_end=False)
+        verdict = completeness.conclude(self.timeline, self.tracks, through_end=False,
+                                        gait_topic=self.gait_topic)
         self.writer.custom_data.update({
             'recorder_complete': str(verdict.complete).lower(),
             'recorder_missing': verdict.missing, 'recorder_lost': self.lost})
@@ -463,25 +454,7 @@ def choose_qos(publishers) -> QoSProfile:
 
 def main(args=None) -> int:
     """Run the recorder until SIGINT or SIGTERM, then drain its readers and close the bag."""
-    dds.use_profile()
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    stop = common.StopRequest()  # a second signal while closing changes nothing
-    node = None
-    code = 0
-    try:
-        node = Recorder()
-        common.spin_until_stopped(node, stop)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except RecorderError as error:
-        print(f'recorder: error: {error}', file=sys.stderr)
-        code = 2
-    finally:
-        if node is not None:
-            node.close()
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return code
+    return spin_node(Recorder, args=args)
 
 
 if __name__ == '__main__':

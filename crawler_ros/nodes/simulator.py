@@ -25,17 +25,28 @@ simulator that finds another /clock source before its first tick exits (code 2);
 that is the source already reports a newcomer on /diagnostics.
 """
 
-import json
+from dataclasses import dataclass
 import math
 import time
 
 from crawler_ros.core import frames, kernel
 from crawler_ros.core import params as schema
 from crawler_ros.core.balance import solve_velocity
+from crawler_ros.core.contract import (ContractError, GaitDescription, SimulatorConfig,
+                                       stamp_ns)
+from crawler_ros.core.friction import Friction
 from crawler_ros.core.integrate import integrate_interval
 from crawler_ros.core.schedule import NS, Schedule
-from crawler_ros.nodes import cdr, common, odom_tf
-from diagnostic_msgs.msg import DiagnosticArray
+from crawler_ros.nodes import cdr, odom_tf
+from crawler_ros.nodes.collector import CollectorPauses
+from crawler_ros.nodes.diagnostics import ERROR, Health, OK, WARN
+from crawler_ros.nodes.history import HistoryReader
+from crawler_ros.nodes.liveness import heartbeat, PeerWatch
+from crawler_ros.nodes.parameters import ParameterMixin
+from crawler_ros.nodes.qos import CLOCK_QOS, LATCHED_QOS, STATE_QOS
+from crawler_ros.nodes.silence import silence
+from crawler_ros.nodes.spin import GracefulNode, spin_node, SpinSettings
+from crawler_ros.nodes.timers import steady_timer
 from geometry_msgs.msg import Point
 from nav_msgs.msg import Odometry
 import numpy as np
@@ -65,53 +76,91 @@ def check_setpoint(msg: JointState, segments: int):
     return lengths, None, None
 
 
-class Simulator(common.ParameterMixin, common.GracefulNode, Node):
+@dataclass(frozen=True)
+class SimulatorSettings:
+    """
+    The simulator's parameters, as it reads them.
+
+    Attributes:
+        friction: the law in force (a change applies from the next setpoint).
+        segments: body.segments (read only).
+        length: body.length, the reference length L [m].
+        fast: sim.fast: it publishes /clock.
+        odom_frame: the odometry frame, prefixed (frames.*; read at start).
+        base_frame: the body frame, prefixed.
+        publish_tf: publish odom -> base_link on /tf.
+        config: what /crawler/config announces: every body.*, friction.*, sim.* and
+            frames.* parameter.
+    """
+
+    friction: Friction
+    segments: int
+    length: float
+    fast: bool
+    odom_frame: str
+    base_frame: str
+    publish_tf: bool
+    config: SimulatorConfig
+
+    @classmethod
+    def of(cls, params: dict) -> 'SimulatorSettings':
+        """Read the settings from the parameters (ParamError if the law is not one)."""
+        prefix = params['frames.tf_frame_prefix']
+        return cls(schema.build_friction(params), params['body.segments'],
+                   params['body.length'], params['sim.fast'],
+                   frames.prefixed(prefix, params['frames.odom_frame_id']),
+                   frames.prefixed(prefix, params['frames.base_frame_id']),
+                   params['frames.publish_tf'],
+                   SimulatorConfig({k: v for k, v in params.items()
+                                    if k.split('.')[0] in ('body', 'friction', 'sim', 'frames')}))
+
+
+class Simulator(ParameterMixin, GracefulNode, Node):
     """The crawler's body on the substrate, integrated exactly setpoint to setpoint."""
+
+    Settings = SimulatorSettings
 
     def __init__(self, **kwargs):
         super().__init__('simulator', namespace=kwargs.pop('namespace', 'crawler'),
                          **kwargs)
         self.declare_crawler_parameters(('body', 'friction', 'sim', 'frames'))
-        self.segments = self.get_parameter('body.segments').value
-        self.fast = self.get_parameter('sim.fast').value
-        # fast mode is throughput, not latency: take the setpoints in batches
-        self.batch_pause = 0.003 if self.fast else 0.0
-        self.events_executor = not self.fast  # CRAWLER_EXECUTOR=events (common.make_executor)
+        self.segments = self.settings.segments
+        self.fast = self.settings.fast
+        # fast mode is throughput, not latency: take the setpoints in batches; real time
+        # is the latency path (CRAWLER_EXECUTOR=events, spin.make_executor)
+        self.spin_settings = SpinSettings(batch_pause=0.003 if self.fast else 0.0,
+                                          events_executor=not self.fast)
         # load the compiled kernel now (0.2 to 0.5 s from its cache), not at the first
         # setpoint, where it held the stream that long (a p99 of 200 ms at 1 kHz)
         kernel.warm()
-        self.friction = schema.build_friction(self.crawler_params())
-        self.odom_pub = self.create_publisher(Odometry, 'odom', common.STATE_QOS)
-        self.joint_pub = self.create_publisher(JointState, 'joint_states', common.STATE_QOS)
+        self.friction = self.settings.friction
+        self.odom_pub = self.create_publisher(Odometry, 'odom', STATE_QOS)
+        self.joint_pub = self.create_publisher(JointState, 'joint_states', STATE_QOS)
         self.marker_pub = self.create_publisher(MarkerArray, 'markers', 10)
-        self.config_pub = self.create_publisher(String, 'config', common.LATCHED_QOS)
-        self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
-        self.clock_pub = (self.create_publisher(Clock, '/clock', common.CLOCK_QOS)
+        self.config_pub = self.create_publisher(String, 'config', LATCHED_QOS)
+        self.health = Health(self, 'setpoints')
+        self.clock_pub = (self.create_publisher(Clock, '/clock', CLOCK_QOS)
                           if self.fast else None)
         # history: setpoints sent before this reader matched are not lost
-        self.setpoint_reader = common.HistoryReader(self, JointState, 'setpoints',
-                                                    self._on_setpoint)
-        self.create_subscription(String, 'gait', self._on_gait, common.LATCHED_QOS)
+        self.setpoint_reader = HistoryReader(self, JointState, 'setpoints', self._on_setpoint)
+        self.create_subscription(String, 'gait', self._on_gait, LATCHED_QOS)
         self.create_service(Trigger, '~/reset', self._on_reset)
-        common.steady_timer(self, 1.0, self._publish_diagnostics)
+        steady_timer(self, 1.0, self._publish_diagnostics)
         self.counts = dict.fromkeys(('received', 'integrated', 'size', 'names', 'nonfinite',
                                      'nonpositive', 'out_of_order', 'lost', 'resets',
                                      'duplicates', 'jumps'), 0)
         self.last_reason = ''
-        prefix = self.get_parameter('frames.tf_frame_prefix').value
-        self.odom_frame, self.base_frame = (
-            frames.prefixed(prefix, self.get_parameter(f'frames.{k}_frame_id').value)
-            for k in ('odom', 'base'))
+        self.odom_frame, self.base_frame = self.settings.odom_frame, self.settings.base_frame
         self._odom = cdr.odometry_template(self.odom_frame, self.base_frame)
         self.tf = (odom_tf.OdomTf(self, self.odom_frame, self.base_frame)
-                   if self.get_parameter('frames.publish_tf').value else None)
+                   if self.settings.publish_tf else None)
         self._joints = cdr.joint_state_template(self.segments)
         self._clock_bytes = cdr.ClockBytes()
         self.schedule = None
         self.gait_end_ns = None
         self.last_setpoint_at = None
-        self.peers = common.PeerWatch(self, ('gait_generator',))
-        common.heartbeat(self)
+        self.peers = PeerWatch(self, ('gait_generator',))
+        heartbeat(self)
         self._reset_state()
         self._publish_config()
 
@@ -127,26 +176,24 @@ class Simulator(common.ParameterMixin, common.GracefulNode, Node):
         schema.build_friction(params)
 
     def on_parameters_applied(self, params: dict):
-        self.friction = schema.build_friction(params)
+        self.friction = self.settings.friction
         self.get_logger().info(f'friction now {self.friction.as_dict()}; applies from the '
                                'next setpoint')
         self._publish_config()
 
     def _publish_config(self):
-        values = {k: v for k, v in self.crawler_params().items()
-                  if k.split('.')[0] in ('body', 'friction', 'sim', 'frames')}
-        self.config_pub.publish(String(data=common.to_json(values)))
+        self.config_pub.publish(String(data=self.settings.config.to_json()))
 
     def _on_gait(self, msg: String):
         try:
-            gait = json.loads(msg.data)
-            schedule = gait['schedule']
-            self.schedule = (Schedule(schedule['period_ns'], tuple(schedule['offsets_ns']),
-                                      None, None), gait['start_ns'])
-            self.gait_end_ns = common.gait_end_ns(gait)
-        except (ValueError, KeyError, TypeError) as error:
-            self.get_logger().warn(f'ignoring malformed /crawler/gait: {error!r}')
+            gait = GaitDescription.from_json(msg.data)
+        except ContractError as error:
+            self.get_logger().warn(f'ignoring malformed /crawler/gait: {error}')
             return
+        timing = gait.schedule
+        self.schedule = (Schedule(timing.period_ns, timing.offsets_ns, None, None),
+                         gait.start_ns)
+        self.gait_end_ns = gait.end_ns()
         self.expected_index = None
 
     def _drop(self, kind: str, reason: str):
@@ -173,7 +220,7 @@ class Simulator(common.ParameterMixin, common.GracefulNode, Node):
         if lengths is None:
             self._drop(kind, reason)
             return
-        stamp = msg.header.stamp.sec * NS + msg.header.stamp.nanosec
+        stamp = stamp_ns(msg.header.stamp)
         if stamp < 0:
             self._drop('out_of_order', f'stamp {stamp} ns is before time 0')
             return
@@ -260,7 +307,7 @@ class Simulator(common.ParameterMixin, common.GracefulNode, Node):
         marker.ns, marker.id, marker.type = 'crawler', 0, Marker.LINE_LIST
         marker.scale.x = 0.02
         marker.pose.orientation.w = 1.0
-        reference = self.get_parameter('body.length').value / self.segments
+        reference = self.settings.length / self.segments
         joints = self.x1 + np.concatenate([[0.0], np.cumsum(self.lengths)])
         for i in range(self.segments):
             strain = float(np.clip(self.lengths[i] / reference - 1.0, -1.0, 1.0))
@@ -281,26 +328,23 @@ class Simulator(common.ParameterMixin, common.GracefulNode, Node):
         dropped = sum(self.counts[k] for k in ('size', 'names', 'nonfinite', 'nonpositive',
                                                'out_of_order'))
         trouble = dropped or self.counts['lost'] or self.counts['jumps']
-        silent = common.silence(self.last_setpoint_at, self.stamp_ns, self.gait_end_ns)
+        silent = silence(self.last_setpoint_at, self.stamp_ns, self.gait_end_ns)
         gone, quiet = self.peers.gone(), self.peers.silent()
         rivals = self.clock_rivals() if self.clock_pub is not None else []
-        level = (common.ERROR if rivals else
-                 common.WARN if trouble or silent or gone or quiet else common.OK)
+        level = (ERROR if rivals else
+                 WARN if trouble or silent or gone or quiet else OK)
         message = (f'another /clock source: {", ".join(rivals)}' if rivals else
                    f'no setpoint for {silent:.1f} s' if silent else
                    f'lost {", ".join(gone)}' if gone else
                    f'{", ".join(quiet)} silent (heartbeat deadline missed)' if quiet else
-                   'ok' if level == common.OK else self.last_reason)
+                   'ok' if level == OK else self.last_reason)
         values = dict(self.counts, dropped=dropped, x1=self.x1, peers_gone=' '.join(gone),
-                      peers_silent=' '.join(quiet), **common.CollectorPauses.watch().values())
-        self.diag_pub.publish(common.diagnostic_array(
-            self.get_clock().now().to_msg(),
-            [common.status(f'{self.get_fully_qualified_name()}: setpoints', level, message,
-                           values)]))
+                      peers_silent=' '.join(quiet), **CollectorPauses.watch().values())
+        self.health.publish(level, message, values)
 
 
 def main(args=None):
-    return common.spin_node(Simulator, args=args)
+    return spin_node(Simulator, args=args)
 
 
 if __name__ == '__main__':

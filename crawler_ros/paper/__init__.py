@@ -19,11 +19,10 @@ Writes DIR/README.md (markdown tables, figures embedded by relative links) and t
 figures into DIR, and with --json DIR/paper.json with every number. Each item compares the
 exact simulator of crawler_ros.core with the closed forms of crawler_ros.core.theory; the
 paper's errors found by the cross-checks (docs/paper-notes.md) come last, each with the
-simulation that shows it. matplotlib and the sweeps are imported when the verb runs, not
-when `crawler` builds its parser.
+simulation that shows it. matplotlib and the sweeps are imported when `write_paper` runs
+(the verb: verbs/paper.py), not when `crawler` builds its parser.
 """
 
-import argparse
 import importlib
 import json
 import os
@@ -41,23 +40,6 @@ ITEMS = [
     ('crawler_ros.paper.section4', 'convergence', 'convergence in N'),
     ('crawler_ros.paper.errata', 'errata', 'errata'),
 ]
-
-
-def add_parser(verbs) -> None:
-    """Add the `paper` verb to the `crawler` command's subparsers."""
-    paper = verbs.add_parser(
-        'paper', help="reproduce the paper's tables and figures by simulation, beside its "
-        'closed forms', description="Reproduce the paper's results (Table 1, (3.15), (3.17), "
-        'section 3.3, Fig. 6, Fig. 7, Table 2) by exact simulation beside the closed forms, '
-        'the convergence of N-segment square waves, and the errors of the paper, as '
-        'DIR/README.md with PNG figures.')
-    paper.add_argument('--out', default='paper', metavar='DIR',
-                       help='output directory (created if needed; default ./paper)')
-    paper.add_argument('--quick', action='store_true',
-                       help='coarser grids and fewer segments (under two minutes)')
-    paper.add_argument('--json', action='store_true',
-                       help='also write DIR/paper.json with the numbers of every item')
-    paper.set_defaults(func=cmd_paper)
 
 
 class _Progress:
@@ -90,43 +72,48 @@ class _Progress:
         print(f'{text} (elapsed {self.elapsed():.1f} s)', file=self.stream, flush=True)
 
 
-def cmd_paper(args: argparse.Namespace) -> int:
-    """Run every item, write README.md, the figures and (with --json) paper.json."""
+def write_paper(out: str, quick: bool = False, with_json: bool = False) -> tuple:
+    """
+    Run every item; write README.md, the figures and (with_json) paper.json into `out`.
+
+    Args:
+        out: the output directory (created if needed).
+        quick: coarser grids and fewer segments.
+        with_json: also write paper.json with the numbers of every item.
+
+    Returns:
+        (the README's path, the count of figures, the seconds it took).
+
+    Raises:
+        OSError: `out` cannot be created.
+    """
     from crawler_ros.paper.grids import grids as make_grids
     from crawler_ros.paper.output import jsonable
-    try:
-        os.makedirs(args.out, exist_ok=True)
-    except OSError as error:
-        print(f'crawler paper: error: cannot create {args.out}: {error.strerror}',
-              file=sys.stderr)
-        return 2
-    grids = make_grids(args.quick)
+    os.makedirs(out, exist_ok=True)
+    grids = make_grids(quick)
     progress = _Progress(len(ITEMS))
-    mode = 'quick' if args.quick else 'full'
-    print(f'crawler paper: {mode} report into {args.out} ({len(ITEMS)} items)',
-          file=sys.stderr, flush=True)
+    print(f'crawler paper: {"quick" if quick else "full"} report into {out} ({len(ITEMS)} '
+          'items)', file=sys.stderr, flush=True)
     sections = []
     for module, name, label in ITEMS:
         progress.item(label)
-        function = getattr(importlib.import_module(module), name)
-        sections.append(function(grids, args.out, progress))
+        sections.append(getattr(importlib.import_module(module), name)(grids, out, progress))
         progress.done()
     elapsed = progress.elapsed()
     figures = [f for s in sections for f in s.figures]
-    with open(os.path.join(args.out, 'README.md'), 'w', encoding='utf-8') as stream:
+    readme = os.path.join(out, 'README.md')
+    with open(readme, 'w', encoding='utf-8') as stream:
         stream.write(_readme(sections, grids, elapsed))
-    if args.json:
+    if with_json:
         document = {
-            'command': 'crawler paper' + (' --quick' if args.quick else ''),
-            'quick': args.quick, 'elapsed_s': elapsed, 'grids': vars_of(grids),
+            'command': 'crawler paper' + (' --quick' if quick else ''),
+            'quick': quick, 'elapsed_s': elapsed, 'grids': vars_of(grids),
             'figures': figures,
             'summary': [dict(vars(row), item=s.key) for s in sections for row in s.summary],
             'items': {s.key: s.data for s in sections}}
-        with open(os.path.join(args.out, 'paper.json'), 'w', encoding='utf-8') as stream:
+        with open(os.path.join(out, 'paper.json'), 'w', encoding='utf-8') as stream:
             json.dump(jsonable(document), stream, indent=1)
-    print(f'crawler paper: wrote {os.path.join(args.out, "README.md")} and {len(figures)} '
-          f'figures in {elapsed:.1f} s', file=sys.stderr, flush=True)
-    return 0
+    return readme, len(figures), elapsed
 
 
 def vars_of(grids) -> dict:
