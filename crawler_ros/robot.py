@@ -23,11 +23,16 @@ TOPIC) and, per cycle, the RMS deviation from the twin. The remaps and overrides
 system's (system.robot_links); run.py calls these helpers, verbs/run.py has the options.
 """
 
+from typing import TYPE_CHECKING
+
 from crawler_ros.core.contract import ContractError, RunningSummary, status_pairs, TwinCycle
 
+if TYPE_CHECKING:  # the harness imports this module's users
+    from crawler_ros.harness import Listener
 
-def wait_for_robot(robot_odom: str, namespace: str, listener, timeout: float = 30.0,
-                   recording: bool = False) -> str:
+
+def wait_for_robot(robot_odom: str, namespace: str, listener: 'Listener',
+                   timeout: float = 30.0, recording: bool = False) -> str:
     """
     Wait until the estimator reports the robot's odometry.
 
@@ -72,7 +77,8 @@ def wait_for_robot(robot_odom: str, namespace: str, listener, timeout: float = 3
 class TwinWatch:
     """Collects the estimator's crawler/twin and crawler/summary statuses, as records."""
 
-    def __init__(self, listener, namespace: str):
+    def __init__(self, listener: 'Listener', namespace: str):
+        """Subscribe to `namespace`'s summary and twin/progress in `listener`."""
         from crawler_ros.nodes.qos import PROGRESS_QOS
         from diagnostic_msgs.msg import DiagnosticArray
         self.twin = {}        # cycle -> TwinCycle
@@ -93,7 +99,7 @@ class TwinWatch:
             except ContractError:
                 self.malformed += 1
 
-    def settle(self, listener, rows: dict, seconds: float = 5.0):
+    def settle(self, listener: 'Listener', rows: dict, seconds: float = 5.0) -> None:
         """Take the last cycles' twin and summary statuses (they follow the progress)."""
         import time
         deadline = time.monotonic() + seconds

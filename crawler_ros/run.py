@@ -30,7 +30,7 @@ import signal
 import sys
 import tempfile
 import time
-from typing import Optional
+from typing import Optional, TextIO, Tuple
 
 from crawler_ros import harness, robot, system, tables
 from crawler_ros.core import params as schema
@@ -105,7 +105,7 @@ def _interrupt(signum, frame):
     raise Interrupted(signal.Signals(signum).name)
 
 
-def clock_taken(listener, seconds: float = CLOCK_LOOK) -> str:
+def clock_taken(listener: harness.Listener, seconds: float = CLOCK_LOOK) -> str:
     """One /clock per graph: '' if none is published here, else the refusal."""
     deadline = time.monotonic() + seconds
     # a publisher's node name may be discovered a moment after the publisher itself
@@ -124,7 +124,7 @@ def clock_taken(listener, seconds: float = CLOCK_LOOK) -> str:
             return ''
 
 
-def simulator_refusal(processes) -> str:
+def simulator_refusal(processes: harness.Harness) -> str:
     """Return the fast-mode simulator's own refusal (a clock found after our look), or ''."""
     process = processes.processes.get('simulator')
     if process is None or process.returncode != 2:
@@ -173,7 +173,7 @@ def plan_for(request: RunRequest, params: dict, params_path: str) -> list:
                        params=params)
 
 
-def prepare(request: RunRequest):
+def prepare(request: RunRequest) -> Tuple['RunOutcome', list]:
     """
     Check the request and write the nodes' params file; nothing is started.
 
@@ -240,8 +240,8 @@ def run(request: RunRequest) -> RunOutcome:
     return outcome
 
 
-def _drive(request: RunRequest, outcome: RunOutcome, plan: list, processes, listener,
-           deadline: float) -> str:
+def _drive(request: RunRequest, outcome: RunOutcome, plan: list, processes: harness.Harness,
+           listener: harness.Listener, deadline: float) -> str:
     """Start the plan and wait for the cycles: '' or why not."""
     namespace, cycles = system.namespace(request.namespace), outcome.params['gait.cycles']
     failure = processes.start_plan(plan, odom=request.robot_odom or None,
@@ -262,7 +262,7 @@ def _drive(request: RunRequest, outcome: RunOutcome, plan: list, processes, list
     return failure
 
 
-def finish(outcome: RunOutcome, out=sys.stderr) -> int:
+def finish(outcome: RunOutcome, out: TextIO = sys.stderr) -> int:
     """
     Say how the run ended, check its bag and clean up; return the exit code.
 

@@ -14,11 +14,16 @@
 
 """`crawler simulate`: the exact core alone, no ROS; the cycles beside the paper."""
 
+from typing import Optional, Sequence, Tuple
+
 from crawler_ros import tables
 from crawler_ros.core import params as schema
+from crawler_ros.core.schedule import Schedule
+from crawler_ros.core.strokes import Stroke
 
 
-def cycle_rows(schedule, x, cycles: int, predicted) -> list:
+def cycle_rows(schedule: Schedule, x: Sequence[float], cycles: int,
+               predicted: Optional[float]) -> list:
     """
     Return table rows from x1 at every setpoint of a run that started at stamp 0.
 
@@ -38,7 +43,7 @@ def cycle_rows(schedule, x, cycles: int, predicted) -> list:
             for c in range(cycles)]
 
 
-def simulate(params: dict):
+def simulate(params: dict) -> Tuple[list, dict, Stroke]:
     """
     Integrate the stroke for gait.cycles cycles on the friction of `params`.
 
@@ -48,7 +53,7 @@ def simulate(params: dict):
     Returns:
         (the rows, the prediction as a dict, the stroke).
     """
-    from crawler_ros.core.schedule import run_cycles, Schedule
+    from crawler_ros.core.schedule import run_cycles
     stroke, friction = schema.build_stroke(params), schema.build_friction(params)
     prediction = tables.prediction_dict(stroke, friction)
     schedule = Schedule.of(stroke, params['gait.rate'])

@@ -26,7 +26,7 @@ and `crawler report` read bags through this one feed. No rclpy.
 from dataclasses import dataclass, field
 import math
 from pathlib import Path
-from typing import Optional
+from typing import Optional, Tuple, Union
 
 from crawler_ros.bag.errors import BagError
 from crawler_ros.bag.names import CrawlerTopics
@@ -142,7 +142,8 @@ def feed(info: BagSummary, odom_topic: Optional[str] = None,
     return fed
 
 
-def bag_observations(path, odom_topic: Optional[str] = None, clock_offset: float = 0.0):
+def bag_observations(path: Union[str, Path], odom_topic: Optional[str] = None,
+                     clock_offset: float = 0.0) -> Tuple[list, Optional[Friction]]:
     """
     Return the cycles of one bag as fit observations, and its configured law.
 

@@ -24,7 +24,7 @@ string, together with the status's header stamp. Nothing here imports rclpy.
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Optional
+from typing import Optional, Union
 
 from crawler_ros.bag.errors import BagError
 from crawler_ros.core.contract import (ContractError, CycleResult, pairs_dict, stamp_ns,
@@ -90,7 +90,7 @@ def status_values(result: CycleResult) -> dict:
     return values
 
 
-def reestimate(path, odom_topic: Optional[str] = None,
+def reestimate(path: Union[str, Path], odom_topic: Optional[str] = None,
                clock_offset: float = 0.0) -> Comparison:
     """
     Re-run the estimator on a bag and compare with its /crawler/progress.

@@ -24,6 +24,7 @@ class CollectorPauses:
     _instance = None
 
     def __init__(self):
+        """Count from now on (use `watch`: one per process)."""
         self.collections = self.full = 0
         self.longest_ms = 0.0
         self._started = None

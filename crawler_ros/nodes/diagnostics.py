@@ -20,12 +20,16 @@ Records (core.contract) give their values as (key, string) pairs; a node's healt
 every second, named `<node's full name>: <what>` (docs/interfaces.md, "Diagnostics").
 """
 
+from typing import Iterable, Union
+
+from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy.node import Node
 
 OK, WARN, ERROR = DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR
 
 
-def status(name: str, level: bytes, message: str, values,
+def status(name: str, level: bytes, message: str, values: Union[dict, Iterable[tuple]],
            hardware_id: str = '') -> DiagnosticStatus:
     """
     Make a DiagnosticStatus.
@@ -47,7 +51,7 @@ def status(name: str, level: bytes, message: str, values,
         values=[KeyValue(key=k, value=v if isinstance(v, str) else repr(v)) for k, v in pairs])
 
 
-def diagnostic_array(stamp, statuses) -> DiagnosticArray:
+def diagnostic_array(stamp: Time, statuses: Iterable[DiagnosticStatus]) -> DiagnosticArray:
     """Return a DiagnosticArray of `statuses` stamped `stamp` (builtin_interfaces/Time)."""
     msg = DiagnosticArray()
     msg.header.stamp = stamp
@@ -58,7 +62,8 @@ def diagnostic_array(stamp, statuses) -> DiagnosticArray:
 class Health:
     """A node's one status on /diagnostics: `<full name>: <what>`, stamped with its clock."""
 
-    def __init__(self, node, what: str):
+    def __init__(self, node: Node, what: str):
+        """Publish `node`'s health on /diagnostics as `<its full name>: <what>`."""
         self.node = node
         self.name = f'{node.get_fully_qualified_name()}: {what}'
         self.publisher = node.create_publisher(DiagnosticArray, '/diagnostics', 10)

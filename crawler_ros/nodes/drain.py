@@ -14,14 +14,18 @@
 
 """Taking a burst straight from a reader, instead of one message per executor wait."""
 
+from typing import Any, Callable
+
 from rclpy.exceptions import InvalidHandle
+from rclpy.subscription import Subscription
 
 # At most this many messages taken in one go from one reader: the other readers and the
 # timers get their turn at least this often.
 DRAIN_BATCH = 500
 
 
-def drain(subscription, handle, limit: int = DRAIN_BATCH) -> int:
+def drain(subscription: Subscription, handle: Callable[[Any, dict], None],
+          limit: int = DRAIN_BATCH) -> int:
     """
     Take what `subscription` holds now and pass each (message, info) to `handle`.
 

@@ -14,11 +14,14 @@
 
 """The readers of a stream's history: transient local, and volatile once a source needs it."""
 
+from typing import Any, Callable, Optional
+
 from crawler_ros.nodes.drain import drain
 from crawler_ros.nodes.qos import LIVE_QOS, SETPOINT_QOS
 from crawler_ros.nodes.timers import steady_timer
 from rclpy.event_handler import SubscriptionEventCallbacks
-from rclpy.qos import DurabilityPolicy
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile
 
 
 class HistoryReader:
@@ -32,8 +35,9 @@ class HistoryReader:
     `quiet`: no rclpy warning when an incompatible (best-effort) source appears.
     """
 
-    def __init__(self, node, msg_type, topic: str, callback, qos=None, raw=False,
-                 quiet=False):
+    def __init__(self, node: Node, msg_type: type, topic: str, callback: Callable[[Any], None],
+                 qos: Optional[QoSProfile] = None, raw: bool = False, quiet: bool = False):
+        """Read `topic` from its history on, into `callback`."""
         self.node, self.msg_type, self.callback, self.raw = node, msg_type, callback, raw
         self.events = SubscriptionEventCallbacks(
             incompatible_qos=lambda event: None) if quiet else None

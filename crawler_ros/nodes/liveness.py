@@ -26,12 +26,15 @@ driver) still matches them.
 import functools
 import math
 import time
+from typing import Iterable
 
 from crawler_ros.nodes.timers import steady_timer
 from rclpy.duration import Duration
 from rclpy.event_handler import SubscriptionEventCallbacks
+from rclpy.node import Node
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSProfile,
                        ReliabilityPolicy)
+from rclpy.timer import Timer
 from std_msgs.msg import Empty
 
 LEASE = 2.0  # [s]
@@ -45,7 +48,7 @@ ALIVE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                        deadline=Duration(seconds=LEASE))
 
 
-def heartbeat(node):
+def heartbeat(node: Node) -> Timer:
     """
     Offer the node's `~/_alive`: a liveliness lease and a deadline its peers watch.
 
@@ -71,7 +74,8 @@ class PeerWatch:
     a restarted peer is alive again at its first liveliness assertion.
     """
 
-    def __init__(self, node, peers):
+    def __init__(self, node: Node, peers: Iterable[str]):
+        """Watch the heartbeats of `peers` (node names) in `node`'s namespace."""
         self.node, self.peers = node, tuple(peers)
         namespace = node.get_namespace().rstrip('/')
         self.names = {peer: f'{namespace}/{peer}' for peer in self.peers}

@@ -24,7 +24,7 @@ its parameters one by one.
 """
 
 import math
-from typing import ClassVar, Optional
+from typing import ClassVar, Iterable, Optional
 
 from crawler_ros.core import params as schema
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
@@ -80,7 +80,8 @@ class ParameterMixin:
     Settings: ClassVar[Optional[type]] = None
     start_error: ClassVar[type] = SystemExit
 
-    def declare_crawler_parameters(self, prefixes, read_only: bool = False) -> None:
+    def declare_crawler_parameters(self, prefixes: Iterable[str],
+                                   read_only: bool = False) -> None:
         """
         Declare the parameters of the groups `prefixes`; check them; make the settings.
 

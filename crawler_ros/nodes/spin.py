@@ -25,12 +25,14 @@ from dataclasses import dataclass
 import os
 import signal
 import time
+from typing import Optional
 
 from crawler_ros import dds
 from crawler_ros.nodes.collector import freeze_start_up
 import rclpy
 from rclpy.duration import Duration
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
 from rclpy.qos import ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 
@@ -61,6 +63,7 @@ class StopRequest:
     """
 
     def __init__(self):
+        """Take SIGINT and SIGTERM from rclpy (started without its handlers)."""
         self.requested = False
         for sig in (signal.SIGINT, signal.SIGTERM):
             signal.signal(sig, self._request)
@@ -69,7 +72,7 @@ class StopRequest:
         self.requested = True
 
 
-def make_executor(node, settings: SpinSettings):
+def make_executor(node: Node, settings: SpinSettings) -> Executor:
     """
     Return the node's executor: the SingleThreadedExecutor, or an experiment's.
 
@@ -86,7 +89,7 @@ def make_executor(node, settings: SpinSettings):
     return SingleThreadedExecutor(context=node.context)
 
 
-def spin_until_stopped(node, stop: StopRequest,
+def spin_until_stopped(node: Node, stop: StopRequest,
                        settings: SpinSettings = SpinSettings()) -> None:
     """
     Spin until a stop is requested or the context ends, then wind the node down.
@@ -116,7 +119,7 @@ class GracefulNode:
     ACK_TIMEOUT = Duration(seconds=8.0)  # a lagging recorder must get the tail of a fast run
     spin_settings = SpinSettings()
 
-    def wind_down(self, executor) -> None:
+    def wind_down(self, executor: Executor) -> None:
         """Wait (bounded) until the reliable readers have what we published."""
         for publisher in self.publishers:
             if publisher.qos_profile.reliability == ReliabilityPolicy.RELIABLE:
@@ -130,7 +133,7 @@ class GracefulNode:
         """Release what the node holds before it is destroyed (nothing by default)."""
 
 
-def spin_node(node_class, args=None, **kwargs) -> int:
+def spin_node(node_class: type, args: Optional[list] = None, **kwargs) -> int:
     """
     Run a node until SIGINT or SIGTERM: every node's `main`.
 

@@ -14,10 +14,14 @@
 
 """Timers on the steady clock: they fire with sim time too, before any /clock."""
 
+from typing import Callable
+
 from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from rclpy.timer import Timer
 
 
-def steady_timer(node, period: float, callback):
+def steady_timer(node: Node, period: float, callback: Callable[[], None]) -> Timer:
     """
     Create a timer on the steady clock.
 

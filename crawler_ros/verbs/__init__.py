@@ -21,11 +21,17 @@ no argparse object) and prints. What they raise for bad input (ParamError, BagEr
 InstallError) is one line and exit 2.
 """
 
+import argparse
+from typing import Callable
+
+# What `add_subparsers()` returns: the verbs' parsers are added to it.
+Subparsers = argparse._SubParsersAction
 # In the order `crawler --help` lists them.
 VERBS = ('simulate', 'run', 'bag', 'report', 'paper', 'bench', 'identify')
 
 
-def add_verb(verbs, name: str, main, **texts):
+def add_verb(verbs: Subparsers, name: str, main: Callable[[argparse.Namespace], int],
+             **texts: str) -> argparse.ArgumentParser:
     """
     Add a verb (or a sub-verb) that runs `main(args)`.
 
@@ -43,14 +49,15 @@ def add_verb(verbs, name: str, main, **texts):
     return parser
 
 
-def bag_argument(parser, json_help: str = 'print JSON instead of text') -> None:
+def bag_argument(parser: argparse.ArgumentParser,
+                 json_help: str = 'print JSON instead of text') -> None:
     """Add what a verb on one bag takes: BAG, --json."""
     parser.add_argument('bag', metavar='BAG', help='bag directory')
     if json_help:
         parser.add_argument('--json', action='store_true', help=json_help)
 
 
-def params_arguments(parser) -> None:
+def params_arguments(parser: argparse.ArgumentParser) -> None:
     """Add what a verb that runs a stroke takes: --params, --set, --cycles, --json."""
     parser.add_argument('--params', metavar='FILE',
                         help='ROS 2 params file (default: the embedded config/crawler.yaml)')
@@ -61,7 +68,7 @@ def params_arguments(parser) -> None:
     parser.add_argument('--json', action='store_true', help='print JSON instead of a table')
 
 
-def resolve_params(args) -> dict:
+def resolve_params(args: argparse.Namespace) -> dict:
     """Return the parameters `params_arguments` asked for (inputs.resolve_params)."""
     from crawler_ros.inputs import resolve_params as resolve
     return resolve(args.params, args.set, args.cycles)

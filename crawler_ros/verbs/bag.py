@@ -22,10 +22,10 @@ offline (bag/info.py, bag/recovery.py, bag/reestimate.py).
 import argparse
 import json
 
-from crawler_ros.verbs import add_verb, bag_argument
+from crawler_ros.verbs import add_verb, bag_argument, Subparsers
 
 
-def add_parser(verbs) -> None:
+def add_parser(verbs: Subparsers) -> None:
     """Add `crawler bag` and its sub-verbs."""
     bag = verbs.add_parser('bag', help='inspect, repair and play back recorded bags',
                            description='Inspect, repair and play back rosbag2 bags.')
@@ -42,7 +42,7 @@ def add_parser(verbs) -> None:
     _add_replay(sub)
 
 
-def _add_play(sub) -> None:
+def _add_play(sub: Subparsers) -> None:
     play = add_verb(sub, 'play', play_main, help='publish the recorded messages again, with '
                     'their recorded timing and QoS')
     bag_argument(play, json_help='')
@@ -54,7 +54,7 @@ def _add_play(sub) -> None:
                       help='seconds to wait for subscribers before playing (default 1.0)')
 
 
-def _add_replay(sub) -> None:
+def _add_replay(sub: Subparsers) -> None:
     verb = add_verb(
         sub, 'replay', replay_main, help='re-run the estimator offline on the recorded '
         'odometry and compare with what it published',
@@ -79,7 +79,7 @@ def _positive(text: str) -> float:
     return value
 
 
-def info_main(args) -> int:
+def info_main(args: argparse.Namespace) -> int:
     """Print what the bag holds."""
     from crawler_ros.bag.info import bag_info, format_info
     result = bag_info(args.bag)
@@ -87,14 +87,14 @@ def info_main(args) -> int:
     return 0
 
 
-def repair_main(args) -> int:
+def repair_main(args: argparse.Namespace) -> int:
     """Rebuild the bag's metadata; print what was kept."""
     from crawler_ros.bag.recovery import repair
     print(repair(args.bag, force=args.force).summary())
     return 0
 
 
-def play_main(args) -> int:
+def play_main(args: argparse.Namespace) -> int:
     """Publish the bag again; print how many messages."""
     from crawler_ros.bag.playback import play
     count = play(args.bag, rate=args.rate, topics=args.topics, loop=args.loop,
@@ -103,7 +103,7 @@ def play_main(args) -> int:
     return 0
 
 
-def replay_main(args) -> int:
+def replay_main(args: argparse.Namespace) -> int:
     """Re-run the estimator on the bag: exit 0 if identical, 1 if not."""
     from crawler_ros.bag.reestimate import format_comparison, reestimate
     outcome = reestimate(args.bag, args.odom, args.clock_offset)

@@ -14,12 +14,13 @@
 
 """`crawler bench`: speed figures of the core, the batch API and the system (crawler_ros.bench)."""
 
+import argparse
 import json
 
-from crawler_ros.verbs import add_verb
+from crawler_ros.verbs import add_verb, Subparsers
 
 
-def add_parser(verbs) -> None:
+def add_parser(verbs: Subparsers) -> None:
     """Add `crawler bench`."""
     bench = add_verb(verbs, 'bench', main, help='time the core, the batch API and the system '
                      '(balance, cycles, batch, fast mode, latency, recorder)')
@@ -28,7 +29,7 @@ def add_parser(verbs) -> None:
                        help='few repeats, no system figures (a smoke test)')
 
 
-def main(args) -> int:
+def main(args: argparse.Namespace) -> int:
     """Measure and print the figures."""
     from crawler_ros import bench
     figures = bench.run(quick=args.quick)

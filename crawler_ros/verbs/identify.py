@@ -14,13 +14,15 @@
 
 """`crawler identify BAG [BAG ...]`: the friction law fitted to measured cycles (core.identify)."""
 
+import argparse
 import json
 import sys
 
-from crawler_ros.verbs import add_verb
+from crawler_ros.core.contract import IdentifiedLaw
+from crawler_ros.verbs import add_verb, Subparsers
 
 
-def add_parser(verbs) -> None:
+def add_parser(verbs: Subparsers) -> None:
     """Add `crawler identify`."""
     verb = add_verb(
         verbs, 'identify', main,
@@ -39,7 +41,7 @@ def add_parser(verbs) -> None:
     verb.add_argument('--json', action='store_true', help='print JSON instead of text')
 
 
-def main(args) -> int:
+def main(args: argparse.Namespace) -> int:
     """Fit the bags' cycles and print the law (exit 2 if too few strokes)."""
     from crawler_ros.bag.feed import bag_observations
     from crawler_ros.core import identify
@@ -58,7 +60,7 @@ def main(args) -> int:
     return 0
 
 
-def format_law(law, bags: int) -> str:
+def format_law(law: IdentifiedLaw, bags: int) -> str:
     """
     Return the text form of an identified law.
 

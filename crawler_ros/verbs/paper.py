@@ -14,12 +14,13 @@
 
 """`crawler paper`: the paper's results by simulation, beside its closed forms (paper/)."""
 
+import argparse
 import sys
 
-from crawler_ros.verbs import add_verb
+from crawler_ros.verbs import add_verb, Subparsers
 
 
-def add_parser(verbs) -> None:
+def add_parser(verbs: Subparsers) -> None:
     """Add `crawler paper`."""
     paper = add_verb(
         verbs, 'paper', main, help="reproduce the paper's tables and figures by simulation, "
@@ -36,7 +37,7 @@ def add_parser(verbs) -> None:
                        help='also write DIR/paper.json with the numbers of every item')
 
 
-def main(args) -> int:
+def main(args: argparse.Namespace) -> int:
     """Write the paper's report; exit 2 if the directory cannot be made."""
     from crawler_ros.paper import write_paper
     try:

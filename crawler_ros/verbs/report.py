@@ -14,12 +14,13 @@
 
 """`crawler report BAG`: figures and a summary of a recorded run (crawler_ros.report)."""
 
+import argparse
 import json
 
-from crawler_ros.verbs import add_verb, bag_argument
+from crawler_ros.verbs import add_verb, bag_argument, Subparsers
 
 
-def add_parser(verbs) -> None:
+def add_parser(verbs: Subparsers) -> None:
     """Add `crawler report`."""
     verb = add_verb(
         verbs, 'report', main, help='plots from a bag: x1(t), the body over time, measured vs '
@@ -31,7 +32,7 @@ def add_parser(verbs) -> None:
     verb.add_argument('--out', metavar='DIR', help='output directory (default BAG/report)')
 
 
-def main(args) -> int:
+def main(args: argparse.Namespace) -> int:
     """Write the report; print the paths written."""
     from crawler_ros.report import report
     written = report(args.bag, args.out)

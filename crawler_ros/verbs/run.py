@@ -14,14 +14,19 @@
 
 """`crawler run`: the nodes as processes, N cycles, the table, the bag (crawler_ros.run)."""
 
+import argparse
 import json
+from typing import TYPE_CHECKING
 
 from crawler_ros import system, tables
 from crawler_ros.core import params as schema
-from crawler_ros.verbs import add_verb, params_arguments, resolve_params
+from crawler_ros.verbs import add_verb, params_arguments, resolve_params, Subparsers
+
+if TYPE_CHECKING:  # the run's modules load when it runs
+    from crawler_ros.run import RunOutcome
 
 
-def add_parser(verbs) -> None:
+def add_parser(verbs: Subparsers) -> None:
     """Add `crawler run`."""
     run = add_verb(verbs, 'run', main, help='start the four nodes as processes, run N '
                    'cycles, print the table, leave the bag')
@@ -46,7 +51,7 @@ def add_parser(verbs) -> None:
                      'on TOPIC (commands.output: forward_command unless joint_trajectory)')
 
 
-def main(args) -> int:
+def main(args: argparse.Namespace) -> int:
     """Run the crawler, print its table (or JSON), check the bag; the exit code."""
     from crawler_ros import run
     request = run.RunRequest(
@@ -60,7 +65,7 @@ def main(args) -> int:
     return run.finish(outcome)
 
 
-def report(outcome, as_json: bool) -> str:
+def report(outcome: 'RunOutcome', as_json: bool) -> str:
     """Return the per-cycle table of a run (with a robot, its twin and summary), or JSON."""
     params, twin = outcome.params, outcome.twin
     rows = [tables.cycle_row(c, r.t_start, r.t_end, r.measured, r.predicted)

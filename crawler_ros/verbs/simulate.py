@@ -14,20 +14,21 @@
 
 """`crawler simulate`: the exact core alone, no ROS (crawler_ros.simulate)."""
 
+import argparse
 import json
 
 from crawler_ros import tables
-from crawler_ros.verbs import add_verb, params_arguments, resolve_params
+from crawler_ros.verbs import add_verb, params_arguments, resolve_params, Subparsers
 
 
-def add_parser(verbs) -> None:
+def add_parser(verbs: Subparsers) -> None:
     """Add `crawler simulate`."""
     simulate = add_verb(verbs, 'simulate', main, help='the exact core alone, no ROS: '
                         'per-cycle displacement beside the prediction of the paper')
     params_arguments(simulate)
 
 
-def main(args) -> int:
+def main(args: argparse.Namespace) -> int:
     """Print the per-cycle table (or the JSON) of the core's simulation."""
     from crawler_ros.simulate import simulate
     params = resolve_params(args)
