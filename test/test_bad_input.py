@@ -109,6 +109,24 @@ def test_live_change_is_rejected_and_the_old_values_kept(context, node_class, ch
         node.destroy_node()
 
 
+def test_a_nodes_settings_follow_an_accepted_change_and_keep_through_a_rejected_one(context):
+    node = Estimator(context=context, parameter_overrides=overrides(
+        {'estimator.tolerance': 0.05, 'estimator.clock_offset': 0.25}))
+    try:
+        # read once at start, as the node reads them: the offset in ns
+        assert (node.settings.tolerance, node.settings.clock_offset_ns) == (0.05, 250_000_000)
+        assert node.set_parameters_atomically(overrides({'estimator.tolerance': 0.2,
+                                                         'friction.tau_minus': 2.0})).successful
+        assert node.settings.tolerance == 0.2 and node.settings.friction.tau_minus == 2.0
+        assert node.friction.tau_minus == 2.0   # its own law, no /crawler/config heard
+        assert not node.set_parameters_atomically(overrides({'estimator.tolerance': 0.3,
+                                                             'friction.tau_minus': -1.0})
+                                                  ).successful
+        assert node.settings.tolerance == 0.2 and node.settings.friction.tau_minus == 2.0
+    finally:
+        node.destroy_node()
+
+
 @pytest.mark.parametrize('node_class, change, words', BAD_PARAMETERS)
 def test_start_up_with_it_fails_in_one_line(context, node_class, change, words):
     with pytest.raises(SystemExit) as error:
