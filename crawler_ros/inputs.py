@@ -51,3 +51,40 @@ def resolve_params(params_file: Optional[str] = None, assignments: Iterable[str]
     if params['gait.cycles'] == 0:
         params['gait.cycles'] = DEFAULT_CYCLES
     return params
+
+
+def hardware_limits(cycles: Iterable[dict], params_file: Optional[str] = None,
+                    assignments: Iterable[str] = ()) -> dict:
+    """
+    Return the hardware limits an experiment must keep to (core.hardware.LIMITS).
+
+    Args:
+        cycles: fit observations; each one's `params` may hold the limits recorded with it.
+        params_file: a ROS 2 params file whose commands.* limits override those recorded.
+        assignments: `name=value` texts (`--set`), each a hardware limit, over both.
+
+    Returns:
+        Each limit: the strictest recorded, then the params file's, then the assignments'.
+
+    Raises:
+        ParamError: an assignment that is not a hardware limit, or a bad value.
+    """
+    from crawler_ros.core import hardware
+    recorded = {}
+    for cycle in cycles:
+        for name in hardware.LIMITS:
+            if name in cycle['params']:
+                value = float(cycle['params'][name])
+                strictest = max if name == 'commands.min_length' else min
+                recorded[name] = strictest(recorded.get(name, value), value)
+    limits = hardware.limits_of(recorded)
+    if params_file:
+        limits.update({k: float(v) for k, v in schema.load_file(params_file).items()
+                       if k in hardware.LIMITS})
+    for text in assignments:
+        name, value = schema.parse_assignment(text)
+        if name not in hardware.LIMITS:
+            raise schema.ParamError(f'--set takes a hardware limit ({", ".join(hardware.LIMITS)}'
+                                    f'), got {name}')
+        limits[name] = float(schema.check_value(name, value))
+    return limits

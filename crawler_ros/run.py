@@ -55,6 +55,8 @@ class RunRequest:
         record: record a bag.
         bag: the bag directory (None: recorder.output, else bags/<time>).
         storage: the bag's storage (None: recorder.storage).
+        max_bag_size: bytes of a bag file before the next (None: recorder.max_bag_size).
+        max_bag_duration: seconds of a bag file before the next (None: likewise).
     """
 
     params: dict
@@ -67,6 +69,8 @@ class RunRequest:
     record: bool = True
     bag: Optional[str] = None
     storage: Optional[str] = None
+    max_bag_size: Optional[int] = None
+    max_bag_duration: Optional[int] = None
 
 
 @dataclass
@@ -142,12 +146,19 @@ def run_params(request: RunRequest) -> dict:
         request: the run asked for.
 
     Returns:
-        Its parameters with sim.fast, and when recording recorder.storage and
-        recorder.output (absolute; default bags/<time>).
+        Its parameters with sim.fast, the bag's storage and file limits as asked, and when
+        recording recorder.output (absolute; default bags/<time>).
+
+    Raises:
+        ParamError: a file limit out of range.
     """
     params = dict(request.params, **{'sim.fast': bool(request.fast)})
     if request.storage:
         params['recorder.storage'] = request.storage
+    for name in ('max_bag_size', 'max_bag_duration'):
+        value = getattr(request, name)
+        if value is not None:
+            params[f'recorder.{name}'] = schema.check_value(f'recorder.{name}', value)
     if request.record:
         bag = request.bag or params['recorder.output'] or os.path.join(
             'bags', time.strftime('%Y%m%d-%H%M%S'))

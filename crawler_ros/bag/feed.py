@@ -23,6 +23,7 @@ cycles. `crawler bag replay` (bag/reestimate.py), `crawler identify` (`bag_obser
 and `crawler report` read bags through this one feed. No rclpy.
 """
 
+from array import array
 from dataclasses import dataclass, field
 import math
 from pathlib import Path
@@ -35,6 +36,7 @@ from crawler_ros.core.contract import (ContractError, GaitDescription, NS, Simul
                                        stamp_ns)
 from crawler_ros.core.estimation import CycleTracker, friction_of
 from crawler_ros.core.friction import Friction
+from crawler_ros.core.sensor import seen, SeenOdometry
 
 ODOMETRY, STRING = 'nav_msgs/msg/Odometry', 'std_msgs/msg/String'
 
@@ -56,6 +58,8 @@ class Fed:
         epochs: the gait descriptions taken.
         odometry: the odometry samples read.
         ignored: one line per malformed config or gait (the node ignores them too).
+        stamps: the odometry's stamps [ns] (with the clock offset), increasing, and
+        positions: its x [m] at them: what the sensor shows (`seen`).
     """
 
     bag: Path
@@ -69,6 +73,15 @@ class Fed:
     epochs: int = 0
     odometry: int = 0
     ignored: list = field(default_factory=list)
+    stamps: array = field(default_factory=lambda: array('q'))
+    positions: array = field(default_factory=lambda: array('d'))
+
+    def seen(self) -> Optional[SeenOdometry]:
+        """Return the sensor the odometry shows (core.sensor.seen), None if too few samples."""
+        try:
+            return seen(self.stamps, self.positions)
+        except ValueError:
+            return None
 
     def observations(self) -> list:
         """
@@ -125,10 +138,12 @@ def feed(info: BagSummary, odom_topic: Optional[str] = None,
     for topic, _, timestamp, msg in read_messages(info.path, present) if present else ():
         if topic == fed.odom_topic:
             fed.odometry += 1
-            x1 = float(msg.pose.pose.position.x)
+            stamp, x1 = stamp_ns(msg.header.stamp) + offset, float(msg.pose.pose.position.x)
             if math.isfinite(x1):
-                fed.results += fed.tracker.add(stamp_ns(msg.header.stamp) + offset, x1,
-                                               fed.friction)
+                if not fed.stamps or stamp > fed.stamps[-1]:
+                    fed.stamps.append(stamp)
+                    fed.positions.append(x1)
+                fed.results += fed.tracker.add(stamp, x1, fed.friction)
             continue
         try:
             if topic == topics.config:
@@ -143,9 +158,10 @@ def feed(info: BagSummary, odom_topic: Optional[str] = None,
 
 
 def bag_observations(path: Union[str, Path], odom_topic: Optional[str] = None,
-                     clock_offset: float = 0.0) -> Tuple[list, Optional[Friction]]:
+                     clock_offset: float = 0.0
+                     ) -> Tuple[list, Optional[Friction], Optional[SeenOdometry]]:
     """
-    Return the cycles of one bag as fit observations, and its configured law.
+    Return the cycles of one bag as fit observations, its configured law and its sensor.
 
     Args:
         path: the bag directory.
@@ -153,7 +169,8 @@ def bag_observations(path: Union[str, Path], odom_topic: Optional[str] = None,
         clock_offset: seconds added to the odometry stamps (estimator.clock_offset).
 
     Returns:
-        (Fed.observations(), the law of the bag's first config or None).
+        (Fed.observations(), the law of the bag's first config or None, the sensor its
+        odometry shows or None: Fed.seen()).
 
     Raises:
         BagError: the bag cannot be read, has no such odometry or no usable gait.
@@ -167,4 +184,4 @@ def bag_observations(path: Union[str, Path], odom_topic: Optional[str] = None,
     fed = feed(info, odom_topic, clock_offset)
     if not fed.tracker.epochs:
         raise BagError(f'bag {info.path} has no usable {topics.gait}: the strokes are unknown')
-    return fed.observations(), fed.configured
+    return fed.observations(), fed.configured, fed.seen()

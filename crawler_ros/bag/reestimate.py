@@ -48,7 +48,7 @@ class Difference:
 
 
 @dataclass
-class Comparison:
+class ReplayOutcome:
     """The outcome of a replay: both sets of statuses by cycle and where they differ."""
 
     bag: Path
@@ -91,7 +91,7 @@ def status_values(result: CycleResult) -> dict:
 
 
 def reestimate(path: Union[str, Path], odom_topic: Optional[str] = None,
-               clock_offset: float = 0.0) -> Comparison:
+               clock_offset: float = 0.0) -> ReplayOutcome:
     """
     Re-run the estimator on a bag and compare with its /crawler/progress.
 
@@ -122,9 +122,9 @@ def reestimate(path: Union[str, Path], odom_topic: Optional[str] = None,
     fed = feed(info, odom, clock_offset)
     if not fed.epochs:
         raise BagError(f'bag {info.path} cannot be replayed: no usable {topics.gait} message')
-    outcome = Comparison(info.path, topics.progress, friction=fed.friction.as_dict(),
-                         friction_source=fed.friction_source, epochs=fed.epochs,
-                         odometry=fed.odometry, ignored=list(fed.ignored))
+    outcome = ReplayOutcome(info.path, topics.progress, friction=fed.friction.as_dict(),
+                            friction_source=fed.friction_source, epochs=fed.epochs,
+                            odometry=fed.odometry, ignored=list(fed.ignored))
     for _, _, _, msg in read_messages(info.path, [topics.progress]):
         _collect_live(outcome, msg)
     for result in fed.results:
@@ -134,7 +134,7 @@ def reestimate(path: Union[str, Path], odom_topic: Optional[str] = None,
     return outcome
 
 
-def _collect_live(outcome: Comparison, msg) -> None:
+def _collect_live(outcome: ReplayOutcome, msg) -> None:
     stamp = str(stamp_ns(msg.header.stamp))
     for status in msg.status:
         try:
@@ -178,7 +178,7 @@ def compare(live: dict, replayed: dict) -> list:
     return differences
 
 
-def format_comparison(outcome: Comparison) -> str:
+def format_replay(outcome: ReplayOutcome) -> str:
     """Return the text form: the cycles, then 'identical' or every difference."""
     lines = [f'bag:       {outcome.bag}',
              'friction:  ' + ' '.join(f'{k}={v!r}' for k, v in outcome.friction.items())

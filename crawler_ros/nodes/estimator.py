@@ -32,6 +32,7 @@ import time
 
 from crawler_ros.core import identify
 from crawler_ros.core import params as schema
+from crawler_ros.core.comparison import identified_law
 from crawler_ros.core.contract import (ContractError, GaitDescription, IdentifiedLaw,
                                        SimulatorConfig, TwinCycle)
 from crawler_ros.core.estimation import CycleTracker, friction_of, within
@@ -112,6 +113,7 @@ class Estimator(ParameterMixin, GracefulNode, Node):
         self.identified_pub = self.create_publisher(DiagnosticArray, 'identified',
                                                     PROGRESS_QOS)
         self.observations = deque(maxlen=IDENTIFY_CYCLES)
+        self.predictor = identify.Predictor()  # the strokes seen, built once
         self.observed = self.identified = 0   # cycles observed, and observed at the last fit
         self.observed_stamp = None
         self.health = Health(self, 'progress')
@@ -253,12 +255,11 @@ class Estimator(ParameterMixin, GracefulNode, Node):
             return
         self.identified = self.observed
         model = identify.default_model(self.friction)
-        try:
-            fit = identify.fit(list(self.observations), model, design=False)
+        try:  # every model the cycles admit, compared: 3 fits at most (core.comparison)
+            law = identified_law(list(self.observations), model, self.friction, design=False,
+                                 predictor=self.predictor)
         except (ValueError, ArithmeticError, np.linalg.LinAlgError) as error:
             law = IdentifiedLaw(model, len(self.observations), reason=str(error))
-        else:
-            law = fit.record(self.friction)
         # information, not a verdict: the progress and the summary judge the cycles
         self.identified_pub.publish(diagnostic_array(
             self.observed_stamp, [status(law.STATUS, OK, law.message(), law.to_pairs())]))

@@ -28,6 +28,7 @@ from dataclasses import dataclass
 import os
 import time
 
+from crawler_ros.core import hardware
 from crawler_ros.core import params as schema
 from crawler_ros.core.contract import GaitDescription, GaitSchedule, stamp_ns
 from crawler_ros.core.schedule import Schedule
@@ -150,7 +151,9 @@ class GaitGenerator(ParameterMixin, GracefulNode, Node):
         schedule = Schedule.of(stroke, params['gait.rate'])
         description = GaitDescription(
             kind=stroke.kind, stroke=stroke.describe(),
-            params={k: v for k, v in params.items() if k.split('.')[0] in ('body', 'gait')},
+            # the hardware limits too: crawler identify designs experiments within them
+            params={k: v for k, v in params.items()
+                    if k.split('.')[0] in ('body', 'gait') or k in hardware.LIMITS},
             rate=params['gait.rate'], fast=self.fast, cycles=params['gait.cycles'],
             epoch=epoch, start_ns=start_ns, first_cycle=first_cycle, run=self.run,
             schedule=GaitSchedule(schedule.period_ns, schedule.offsets_ns))

@@ -96,7 +96,7 @@ class ParameterMixin:
                 self.declare_parameter(name, spec.default, descriptor(spec, read_only))
             except (InvalidParameterTypeException, InvalidParameterValueException) as error:
                 raise self.start_error(f'{self.get_name()}: invalid parameter {name}: '
-                                       f'{_reason(error)}') from None
+                                       f'{self._refusal(name, error)}') from None
         current = self.crawler_params()
         try:
             self.check_params(current)
@@ -105,6 +105,18 @@ class ParameterMixin:
         self.settings = self.Settings.of(current) if self.Settings else None
         self.add_on_set_parameters_callback(self._validate)
         self.add_post_set_parameters_callback(self._applied)
+
+    def _refusal(self, name: str, error: Exception) -> str:
+        """Say why rclpy refused a start value: the schema's words if it names them."""
+        # rclpy's Node keeps the start values it was given; it has no public getter
+        given = self._parameter_overrides.get(name)
+        if given is not None:
+            value = given.value
+            try:
+                schema.check_value(name, value.tolist() if hasattr(value, 'tolist') else value)
+            except schema.ParamError as refusal:
+                return str(refusal)
+        return _reason(error)
 
     def crawler_params(self) -> dict:
         """Return the defaults with this node's parameters as they are now."""

@@ -23,8 +23,10 @@ ros2cli's `choose_qos` does; the offered QoS is stored in the bag's metadata. Me
 stamped with their receive time: the ROS clock of the node when `use_sim_time` is set (a
 message that arrives before the first /clock is stamped 0, sim time not having begun), else
 the system time at which DDS received the message (the executor's latency does not leak
-into the stamps). The bag is split about once a second (see `crawler_ros.bag.writer`), so a
-kill loses about the last second; SIGINT and SIGTERM close it properly.
+into the stamps). The bag is one file, or one per `recorder.max_bag_size` bytes or
+`recorder.max_bag_duration` seconds, made safe about once a second (see
+`crawler_ros.bag.writer`), so a kill loses about the last second; SIGINT and SIGTERM close
+it properly.
 
 The stamped crawler streams are followed against the gait's schedule as they are written
 (`crawler_ros.bag.completeness`): every sample missing from the bag is counted on
@@ -59,7 +61,7 @@ from std_msgs.msg import Header
 
 DISCOVERY_PERIOD = 0.5
 HEALTH_PERIOD = 1.0
-# The writer closes a split once it is a second old; check often so that holds when idle.
+# The writer makes safe what is a second old; check often so that holds when idle.
 TICK_PERIOD = 0.1
 # After a stop, how long the readers may still be drained into the bag at most.
 DRAIN_LIMIT = 10.0
@@ -101,17 +103,22 @@ class RecorderSettings:
         output: recorder.output, the bag directory ('' for bags/<time>).
         storage: recorder.storage, mcap or sqlite3.
         topics: recorder.topics: recorded beside the own namespace.
+        max_bag_size: recorder.max_bag_size: bytes of a bag file before the next (0: one).
+        max_bag_duration: recorder.max_bag_duration: seconds of a bag file likewise.
     """
 
     output: str
     storage: str
     topics: tuple
+    max_bag_size: int
+    max_bag_duration: int
 
     @classmethod
     def of(cls, params: dict) -> 'RecorderSettings':
         """Read the settings from the parameters."""
         return cls(params['recorder.output'], params['recorder.storage'],
-                   tuple(params['recorder.topics'].split()))
+                   tuple(params['recorder.topics'].split()), params['recorder.max_bag_size'],
+                   params['recorder.max_bag_duration'])
 
 
 def default_output(now: float = None) -> Path:
@@ -147,7 +154,9 @@ class Recorder(ParameterMixin, GracefulNode, Node):
         self.extra = list(settings.topics)
         path = Path(settings.output) if settings.output else default_output()
         try:
-            self.writer = BagWriter(path, settings.storage).open()
+            self.writer = BagWriter(path, settings.storage,
+                                    max_bag_size=settings.max_bag_size,
+                                    max_bag_duration=settings.max_bag_duration).open()
         except BagError as error:
             raise RecorderError(f'{self.get_name()}: {error}') from None
         self.bag = path.resolve()
@@ -344,7 +353,7 @@ class Recorder(ParameterMixin, GracefulNode, Node):
             self.writer.tick()
         except (BagError, OSError) as error:
             self.write_errors += 1
-            self.get_logger().error(f'cannot close a split: {error}', throttle_duration_sec=5.0)
+            self.get_logger().error(f'cannot flush the bag: {error}', throttle_duration_sec=5.0)
 
     def missing(self) -> int:
         """Count the scheduled samples of the stamped streams missing from the bag so far."""

@@ -34,7 +34,8 @@ def add_parser(verbs: Subparsers) -> None:
     bag_argument(add_verb(sub, 'info', info_main, help='topics, counts, duration; the gait, '
                           'parameters and cycles recorded'))
     repair = add_verb(sub, 'repair', repair_main, help='rebuild metadata.yaml of a bag whose '
-                      'recorder was killed, keeping every readable split')
+                      'recorder was killed, keeping every readable file and complete MCAP '
+                      'chunk')
     bag_argument(repair, json_help='')
     repair.add_argument('--force', action='store_true',
                         help='rebuild even if the bag looks whole')
@@ -105,8 +106,8 @@ def play_main(args: argparse.Namespace) -> int:
 
 def replay_main(args: argparse.Namespace) -> int:
     """Re-run the estimator on the bag: exit 0 if identical, 1 if not."""
-    from crawler_ros.bag.reestimate import format_comparison, reestimate
+    from crawler_ros.bag.reestimate import format_replay, reestimate
     outcome = reestimate(args.bag, args.odom, args.clock_offset)
     print(json.dumps(outcome.to_json(), indent=2) if args.json
-          else format_comparison(outcome))
+          else format_replay(outcome))
     return 0 if outcome.identical else 1

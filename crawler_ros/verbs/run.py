@@ -33,6 +33,11 @@ def add_parser(verbs: Subparsers) -> None:
     params_arguments(run)
     run.add_argument('--bag', metavar='DIR', help='bag directory (default bags/<time>)')
     run.add_argument('--storage', choices=schema.STORAGES, help='bag storage (default mcap)')
+    # rosbag2's `ros2 bag record` options, with its meanings
+    run.add_argument('--max-bag-size', type=int, metavar='BYTES',
+                     help='start a new bag file once one has this size (default 0: one file)')
+    run.add_argument('--max-bag-duration', type=int, metavar='S',
+                     help='start a new bag file once one spans this long (default 0: one file)')
     run.add_argument('--no-bag', action='store_true', help='do not record')
     run.add_argument('--fast', action='store_true',
                      help='sim time: as fast as the simulator keeps up, /clock from it')
@@ -58,7 +63,8 @@ def main(args: argparse.Namespace) -> int:
         resolve_params(args), fast=args.fast, namespace=args.namespace,
         log_level=args.log_level, timeout=args.timeout, robot_odom=args.robot_odom or '',
         robot_commands=args.robot_commands or '', record=not args.no_bag, bag=args.bag,
-        storage=args.storage)
+        storage=args.storage, max_bag_size=args.max_bag_size,
+        max_bag_duration=args.max_bag_duration)
     outcome = run.run(request)
     if not outcome.refusal:
         print(report(outcome, args.json))
