@@ -31,7 +31,7 @@ from typing import Optional
 import numpy as np
 
 from . import params as schema
-from .contract import Separation
+from .contract import GaitDescription, Separation
 from .estimation import CycleTracker
 from .hardware import check_limits, min_period, peak_rate, SAMPLES_PER_CYCLE
 from .identify import _jacobian, Fit, law_of, NAMES, Predictor, stroke_key
@@ -136,13 +136,12 @@ def simulated_cycles(params: dict, friction, sensor, cycles: int = 3, seed: int 
     params = dict(schema.DEFAULTS, **params)
     schedule = Schedule.of(schema.build_stroke(params), params['gait.rate'])
     tracker = CycleTracker()
-    tracker.set_gait({'params': params, 'start_ns': 0, 'first_cycle': 0, 'epoch': 0,
-                      'schedule': schedule.describe()}, friction)
+    tracker.set_gait(GaitDescription.from_dict({'params': params, 'start_ns': 0,
+                                                'schedule': schedule.describe()}), friction)
     stamps, x = measured_run(schedule, friction, cycles, sensor, seed)
     found = []
     for stamp, value in zip(stamps, x):
-        found += [{'params': params, 'measured': r['measured'],
-                   'uncertainty': r['uncertainty']}
+        found += [{'params': params, 'measured': r.measured, 'uncertainty': r.uncertainty}
                   for r in tracker.add(int(stamp), float(value), friction)]
     return found, stamps, x
 
@@ -169,7 +168,7 @@ def simulated_uncertainty(params: dict, friction, sensor, cycles: int = 3,
     found, _, _ = simulated_cycles(params, friction, sensor, cycles, seed)
     if len(found) < cycles:
         return math.inf
-    known = [o['uncertainty'] for o in found if o['uncertainty'] > 0.0]
+    known = [o['uncertainty'] for o in found if (o['uncertainty'] or 0.0) > 0.0]
     return math.sqrt(sum(u * u for u in known) / len(known)) if known else 0.0
 
 

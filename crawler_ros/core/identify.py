@@ -127,11 +127,6 @@ class Fit:
     scale: float = 1.0             # a cycle's variance over its stated u^2 (>= 1 if known)
     information: np.ndarray = None  # Fisher information of theta (singular: not identified)
 
-    def to_json(self) -> dict:
-        return {'model': self.model, 'law': self.law, 'cycles': self.cycles,
-                'residual_rms': self.residual_rms, 'residuals': self.residuals,
-                'next_experiment': self.next_experiment}
-
 
 def _clip(names, theta):
     return np.array([min(max(v, BOUNDS[n][0]), BOUNDS[n][1]) for n, v in zip(names, theta)])
@@ -182,8 +177,21 @@ def observed(observations, predictor: Predictor):
     for o in observations:
         predictor.stroke(o['params'])
     y = np.array([o['measured'] for o in observations], dtype=float)
-    u = np.array([o.get('uncertainty', -1.0) for o in observations], dtype=float)
-    return keys, y, u
+    return keys, y, uncertainties(observations)
+
+
+def uncertainties(observations) -> np.ndarray:
+    """
+    Return the observations' uncertainties [m], -1 where unknown.
+
+    Args:
+        observations: [{'uncertainty': u [m], or None (or absent) if unknown, ...}].
+
+    Returns:
+        The array; an unknown one weighs as the known ones do on average (solve).
+    """
+    return np.array([-1.0 if o.get('uncertainty') is None else o['uncertainty']
+                     for o in observations], dtype=float)
 
 
 def unidentifiable(model: str, keys, cycles: int) -> str:

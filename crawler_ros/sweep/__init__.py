@@ -17,5 +17,6 @@
 
 spec (SPEC.yaml, checked), grid (the chunks), outputs (what is stored), evaluate (a
 chunk through the batch kernel; no engine), engine (in-process or dask.distributed),
-store (Zarr with the chunk record), plot (the maps), cli (the verb). docs/sweep.md.
+store (Zarr with the chunk record), plot (the maps), run (a sweep from spec to store),
+measure (the bench); crawler_ros/verbs/sweep.py is the verb. docs/sweep.md.
 """

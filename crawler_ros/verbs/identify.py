@@ -13,99 +13,27 @@
 # limitations under the License.
 
 """
-`crawler identify BAG [BAG ...]`: fit the substrate's friction law to measured cycles.
+`crawler identify BAG [BAG ...]`: the friction law fitted to measured cycles.
 
-Each bag's odometry (the robot's: `--odom TOPIC`) is cut into cycles as the estimator
-cuts it (core.estimation), each cycle tagged with the stroke in force; the cycles of
-all bags are fitted together, every model they admit, and compared
-(core.comparison.identified_law); the next experiment keeps to the hardware limits
-recorded in the bags (or `--params`, `--set`) and to the sensor their odometry shows.
-Nothing here imports rclpy.
+Each bag goes through the bag-to-tracker feed (bag/feed.bag_observations), as `crawler bag
+replay` takes it; the cycles of all bags are fitted together, every model they admit, and
+compared (core.comparison.identified_law); the next experiment keeps to the hardware limits
+recorded in the bags (or `--params`, `--set`: inputs.hardware_limits) and to the sensor
+their odometry shows.
 """
 
-import json
+import argparse
 import sys
 
-from crawler_ros.bag.errors import BagError
+from crawler_ros.core.contract import Comparison, IdentifiedLaw, NextExperiment
+from crawler_ros.verbs import add_verb, Subparsers
 
 
-def observations(path, odom_topic=None, clock_offset: float = 0.0):
-    """
-    Return (cycles as fit observations, the configured friction or None) of one bag.
-
-    The gait and config come from the bag's own namespace (bag.names), the odometry from
-    `odom_topic`, by default the odom of that namespace.
-    """
-    found, configured, _ = read_bag(path, odom_topic, clock_offset)
-    return found, configured
-
-
-def read_bag(path, odom_topic=None, clock_offset: float = 0.0):
-    """
-    Return (observations, configured friction or None, SeenOdometry or None) of one bag.
-
-    As `observations`, plus the sensor its odometry shows (core.sensor.seen).
-    """
-    from crawler_ros.bag.names import namespace_of, topic as ns_topic
-    from crawler_ros.bag.reader import read_messages, summary
-    from crawler_ros.core import params as schema
-    from crawler_ros.core.estimation import CycleTracker
-    from crawler_ros.core.schedule import NS
-    from crawler_ros.core.sensor import seen
-
-    info = summary(path)
-    namespace = namespace_of(info)
-    gait_topic, config_topic = ns_topic(namespace, 'gait'), ns_topic(namespace, 'config')
-    odom_topic = odom_topic or ns_topic(namespace, 'odom')
-    names = {t.name for t in info.topics}
-    if odom_topic not in names:
-        raise BagError(f'bag {info.path} has no {odom_topic} (--odom names the robot odometry '
-                       'topic)')
-    tracker = CycleTracker()
-    friction, configured = schema.build_friction(schema.DEFAULTS), None
-    results, stamps, positions = [], [], []
-    offset = int(round(clock_offset * NS))
-    topics = [odom_topic, gait_topic, config_topic]
-    present = [t for t in topics if t in names]
-    for topic, _, _, msg in read_messages(info.path, present):
-        if topic == odom_topic:
-            stamp = int(msg.header.stamp.sec) * NS + int(msg.header.stamp.nanosec) + offset
-            x = float(msg.pose.pose.position.x)
-            if not stamps or stamp > stamps[-1]:
-                stamps.append(stamp)
-                positions.append(x)
-            results += tracker.add(stamp, x, friction)
-        elif topic == gait_topic:
-            try:
-                results += tracker.set_gait(json.loads(msg.data), friction)
-            except (ValueError, KeyError, TypeError):
-                continue
-        elif configured is None:
-            try:
-                configured = schema.build_friction(dict(schema.DEFAULTS,
-                                                        **json.loads(msg.data)))
-            except (ValueError, TypeError):
-                continue
-    if not tracker.epochs:
-        raise BagError(f'bag {info.path} has no usable {gait_topic}: the strokes are unknown')
-    found = []
-    for result in results:
-        # the cycle ends at stamp_ns (exact): its epoch began before that
-        end = result['stamp_ns'] - 1
-        gait = tracker.epochs[max(s for s in tracker.epochs if s <= end)]
-        found.append({'params': gait.params, 'measured': result['measured'],
-                      'uncertainty': result['uncertainty'], 'cycle': result['cycle'],
-                      'bag': str(info.path)})
-    try:
-        odometry = seen(stamps, positions)
-    except ValueError:
-        odometry = None  # too few samples to say what the sensor is
-    return found, configured, odometry
-
-
-def add_parser(verbs):
-    verb = verbs.add_parser(
-        'identify', help='fit the friction law (its ratios) to the measured cycles of bags',
+def add_parser(verbs: Subparsers) -> None:
+    """Add `crawler identify`."""
+    verb = add_verb(
+        verbs, 'identify', main,
+        help='fit the friction law (its ratios) to the measured cycles of bags',
         description='Fit every friction model (2.1) the cycles measured in one or more bags '
         'admit (dry, newtonian, bingham), normalised (tau_minus + tau_plus = 1 with a yield '
         'part, else mu_minus + mu_plus = 1), and compare them by their residuals with the '
@@ -126,50 +54,21 @@ def add_parser(verbs):
                       help='one hardware limit, e.g. --set commands.max_rate=0.5 (over '
                       '--params and the bags)')
     verb.add_argument('--json', action='store_true', help='print JSON instead of text')
-    verb.set_defaults(func=cmd_identify)
 
 
-def hardware_limits(args, cycles) -> dict:
-    """Return the limits: the strictest recorded in the bags, then --params, then --set."""
-    from crawler_ros.core import hardware
-    from crawler_ros.core import params as schema
-
-    recorded = {}
-    for cycle in cycles:
-        for name in hardware.LIMITS:
-            if name in cycle['params']:
-                value = float(cycle['params'][name])
-                strictest = max if name == 'commands.min_length' else min
-                recorded[name] = strictest(recorded.get(name, value), value)
-    limits = hardware.limits_of(recorded)
-    if args.params:
-        limits.update({k: float(v) for k, v in schema.load_file(args.params).items()
-                       if k in hardware.LIMITS})
-    for text in args.set:
-        name, value = schema.parse_assignment(text)
-        if name not in hardware.LIMITS:
-            raise schema.ParamError(f'--set takes a hardware limit ({", ".join(hardware.LIMITS)}'
-                                    f'), got {name}')
-        limits[name] = float(schema.check_value(name, value))
-    return limits
-
-
-def cmd_identify(args) -> int:
-    from crawler_ros.core import params as schema
+def main(args: argparse.Namespace) -> int:
+    """Fit and compare the bags' cycles; print the law (exit 2 if none can be had)."""
+    from crawler_ros.bag.feed import bag_observations
     from crawler_ros.core.comparison import identified_law
-
+    from crawler_ros.inputs import hardware_limits
     cycles, configured, odometry = [], None, None
-    try:
-        for bag in args.bags:
-            found, friction, seen = read_bag(bag, args.odom, args.clock_offset)
-            cycles += found
-            configured = configured or friction
-            if seen is not None:
-                odometry = seen if odometry is None else odometry.merged(seen)
-        limits = hardware_limits(args, cycles)
-    except (BagError, schema.ParamError) as error:
-        print(f'crawler identify: error: {error}', file=sys.stderr)
-        return 2
+    for bag in args.bags:
+        found, friction, seen = bag_observations(bag, args.odom, args.clock_offset)
+        cycles += found
+        configured = configured or friction
+        if seen is not None:
+            odometry = seen if odometry is None else odometry.merged(seen)
+    limits = hardware_limits(cycles, args.params, args.set)
     if not cycles:
         print('crawler identify: error: no cycle closed in the bags (too few samples at the '
               'boundaries, or no gait)', file=sys.stderr)
@@ -178,14 +77,11 @@ def cmd_identify(args) -> int:
     if args.model and not result.fitted:
         print(f'crawler identify: error: {result.reason}', file=sys.stderr)
         return 2
-    if args.json:
-        print(result.to_json(indent=2))
-        return 0
-    print(format_fit(result, len(args.bags)))
+    print(result.to_json(indent=2) if args.json else format_fit(result, len(args.bags)))
     return 0
 
 
-def format_fit(result, bags: int) -> str:
+def format_fit(result: IdentifiedLaw, bags: int) -> str:
     """Return the text of an IdentifiedLaw: the law, the comparison, the experiments."""
     lines = [f'model: {result.model} ({result.cycles} cycles from {bags} bag(s)), ']
     if result.fitted:
@@ -205,7 +101,7 @@ def format_fit(result, bags: int) -> str:
     return '\n'.join(lines)
 
 
-def format_comparison(comparison) -> list:
+def format_comparison(comparison: Comparison) -> list:
     """Return the comparison's lines: each model's chi2, the verdict, the separation."""
     noise = ("the cycles' stated uncertainties" if comparison.noise == 'stated'
              else 'the scatter of the residuals')
@@ -233,7 +129,7 @@ def format_comparison(comparison) -> list:
     return lines
 
 
-def format_next(following) -> str:
+def format_next(following: NextExperiment) -> str:
     """Return the next experiment's line, with what bounded it."""
     text = (f'next experiment: {following.cycles} cycle(s) of {following.gait_type} with '
             f'gait.amplitude={following.amplitude!r} gait.period={following.period!r}')

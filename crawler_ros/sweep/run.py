@@ -13,16 +13,14 @@
 # limitations under the License.
 
 """
-`crawler sweep`: the verb, a thin adapter over spec, cluster, store, engine and plot.
+`crawler sweep SPEC.yaml --out RESULT.zarr`: a sweep from its spec to its store (no argparse).
 
-    crawler sweep SPEC.yaml --out RESULT.zarr [--scheduler ADDRESS] [--workers K]
-    crawler sweep plot RESULT.zarr --x AXIS --y AXIS --z OUTPUT [--out PNG] [--at NAME=VALUE]
-
-dask, zarr and matplotlib are imported when the verb runs, not when `crawler` builds its
-parser.
+Checks the spec and an existing store, starts or reaches the engine (a LocalCluster, a
+cluster at a scheduler's address, or this process), then computes the missing chunks.
+crawler_ros/verbs/sweep.py is the verb over it. dask and zarr are imported here, when a
+sweep runs, not when `crawler` builds its parser.
 """
 
-import argparse
 import signal
 import sys
 import time
@@ -30,53 +28,21 @@ import time
 from crawler_ros.core import params as schema
 
 
-def add_parser(verbs) -> None:
-    """Add the `sweep` verb to the `crawler` command's subparsers."""
-    sweep = verbs.add_parser(
-        'sweep', help='maps over any parameters (friction.*, gait.*, body.*) on Dask, '
-        'into Zarr, resumable; `crawler sweep plot` draws them',
-        usage='crawler sweep SPEC.yaml --out RESULT.zarr [--scheduler ADDRESS] '
-        '[--workers K]\n       crawler sweep plot RESULT.zarr --x AXIS --y AXIS --z OUTPUT '
-        '[--out PNG] [--at NAME=VALUE]',
-        description='Run the sweep SPEC.yaml names (docs/sweep.md) into RESULT.zarr, chunk '
-        'by chunk; run it again to compute only the chunks that are missing. With `plot`, '
-        'draw OUTPUT over two axes of a stored sweep.')
-    sweep.add_argument('target', metavar='SPEC.yaml | plot',
-                       help='the sweep spec, or the word plot')
-    sweep.add_argument('result', nargs='?', metavar='RESULT.zarr',
-                       help='plot: the store to draw')
-    sweep.add_argument('--out', metavar='PATH', help='the Zarr store to write (a sweep); the '
-                       'PNG to write (plot; default RESULT_Z.png beside the store)')
-    sweep.add_argument('--scheduler', metavar='ADDRESS',
-                       help='run on the Dask cluster at tcp://HOST:PORT instead of a '
-                       'LocalCluster of this machine')
-    sweep.add_argument('--workers', type=int, metavar='K',
-                       help='LocalCluster worker processes (default: one per core; 0: in '
-                       'this process, no cluster)')
-    sweep.add_argument('--x', metavar='AXIS', help='plot: the horizontal axis')
-    sweep.add_argument('--y', metavar='AXIS', help='plot: the vertical axis')
-    sweep.add_argument('--z', metavar='OUTPUT', help='plot: the output drawn')
-    sweep.add_argument('--at', metavar='NAME=VALUE', action='append', default=[],
-                       help='plot: the value of another axis (nearest; default its first)')
-    sweep.set_defaults(func=cmd_sweep)
-
-
-def cmd_sweep(args: argparse.Namespace) -> int:
-    """Run a sweep, or draw one (`plot`)."""
-    if args.target == 'plot':
-        return _plot(args)
-    for name in ('result', 'x', 'y', 'z'):
-        if getattr(args, name) is not None:
-            raise schema.ParamError(f'{name if name == "result" else "--" + name}: only '
-                                    'for crawler sweep plot')
-    if args.at:
-        raise schema.ParamError('--at: only for crawler sweep plot')
-    return run_sweep(args.target, args.out, args.scheduler, args.workers)
-
-
 def run_sweep(spec_path: str, out: str, scheduler: str = None, workers: int = None,
               stream=None) -> int:
-    """Check everything, start or reach the engine, then compute what `out` is missing."""
+    """
+    Check everything, start or reach the engine, then compute what `out` is missing.
+
+    Args:
+        spec_path: SPEC.yaml.
+        out: the Zarr store (created, or resumed if it holds this sweep).
+        scheduler: a Dask scheduler's address (tcp://HOST:PORT), or None for a LocalCluster.
+        workers: LocalCluster worker processes (None: one per core; 0: this process).
+        stream: where the lines and the progress bar go (default stderr).
+
+    Returns:
+        0 when every chunk is stored, 130 when interrupted (what was stored is kept).
+    """
     stream = stream or sys.stderr
     began = time.monotonic()
     from crawler_ros.sweep import spec as specs, store as stores
@@ -133,15 +99,6 @@ def _engine(scheduler, workers):
         return InProcess()
     from crawler_ros.sweep.cluster import Cluster
     return Cluster(scheduler, workers)
-
-
-def _plot(args) -> int:
-    from crawler_ros.sweep import plot
-    if args.scheduler or args.workers is not None:
-        raise schema.ParamError('--scheduler, --workers: not for crawler sweep plot')
-    path = plot.draw(args.result, args.x, args.y, args.z, args.out, args.at)
-    _say(sys.stderr, f'wrote {path}')
-    return 0
 
 
 def _say(stream, text: str) -> None:
