@@ -42,12 +42,15 @@
   <exec_depend>python3-matplotlib</exec_depend>
   <!-- no Ubuntu package: rosdep installs it with pip -->
   <exec_depend>python3-rosbags-pip</exec_depend>
+  <!-- pycma: rosdistro has no key for it; the -pip convention, as for rosbags -->
+  <exec_depend>python3-cma-pip</exec_depend>
 
   <test_depend>ament_copyright</test_depend>
   <test_depend>ament_flake8</test_depend>
   <test_depend>ament_pep257</test_depend>
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>
+  <test_depend>python3-scipy</test_depend>
   <test_depend>xacro</test_depend>
 
   <export>

@@ -108,7 +108,8 @@ def _extensions():
     """Verbs that live in their own modules (they import rclpy or matplotlib lazily)."""
     found = []
     for module in ('crawler_ros.run', 'crawler_ros.bag.cli', 'crawler_ros.report',
-                   'crawler_ros.paper', 'crawler_ros.bench', 'crawler_ros.identify'):
+                   'crawler_ros.paper', 'crawler_ros.bench', 'crawler_ros.identify',
+                   'crawler_ros.design.cli'):
         try:
             found.append(__import__(module, fromlist=['add_parser']).add_parser)
         except ModuleNotFoundError as error:

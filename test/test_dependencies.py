@@ -34,6 +34,9 @@ PYTHON_KEYS = {
     'pytest': 'python3-pytest',
     'hypothesis': 'python3-hypothesis',
     'numba': 'python3-numba',
+    # pycma: rosdistro has no key; named by the -pip convention of rosbags' key
+    'cma': 'python3-cma-pip',
+    'scipy': 'python3-scipy',
     # numba's LLVM binding (jit.py declares two LLVM intrinsics with it): it comes with numba
     # (Ubuntu's python3-numba depends on python3-llvmlite), and rosdistro has no key of its own
     'llvmlite': 'python3-numba',
@@ -41,7 +44,8 @@ PYTHON_KEYS = {
 # The PyPI name each Python key installs here (requirements.txt pins it).
 PYPI = {'python3-numpy': 'numpy', 'python3-yaml': 'PyYAML', 'python3-matplotlib': 'matplotlib',
         'python3-rosbags-pip': 'rosbags', 'python3-pytest': 'pytest',
-        'python3-hypothesis': 'hypothesis', 'python3-numba': 'numba'}
+        'python3-hypothesis': 'hypothesis', 'python3-numba': 'numba',
+        'python3-cma-pip': 'cma', 'python3-scipy': 'scipy'}
 # Declared although no module imports them, and why.
 NOT_IMPORTED = {
     'rviz2': 'the launch file starts it (rviz:=true) with share/crawler_ros/rviz/crawler.rviz',

@@ -48,7 +48,7 @@ _T975 = (12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 
 GAIT_KEYS = ('gait.type', 'body.length', 'body.segments', 'gait.period', 'gait.amplitude',
              'gait.segment_fraction', 'gait.stride_delta', 'gait.stride_lambda',
              'gait.stride_h', 'gait.wave_epsilon', 'gait.wave_width', 'gait.wave_speed',
-             'gait.vertices', 'gait.rate')
+             'gait.vertices', 'gait.leg_durations', 'gait.rate')
 
 
 def t975(dof: int) -> float:

@@ -31,7 +31,7 @@ from .frames import frame_problem
 from .friction import Friction
 
 GAIT_TYPES = ('breathing', 'constant_length', 'composite_stride', 'square_wave',
-              'peristaltic_wave', 'polygon')
+              'peristaltic_wave', 'polygon', 'loop')
 STORAGES = ('mcap', 'sqlite3')
 
 
@@ -69,7 +69,7 @@ SPECS = {s.name: s for s in (
        0.0, None),
     _d('gait.type', 'breathing', 'stroke: ' + ', '.join(GAIT_TYPES), choices=GAIT_TYPES),
     _d('gait.period', 1.0, 'period T of breathing, constant_length, composite_stride, '
-       'polygon [s]', 0.0, None),
+       'polygon, loop [s]', 0.0, None),
     _d('gait.amplitude', 0.1, 'peak length change delta [m]; negative = contraction'),
     _d('gait.segment_fraction', 0.5, 'constant_length: L_1 / L', 0.0, 1.0),
     _d('gait.stride_delta', 0.1, 'composite stride delta [m] (section 3.3)', 0.0, None),
@@ -79,7 +79,9 @@ SPECS = {s.name: s for s in (
     _d('gait.wave_width', 0.25, 'square wave width delta < L, or peristaltic wavelength [m]',
        0.0, None),
     _d('gait.wave_speed', 1.0, 'wave speed c [m/s]', 0.0, None),
-    _d('gait.vertices', [0.0], 'polygon: vertices in shape space, flattened K x N [m]'),
+    _d('gait.vertices', [0.0], 'polygon, loop: vertices in shape space, flattened K x N [m]'),
+    _d('gait.leg_durations', [0.0], 'loop: the duration of each of its K legs [s], summing '
+       'to gait.period'),
     _d('gait.cycles', 0, 'cycles to run; 0 = forever', 0, 1000000000),
     _d('gait.rate', 200.0, 'setpoints per second', 0.0, 1.0e6),
     _d('gait.wait_readers', 1, 'start once this many setpoint readers (a listening '
@@ -116,6 +118,8 @@ SPECS = {s.name: s for s in (
        None),
     _d('commands.max_rate', 1.0e9, 'fastest segment length rate the hardware reaches [m/s]',
        0.0, None),
+    _d('commands.max_force', 1.0e9, 'largest internal force an actuator may carry [N], '
+       'against the law in its own units (1e9: no limit)', 0.0, None),
     _d('emulator.rate', 87.0, 'emulated sensor: samples per second', 0.0, 1.0e4),
     _d('emulator.jitter', 0.3, 'emulated sensor: +- fraction of the sample interval', 0.0,
        0.99),
@@ -338,17 +342,32 @@ def _construct(params: dict):
                                            params['gait.wave_width'],
                                            params['gait.wave_speed'], segments)
         if kind == 'polygon':
-            flat = params['gait.vertices']
-            if len(flat) % segments or len(flat) < 2 * segments:
-                raise ParamError(f'gait.vertices must hold K >= 2 shapes of body.segments = '
-                                 f'{segments} lengths, got {len(flat)} values')
-            vertices = [flat[i:i + segments] for i in range(0, len(flat), segments)]
-            return strokes.Polygon(vertices, params['gait.period'])
+            return strokes.Polygon(_vertices(params), params['gait.period'])
+        if kind == 'loop':
+            return _loop(params)
     except ParamError:
         raise
     except ValueError as error:
         raise ParamError(str(error)) from None
     raise ParamError(f'unknown gait.type {kind!r}')
+
+
+def _vertices(params: dict) -> list:
+    flat, segments = params['gait.vertices'], params['body.segments']
+    if len(flat) % segments or len(flat) < 2 * segments:
+        raise ParamError(f'gait.vertices must hold K >= 2 shapes of body.segments = '
+                         f'{segments} lengths, got {len(flat)} values')
+    return [flat[i:i + segments] for i in range(0, len(flat), segments)]
+
+
+def _loop(params: dict):
+    vertices, durations = _vertices(params), params['gait.leg_durations']
+    stroke = strokes.Loop(vertices, durations)
+    # the period is said twice (gait.period, the sum): a mismatch is a mistake, not a choice
+    if not math.isclose(stroke.period, params['gait.period'], rel_tol=1e-9, abs_tol=0.0):
+        raise ParamError(f'loop: gait.leg_durations sum to {stroke.period!r} s, gait.period '
+                         f'is {params["gait.period"]!r} s: they must agree')
+    return stroke
 
 
 def _finite(stroke):

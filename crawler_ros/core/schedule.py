@@ -53,7 +53,8 @@ class Schedule:
         # a kink less than half a nanosecond before the period is the next cycle's start
         keep = offsets < period_ns
         offsets, times = offsets[keep], times[first[keep]]
-        return cls(period_ns, tuple(int(v) for v in offsets),
+        # tolist: Python ints, as int() of each gives, without a call per offset
+        return cls(period_ns, tuple(offsets.tolist()),
                    stroke.lengths(times), stroke.rates(times))
 
     @property

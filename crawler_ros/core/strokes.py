@@ -180,33 +180,22 @@ class ConstantLength(Stroke):
                 'segment_fraction': self.first_fraction}
 
 
-@dataclass(frozen=True)
-class Polygon(Stroke):
-    """
-    A closed polygon in shape space, its legs run at one constant speed.
+def _shape_points(kind: str, vertices) -> np.ndarray:
+    """Check K >= 2 shapes of N >= 1 positive, finite lengths; return them as (K, N)."""
+    points = np.asarray(vertices, dtype=float)
+    _check(points.ndim == 2 and points.shape[0] >= 2 and points.shape[1] >= 1,
+           f'{kind}: vertices must be K >= 2 shapes of N >= 1 lengths')
+    _check(bool(np.all(np.isfinite(points))), f'{kind}: vertices must be finite')
+    _check(bool(np.all(points > 0.0)), f'{kind}: every vertex length must be > 0 (2.3)')
+    return points
 
-    `vertices` is a sequence of K >= 2 shapes (l_1..l_N); the path closes back to the
-    first. Leg durations are proportional to their Euclidean length in shape space.
-    """
 
-    vertices: tuple
-    period: float
-    kind: str = 'polygon'
-    params: dict = field(default_factory=dict, compare=False)
+class _Legs:
+    """A closed chain of straight legs in shape space: `_points` (K + 1, N), `_times` (K + 1,)."""
+
     piecewise_linear = True
 
-    def __post_init__(self):
-        _positive('gait.period', self.period)
-        points = np.asarray(self.vertices, dtype=float)
-        _check(points.ndim == 2 and points.shape[0] >= 2 and points.shape[1] >= 1,
-               f'{self.kind}: vertices must be K >= 2 shapes of N >= 1 lengths')
-        _check(bool(np.all(np.isfinite(points))), f'{self.kind}: vertices must be finite')
-        _check(bool(np.all(points > 0.0)),
-               f'{self.kind}: every vertex length must be > 0 (2.3)')
-        legs = np.linalg.norm(np.diff(np.vstack([points, points[:1]]), axis=0), axis=1)
-        _check(bool(np.all(legs > 0.0)), f'{self.kind}: consecutive vertices must differ')
-        times = np.concatenate([[0.0], np.cumsum(legs)]) * (self.period / legs.sum())
-        times[-1] = self.period
+    def _close(self, points: np.ndarray, times: np.ndarray):
         object.__setattr__(self, 'vertices', tuple(tuple(p) for p in points.tolist()))
         object.__setattr__(self, '_points', np.vstack([points, points[:1]]))
         object.__setattr__(self, '_times', times)
@@ -233,8 +222,73 @@ class Polygon(Stroke):
     def kinks(self):
         return self._times[:-1].copy()
 
+    def legs(self):
+        """Return the K legs: start shapes (K, N), end shapes (K, N) [m], durations (K,) [s]."""
+        return self._points[:-1], self._points[1:], np.diff(self._times)
+
+
+@dataclass(frozen=True)
+class Polygon(_Legs, Stroke):
+    """
+    A closed polygon in shape space, its legs run at one constant speed.
+
+    `vertices` is a sequence of K >= 2 shapes (l_1..l_N); the path closes back to the
+    first. Leg durations are proportional to their Euclidean length in shape space.
+    """
+
+    vertices: tuple
+    period: float
+    kind: str = 'polygon'
+    params: dict = field(default_factory=dict, compare=False)
+
+    def __post_init__(self):
+        _positive('gait.period', self.period)
+        points = _shape_points(self.kind, self.vertices)
+        legs = np.linalg.norm(np.diff(np.vstack([points, points[:1]]), axis=0), axis=1)
+        _check(bool(np.all(legs > 0.0)), f'{self.kind}: consecutive vertices must differ')
+        times = np.concatenate([[0.0], np.cumsum(legs)]) * (self.period / legs.sum())
+        times[-1] = self.period
+        self._close(points, times)
+
     def parameters(self):
         return dict(self.params) or {'vertices': [list(v) for v in self.vertices]}
+
+
+@dataclass(frozen=True)
+class Loop(_Legs, Stroke):
+    """
+    The general stroke: a closed loop of K >= 2 shapes, each leg run in its own time.
+
+    Leg k goes straight from vertices[k] to vertices[k + 1] (the last back to the first)
+    in durations[k] seconds, every length at a constant rate: extension and contraction
+    may run at different rates. The period is the sum of the durations. Sampled at its
+    kinks (the vertices) it is integrated exactly.
+    """
+
+    vertices: tuple
+    durations: tuple
+    kind = 'loop'
+
+    def __post_init__(self):
+        points = _shape_points(self.kind, self.vertices)
+        durations = np.asarray(self.durations, dtype=float)
+        _check(durations.shape == (len(points),),
+               f'loop: gait.leg_durations must hold one duration per vertex (K = '
+               f'{len(points)}), got {durations.size}')
+        _check(bool(np.all(np.isfinite(durations)) and np.all(durations > 0.0)),
+               'loop: every leg duration (gait.leg_durations) must be finite and > 0 s')
+        _check(bool(np.all(np.any(np.roll(points, -1, axis=0) != points, axis=1))),
+               'loop: consecutive vertices must differ')
+        object.__setattr__(self, 'durations', tuple(durations.tolist()))
+        self._close(points, np.concatenate([[0.0], np.cumsum(durations)]))
+
+    @property
+    def period(self):
+        return float(self._times[-1])
+
+    def parameters(self):
+        return {'vertices': [list(v) for v in self.vertices],
+                'durations': list(self.durations)}
 
 
 def composite_stride(delta: float, lam: float, h: float, period: float) -> Polygon:

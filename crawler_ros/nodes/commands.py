@@ -24,9 +24,9 @@ is sent, with one line naming the limit; nothing is clipped.
 """
 
 from builtin_interfaces.msg import Duration
+from crawler_ros.core import limits
 from crawler_ros.core import params as schema
 from crawler_ros.core.schedule import NS
-import numpy as np
 from rclpy.time import Time
 from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
@@ -46,24 +46,9 @@ def joint_names(params: dict) -> list:
 
 
 def check_limits(schedule, params: dict):
-    """Raise ParamError naming the first limit the stroke's setpoints would exceed."""
+    """Raise ParamError naming the joints' mismatch or the first limit the stroke exceeds."""
     joint_names(params)
-    lengths = np.asarray(schedule.lengths, dtype=float)
-    low, high = float(lengths.min()), float(lengths.max())
-    if low < params['commands.min_length']:
-        raise schema.ParamError(f'the stroke reaches a segment length of {low!r} m, below '
-                                f'commands.min_length = {params["commands.min_length"]!r} m')
-    if high > params['commands.max_length']:
-        raise schema.ParamError(f'the stroke reaches a segment length of {high!r} m, above '
-                                f'commands.max_length = {params["commands.max_length"]!r} m')
-    # the setpoints move linearly between their stamps: the secant rates are commanded
-    stamps = np.array([schedule.stamp_ns(j) for j in range(schedule.samples + 1)]) / NS
-    following = np.roll(lengths, -1, axis=0)
-    secant = np.abs(following - lengths) / np.diff(stamps)[:, None]
-    fastest = float(max(secant.max(), np.abs(schedule.rates).max()))
-    if fastest > params['commands.max_rate']:
-        raise schema.ParamError(f'the stroke moves a segment at {fastest!r} m/s, above '
-                                f'commands.max_rate = {params["commands.max_rate"]!r} m/s')
+    limits.check(schedule, params)
 
 
 class CommandOutputs:

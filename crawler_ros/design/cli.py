@@ -1,0 +1,229 @@
+# Copyright 2026 crawler_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+`crawler design`: the best stroke for the body, the law and the limits of a params file.
+
+The law is the params file's friction, or `--law FILE`, the output of `crawler identify
+--json` (its intervals feed --robust). Writes a params file (`--out`) that `crawler run`,
+`crawler simulate` and the launch file take as it is, and a figure beside it; prints the
+design (`--json`: docs/interfaces.md); progress goes to stderr. Nothing here imports rclpy.
+"""
+
+import json
+import math
+import os
+import sys
+
+from crawler_ros.core import params as schema
+
+# An unset limit (its default) takes the designer's: L/N times these, and (L/N) per second.
+DEFAULT_STRAIN = (0.5, 1.5)
+NO_LIMIT = 1.0e9
+
+
+def add_parser(verbs):
+    verb = verbs.add_parser(
+        'design', help='design the best stroke for a law, a body and the hardware limits',
+        description='Search the stroke families (docs/design.md) for the stroke that '
+        'maximises the objective within commands.min_length, max_length, max_rate and '
+        "max_force, on the params file's law or on an identified one (--law).")
+    verb.add_argument('--params', metavar='FILE',
+                      help='ROS 2 params file: body, friction, commands.* limits, gait.rate')
+    verb.add_argument('--set', metavar='NAME=VALUE', action='append', default=[],
+                      help='override one parameter, e.g. --set commands.max_rate=0.5')
+    verb.add_argument('--law', metavar='FILE',
+                      help='the law: the JSON of `crawler identify --json` (default: the '
+                      "params file's friction)")
+    verb.add_argument('--objective', required=True, metavar='OBJ',
+                      help='speed (mean velocity [m/s]), displacement (per unit of actuator '
+                      'travel [m/m]) or efficiency (displacement per energy dissipated '
+                      '[m/J])')
+    verb.add_argument('--family', metavar='F',
+                      help='one family (breathing, constant_length, composite_stride, '
+                      'square_wave, peristaltic_wave, polygon, loop); default: all, the best')
+    verb.add_argument('--robust', action='store_true',
+                      help='maximise the 10 %% quantile over laws within the identified '
+                      'intervals (needs --law)')
+    verb.add_argument('--out', metavar='DESIGN.yaml',
+                      help='write the design as a params file (and DESIGN.png beside it)')
+    verb.add_argument('--figure', metavar='PNG', help='where the figure goes (default: '
+                      'beside --out)')
+    verb.add_argument('--seed', type=int, default=0, help='seed of the search (default 0)')
+    verb.add_argument('--json', action='store_true', help='print JSON instead of text')
+    verb.set_defaults(func=cmd_design)
+
+
+def cmd_design(args) -> int:
+    from crawler_ros.design import design
+    flat = schema.load_file(args.params) if args.params else {}
+    for text in args.set:
+        name, value = schema.parse_assignment(text)
+        flat[name] = value
+    params = resolve(flat)
+    law = read_law(args.law, params)
+    body, limits = problem(params)
+    for path in (args.out, args.figure):
+        _writable(path)
+    result = design(body, law, limits, args.objective, args.family, args.robust, args.seed,
+                    progress=lambda line: print(f'crawler design: {line}', file=sys.stderr))
+    document = to_json(result, law, limits, params)
+    if args.out:
+        write_params(args.out, flat, law, result.gait)
+    figure = args.figure or (os.path.splitext(args.out)[0] + '.png' if args.out else None)
+    if figure:
+        from crawler_ros.design.figure import draw
+        draw(result, body, law, limits, figure)
+    if args.json:
+        print(json.dumps(document, indent=2))
+    else:
+        print(format_design(document))
+    return 0
+
+
+def resolve(flat: dict) -> dict:
+    """Return the parameters with the file's gait replaced by a valid placeholder."""
+    # the file's own stroke does not matter: only body, friction, limits and gait.rate
+    keep = {k: v for k, v in flat.items() if not k.startswith('gait.') or k == 'gait.rate'}
+    return schema.resolve(keep)
+
+
+def problem(params: dict):
+    """Return the Body and the Limits of the parameters (unset limits take the defaults)."""
+    from crawler_ros.design import Body, Limits
+    n, length = params['body.segments'], params['body.length']
+    share = length / n
+    assumed = []
+    low, high = params['commands.min_length'], params['commands.max_length']
+    rate, force = params['commands.max_rate'], params['commands.max_force']
+    if high >= NO_LIMIT:
+        high = DEFAULT_STRAIN[1] * share
+        assumed.append('commands.max_length')
+    if low <= 0.0:
+        low = min(DEFAULT_STRAIN[0] * share, 0.5 * high)
+        assumed.append('commands.min_length')
+    if rate >= NO_LIMIT:
+        rate = share
+        assumed.append('commands.max_rate')
+    # design.check_inputs refuses limits that admit no stroke
+    return (Body(n, length, params['gait.rate']),
+            Limits(low, high, rate, None if force >= NO_LIMIT else force, tuple(assumed)))
+
+
+def read_law(path, params: dict):
+    """Return the LawSet: the params file's friction, or the identified law of `path`."""
+    from crawler_ros.core.friction import Friction
+    from crawler_ros.core.identify import MODELS, NAMES
+    from crawler_ros.design import LawSet
+    if path is None:
+        return LawSet(schema.build_friction(params))
+    try:
+        with open(path) as stream:
+            document = json.load(stream)
+    except OSError as error:
+        raise schema.ParamError(f'--law {path}: {error.strerror}') from None
+    except (ValueError, UnicodeDecodeError):
+        raise schema.ParamError(f'--law {path}: not JSON (expected the output of '
+                                '`crawler identify --json`)') from None
+    model = document.get('model') if isinstance(document, dict) else None
+    law = document.get('law') if isinstance(document, dict) else None
+    if model not in MODELS or not isinstance(law, dict):
+        raise schema.ParamError(f'--law {path}: expected "model" (one of {", ".join(MODELS)}) '
+                                'and "law" as `crawler identify --json` prints them')
+    values, intervals = {}, {}
+    for name in ('tau_minus', 'tau_plus', 'mu_minus', 'mu_plus'):
+        entry = law.get(name, {'value': 0.0, 'low': 0.0, 'high': 0.0})
+        try:
+            value, low, high = (float(entry[k]) for k in ('value', 'low', 'high'))
+        except (KeyError, TypeError, ValueError):
+            raise schema.ParamError(f'--law {path}: law.{name} must hold numbers value, low, '
+                                    'high') from None
+        if not (all(math.isfinite(v) for v in (value, low, high)) and 0.0 <= low <= value
+                <= high):
+            raise schema.ParamError(f'--law {path}: law.{name} needs 0 <= low <= value <= '
+                                    f'high, got {low!r}, {value!r}, {high!r}')
+        values[name] = value
+        if name in NAMES[model]:
+            intervals[name] = (low, high)
+    try:
+        nominal = Friction(**values)
+    except ValueError as error:
+        raise schema.ParamError(f'--law {path}: {error}') from None
+    return LawSet(nominal, intervals, model, 'identified')
+
+
+def _writable(path) -> None:
+    if path and os.path.dirname(path) and not os.path.isdir(os.path.dirname(path)):
+        raise schema.ParamError(f'{path}: its directory does not exist')
+
+
+def write_params(path: str, flat: dict, law, gait: dict) -> None:
+    """Write the design as a ROS 2 params file: the input's parameters, the law, the gait."""
+    import yaml
+    values = {k: v for k, v in flat.items() if not k.startswith('gait.') or k == 'gait.rate'}
+    values.update({f'friction.{k}': v for k, v in law.nominal.as_dict().items()})
+    values.update(gait)
+    tree = {}
+    for name, value in sorted(values.items()):
+        node = tree
+        *groups, leaf = name.split('.')
+        for group in groups:
+            node = node.setdefault(group, {})
+        node[leaf] = value
+    with open(path, 'w') as stream:
+        stream.write('# crawler design: a params file for crawler run, crawler simulate and '
+                     'the launch file\n')
+        yaml.safe_dump({'/**': {'ros__parameters': tree}}, stream, sort_keys=True,
+                       default_flow_style=None, width=99)
+
+
+def to_json(result, law, limits, params: dict) -> dict:
+    """Return the document of docs/interfaces.md ("crawler design --json")."""
+    law_part = dict(law.nominal.as_dict(), source=law.source)
+    if law.intervals:
+        law_part.update(model=law.model,
+                        intervals={k: list(v) for k, v in law.intervals.items()})
+    if result.robust:
+        law_part['robust'] = result.robust
+    baseline = dict(result.baseline)
+    if baseline.get('value') is not None:
+        baseline['gain'] = result.value - baseline['value']
+    predicted = {k: result.predicted[k] for k in ('displacement_per_cycle', 'period', 'speed',
+                                                  'efficiency', 'peak_force')}
+    return {'objective': result.objective, 'value': result.value, 'law': law_part,
+            'limits': {'commands.min_length': limits.low, 'commands.max_length': limits.high,
+                       'commands.max_rate': limits.max_rate,
+                       'commands.max_force': limits.max_force,
+                       'assumed': list(limits.assumed), 'gait.rate': params['gait.rate']},
+            'stroke': {'family': result.family, 'gait': result.gait,
+                       'description': result.stroke.describe(), 'notes': result.notes,
+                       'families': result.families},
+            'predicted': predicted, 'margins': result.margins, 'baseline': baseline,
+            'evaluations': result.evaluations, 'seconds': result.seconds}
+
+
+def format_design(document: dict) -> str:
+    p = document['predicted']
+    lines = [f"{document['objective']}: {document['value']:.6g} with a "
+             f"{document['stroke']['family']} stroke",
+             f"  displacement per cycle {p['displacement_per_cycle']:.6g} m, period "
+             f"{p['period']:.6g} s, speed {p['speed']:.6g} m/s"]
+    base = document['baseline']
+    if base.get('family'):
+        lines.append(f"  baseline (best of the paper's families): {base['family']} "
+                     f"{base['value']:.6g}")
+    lines += [f'  margin {name}: {slack:.6g}' for name, slack in document['margins'].items()]
+    lines += [f'  note: {note}' for note in document['stroke']['notes']]
+    lines.append(f"  {document['evaluations']} evaluations in {document['seconds']:.3g} s")
+    return '\n'.join(lines)
