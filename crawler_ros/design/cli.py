@@ -31,6 +31,8 @@ from crawler_ros.core import params as schema
 # An unset limit (its default) takes the designer's: L/N times these, and (L/N) per second.
 DEFAULT_STRAIN = (0.5, 1.5)
 NO_LIMIT = 1.0e9
+# A robust design draws an interval with no upper end up to this many times its value.
+UNBOUNDED = 10.0
 
 
 def add_parser(verbs):
@@ -60,6 +62,8 @@ def add_parser(verbs):
                       help='write the design as a params file (and DESIGN.png beside it)')
     verb.add_argument('--figure', metavar='PNG', help='where the figure goes (default: '
                       'beside --out)')
+    verb.add_argument('--max-period', type=float, default=60.0, metavar='S',
+                      help='the longest cycle searched [s] (default 60)')
     verb.add_argument('--seed', type=int, default=0, help='seed of the search (default 0)')
     verb.add_argument('--json', action='store_true', help='print JSON instead of text')
     verb.set_defaults(func=cmd_design)
@@ -73,7 +77,7 @@ def cmd_design(args) -> int:
         flat[name] = value
     params = resolve(flat)
     law = read_law(args.law, params)
-    body, limits = problem(params)
+    body, limits = problem(params, args.max_period)
     for path in (args.out, args.figure):
         _writable(path)
     result = design(body, law, limits, args.objective, args.family, args.robust, args.seed,
@@ -99,7 +103,7 @@ def resolve(flat: dict) -> dict:
     return schema.resolve(keep)
 
 
-def problem(params: dict):
+def problem(params: dict, max_period: float = 60.0):
     """Return the Body and the Limits of the parameters (unset limits take the defaults)."""
     from crawler_ros.design import Body, Limits
     n, length = params['body.segments'], params['body.length']
@@ -118,49 +122,48 @@ def problem(params: dict):
         assumed.append('commands.max_rate')
     # design.check_inputs refuses limits that admit no stroke
     return (Body(n, length, params['gait.rate']),
-            Limits(low, high, rate, None if force >= NO_LIMIT else force, tuple(assumed)))
+            Limits(low, high, rate, None if force >= NO_LIMIT else force, tuple(assumed),
+                   max_period))
 
 
 def read_law(path, params: dict):
     """Return the LawSet: the params file's friction, or the identified law of `path`."""
+    from crawler_ros.core.contract import ContractError, IdentifiedLaw
     from crawler_ros.core.friction import Friction
     from crawler_ros.core.identify import MODELS, NAMES
     from crawler_ros.design import LawSet
     if path is None:
         return LawSet(schema.build_friction(params))
     try:
-        with open(path) as stream:
-            document = json.load(stream)
+        with open(path, 'rb') as stream:
+            identified = IdentifiedLaw.from_json(stream.read())
     except OSError as error:
         raise schema.ParamError(f'--law {path}: {error.strerror}') from None
-    except (ValueError, UnicodeDecodeError):
-        raise schema.ParamError(f'--law {path}: not JSON (expected the output of '
-                                '`crawler identify --json`)') from None
-    model = document.get('model') if isinstance(document, dict) else None
-    law = document.get('law') if isinstance(document, dict) else None
-    if model not in MODELS or not isinstance(law, dict):
-        raise schema.ParamError(f'--law {path}: expected "model" (one of {", ".join(MODELS)}) '
-                                'and "law" as `crawler identify --json` prints them')
+    except ContractError as error:
+        raise schema.ParamError(f'--law {path} is not the output of `crawler identify '
+                                f'--json`: {error}') from None
+    if identified.model not in MODELS or not identified.fitted:
+        raise schema.ParamError(f'--law {path}: no fitted law (model {identified.model!r}'
+                                f'{": " + identified.reason if identified.reason else ""})')
     values, intervals = {}, {}
     for name in ('tau_minus', 'tau_plus', 'mu_minus', 'mu_plus'):
-        entry = law.get(name, {'value': 0.0, 'low': 0.0, 'high': 0.0})
-        try:
-            value, low, high = (float(entry[k]) for k in ('value', 'low', 'high'))
-        except (KeyError, TypeError, ValueError):
-            raise schema.ParamError(f'--law {path}: law.{name} must hold numbers value, low, '
-                                    'high') from None
-        if not (all(math.isfinite(v) for v in (value, low, high)) and 0.0 <= low <= value
-                <= high):
+        coefficient = identified.law.get(name)
+        if coefficient is None:
+            values[name] = 0.0
+            continue
+        value, low, high = coefficient.value, coefficient.low, coefficient.high
+        if not (math.isfinite(value) and 0.0 <= low <= value <= high):
             raise schema.ParamError(f'--law {path}: law.{name} needs 0 <= low <= value <= '
                                     f'high, got {low!r}, {value!r}, {high!r}')
         values[name] = value
-        if name in NAMES[model]:
-            intervals[name] = (low, high)
+        if name in NAMES[identified.model]:
+            # an interval open above is drawn up to UNBOUNDED times its value
+            intervals[name] = (low, min(high, UNBOUNDED * max(value, low)))
     try:
         nominal = Friction(**values)
     except ValueError as error:
         raise schema.ParamError(f'--law {path}: {error}') from None
-    return LawSet(nominal, intervals, model, 'identified')
+    return LawSet(nominal, intervals, identified.model, 'identified')
 
 
 def _writable(path) -> None:
@@ -205,7 +208,8 @@ def to_json(result, law, limits, params: dict) -> dict:
             'limits': {'commands.min_length': limits.low, 'commands.max_length': limits.high,
                        'commands.max_rate': limits.max_rate,
                        'commands.max_force': limits.max_force,
-                       'assumed': list(limits.assumed), 'gait.rate': params['gait.rate']},
+                       'assumed': list(limits.assumed), 'gait.rate': params['gait.rate'],
+                       'max_period': limits.max_period},
             'stroke': {'family': result.family, 'gait': result.gait,
                        'description': result.stroke.describe(), 'notes': result.notes,
                        'families': result.families},

@@ -23,6 +23,7 @@ that `crawler simulate` integrates. docs/design.md gives the objectives and the 
 """
 
 from dataclasses import dataclass, field, replace
+import math
 import time
 from typing import Callable, Optional
 
@@ -32,7 +33,8 @@ from crawler_ros.core.friction import Friction
 from crawler_ros.core.params import ParamError
 from crawler_ros.core.schedule import batch_cycle_displacements, NS, Schedule
 from crawler_ros.design import families as fam
-from crawler_ros.design.evaluate import evaluate, evaluate_legs, OBJECTIVES
+from crawler_ros.design.evaluate import (evaluate, evaluate_legs, evaluate_metrics,
+                                         LEGS_ONLY, OBJECTIVES)
 from crawler_ros.design.search import maximise, RESTARTS
 import numpy as np
 
@@ -105,7 +107,8 @@ class Design:
 
 def design(body: fam.Body, law: LawSet, limits: fam.Limits, objective: str = 'speed',
            family: Optional[str] = None, robust: bool = False, seed: int = 0,
-           progress: Optional[Callable[[str], None]] = None) -> Design:
+           progress: Optional[Callable[[str], None]] = None,
+           restarts: int = RESTARTS) -> Design:
     """
     Search the families for the stroke that maximises `objective` within `limits`.
 
@@ -119,6 +122,7 @@ def design(body: fam.Body, law: LawSet, limits: fam.Limits, objective: str = 'sp
         robust: maximise the QUANTILE of the objective over laws within the intervals.
         seed: of the search and of the laws drawn.
         progress: called with one line per restart of each family.
+        restarts: of each family's search (IPOP: each doubles the population).
 
     Returns the best Design; `baseline` is the best of the paper's families (families.PAPER).
     """
@@ -131,7 +135,7 @@ def design(body: fam.Body, law: LawSet, limits: fam.Limits, objective: str = 'sp
     for name in searched:
         start = _warm_start(name, found, body, limits)
         result = _search_family(fam.REGISTRY[name], body, law, laws, limits, objective, seed,
-                                progress, start)
+                                progress, start, restarts)
         found[name] = result
         evaluations += result.get('evaluations', 0)
     chosen = _best(found, wanted)
@@ -184,13 +188,15 @@ def check_inputs(body, law, limits, objective, family, robust) -> None:
         raise ParamError('commands.max_rate is 0: the limits admit no stroke')
     if limits.max_force is not None and not limits.max_force > 0.0:
         raise ParamError('commands.max_force is 0: the limits admit no stroke')
+    if not (math.isfinite(limits.max_period) and limits.max_period > 0.0):
+        raise ParamError(f'--max-period must be > 0 s, got {limits.max_period!r}')
     if robust and not law.intervals:
         raise ParamError('--robust needs a law with intervals (--law, the output of '
                          '`crawler identify --json`)')
 
 
 def _search_family(family, body, law, laws, limits, objective, seed, progress,
-                   start=None) -> dict:
+                   start=None, restarts=RESTARTS) -> dict:
     why = family.applies(body, limits)
     if why:
         return {'skipped': why}
@@ -200,9 +206,9 @@ def _search_family(family, body, law, laws, limits, objective, seed, progress,
 
     def report(restart, value, count):
         if progress is not None:
-            progress(f'{family.name}: restart {restart + 1}/{RESTARTS}, best {value:.6g} '
+            progress(f'{family.name}: restart {restart + 1}/{restarts}, best {value:.6g} '
                      f'({count} evaluations)')
-    best = maximise(score, family.dimension(body), seed, report, start=start,
+    best = maximise(score, family.dimension(body), seed, report, restarts, start=start,
                     budget=family.budget * family.dimension(body))
     if best.z is None or not np.isfinite(best.value):
         return {'skipped': 'no point of its cube builds a stroke within the limits',
@@ -211,16 +217,19 @@ def _search_family(family, body, law, laws, limits, objective, seed, progress,
     stroke = _within(family.stroke(z, body, limits), body, limits)
     final = _final(stroke, family, body, law, laws, limits, objective)
     final.update(evaluations=best.evaluations, history=best.history, z=z,
-                 notes=_notes(family, body, z, objective, law))
+                 notes=_notes(family, body, z, objective, stroke, limits))
     return final
 
 
 def _score(family, points, body, limits, laws, objective):
     """Return the objective (P,) of a population (-inf where a point builds no stroke)."""
     values = np.full(len(points), -np.inf)
+    if objective == 'efficiency' or limits.max_force is not None:
+        return _score_metrics(family, points, body, limits, laws, objective)
     exact = np.ones(len(points), dtype=bool)
     if family.legs:
         vertices, durations, valid = family.population(points, body, limits)
+        valid = valid & (durations.sum(axis=1) <= limits.max_period)
         exact = valid & False
         if isinstance(family, fam.SmoothFamily):
             # a stroke of fewer setpoints than phases: its own schedule, which differs
@@ -235,11 +244,40 @@ def _score(family, points, body, limits, laws, objective):
             stroke = family.stroke(points[i], body, limits)
         except ValueError:
             continue
-        if stroke is not None:
+        if stroke is not None and stroke.period <= limits.max_period:
             strokes[i] = stroke
     if strokes:
         cycles = evaluate(list(strokes.values()), laws, body.setpoint_rate, SEARCH_SAMPLES)
         values[list(strokes)] = _reduce(cycles.objective(objective))
+    return values
+
+
+def _score_metrics(family, points, body, limits, laws, objective):
+    """Score the population through core.metrics: dissipation and peak force beside."""
+    values = np.full(len(points), -np.inf)
+    strokes = {}
+    if family.legs:
+        # as loops of their legs (a smooth stroke: of its PHASES samples), on their kinks
+        vertices, durations, valid = family.population(points, body, limits)
+        valid = valid & (durations.sum(axis=1) <= limits.max_period)
+        for i in np.flatnonzero(valid):
+            strokes[i] = st.Loop(vertices[i], durations[i])
+    else:
+        for i, z in enumerate(points):
+            try:
+                stroke = family.stroke(z, body, limits)
+            except ValueError:
+                continue
+            if stroke is not None and stroke.period <= limits.max_period:
+                strokes[i] = stroke
+    if not strokes:
+        return values
+    cycles = evaluate_metrics(list(strokes.values()), laws, LEGS_ONLY)
+    found = _reduce(cycles.objective(objective))
+    if limits.max_force is not None:
+        # on every law drawn: a robust design keeps the limit on all of them
+        found = np.where(cycles.peak_force.max(axis=1) <= limits.max_force, found, -np.inf)
+    values[list(strokes)] = found
     return values
 
 
@@ -303,20 +341,25 @@ def _final(stroke, family, body, law, laws, limits, objective) -> dict:
     period = schedule.period_ns / NS
     displacement = float(batch_cycle_displacements([stroke], law.nominal,
                                                    body.setpoint_rate)[0])
-    cycles = evaluate([stroke], laws, body.setpoint_rate)
+    cycles = evaluate_metrics([stroke], laws, body.setpoint_rate)
     per_law = cycles.objective(objective)[0]
-    nominal = {'speed': displacement / period,
-               'displacement': displacement / float(cycles.travel[0])}.get(objective)
+    travel = float(cycles.travel[0])
+    nominal = {'speed': displacement / period, 'displacement': displacement / travel,
+               'efficiency': float(per_law[0])}[objective]
     value = nominal if len(per_law) == 1 else float(np.quantile(per_law, QUANTILE))
     params = {'commands.min_length': limits.low, 'commands.max_length': limits.high,
               'commands.max_rate': limits.max_rate}
     margins = hardware.slack(schedule, params)
+    peak = float(cycles.peak_force[0, 0])
+    if limits.max_force is not None:
+        margins['commands.max_force'] = limits.max_force - float(cycles.peak_force[0].max())
     out = {'value': value, 'stroke': stroke, 'gait': family.gait(stroke),
            'predicted': {'displacement_per_cycle': displacement, 'period': period,
                          'speed': displacement / period,
-                         'displacement_per_travel': displacement / float(cycles.travel[0]),
-                         'travel': float(cycles.travel[0]),
-                         'efficiency': None, 'peak_force': None},
+                         'displacement_per_travel': displacement / travel, 'travel': travel,
+                         'efficiency': float(cycles.objective('efficiency')[0, 0]),
+                         'peak_force': peak,
+                         'dissipation': float(cycles.dissipation[0, 0])},
            'margins': margins}
     if len(per_law) > 1:
         out['robust'] = {'quantile': QUANTILE, 'laws': len(per_law),
@@ -326,13 +369,17 @@ def _final(stroke, family, body, law, laws, limits, objective) -> dict:
     return out
 
 
-def _notes(family, body, z, objective, law) -> list:
+def _notes(family, body, z, objective, stroke, limits) -> list:
+    """Say where the design sits on the edge of the search: a supremum, not a maximum."""
     notes = []
     speeds = [z[i] for i in _speed_coordinates(family, body)]
-    if objective != 'speed' and min(speeds) < 1e-3:
-        notes.append(f'the design runs at the slowest rate searched ({fam.SLOWEST:g} of the '
-                     'fastest its shape allows): the objective grows as the rate falls; its '
-                     'supremum is the zero-rate limit, not reached (docs/design.md)')
+    slowest = min(speeds) < 1e-3 or stroke.period >= 0.99 * limits.max_period
+    if objective != 'speed' and slowest:
+        notes.append(f'the design runs at the slowest the search allows (period '
+                     f'{stroke.period:.4g} s, --max-period {limits.max_period:g} s, or '
+                     f'{fam.SLOWEST:g} of the fastest rate): the objective grows as the rate '
+                     'falls, its supremum is the zero-rate limit and is not reached '
+                     '(docs/design.md)')
     return notes
 
 

@@ -22,7 +22,9 @@ paired with every law: rows (stroke, law, interval), one batch.step for all of t
 """
 
 from dataclasses import dataclass
+from typing import Optional
 
+from crawler_ros.core import metrics
 from crawler_ros.core.batch import step
 from crawler_ros.core.schedule import Schedule
 import numpy as np
@@ -37,13 +39,17 @@ class Cycles:
 
     displacement: (B, M) [m] of x1 per cycle; period: (B,) [s]; travel: (B,) [m], the sum
     over segments of the length each one runs through in a cycle, sum_i int |ldot_i| dt;
-    fastest: (B,) [m/s], the fastest commanded rate (the secants between setpoints).
+    fastest: (B,) [m/s], the fastest commanded rate (the secants between setpoints);
+    dissipation (B, M) [J] and peak_force (B, M) [N] where core.metrics gave them (None
+    else: the kernel's displacement alone).
     """
 
     displacement: np.ndarray
     period: np.ndarray
     travel: np.ndarray
     fastest: np.ndarray
+    dissipation: Optional[np.ndarray] = None
+    peak_force: Optional[np.ndarray] = None
 
     @property
     def speed(self) -> np.ndarray:
@@ -61,6 +67,11 @@ class Cycles:
             return self.speed
         if name == 'displacement':
             return self.per_travel
+        if name == 'efficiency':
+            # displacement per energy dissipated [m/J] (core.metrics)
+            moved = self.dissipation > 0.0
+            return np.where(moved, self.displacement / np.where(moved, self.dissipation, 1.0),
+                            0.0)
         raise ValueError(f'objective {name!r}: one of {", ".join(OBJECTIVES)}')
 
 
@@ -137,3 +148,27 @@ def _integrate(start, end, durations, counts, laws) -> Cycles:
     fastest = np.maximum.reduceat((change / durations[:, None]).max(axis=1), bounds)
     period = np.add.reduceat(durations, bounds)
     return Cycles(displacement, period, travel, fastest)
+
+
+def evaluate_metrics(strokes, laws, setpoint_rate: float) -> Cycles:
+    """
+    Return the Cycles of B strokes on M laws with dissipation and peak force (core.metrics).
+
+    Args:
+        strokes: B strokes of one N.
+        laws: (M, 4).
+        setpoint_rate: setpoints per second of the schedules; LEGS_ONLY takes a
+            piecewise-linear stroke on its kinks alone (one setpoint a cycle beside them).
+    """
+    laws = np.atleast_2d(np.asarray(laws, dtype=float))
+    b, m = len(strokes), len(laws)
+    found = metrics.evaluate([s for s in strokes for _ in range(m)], np.tile(laws, (b, 1)),
+                             setpoint_rate)
+    kernel = evaluate(strokes, laws[:1], setpoint_rate)
+    return Cycles(found.displacement.reshape(b, m), kernel.period, kernel.travel,
+                  kernel.fastest, found.dissipation.reshape(b, m),
+                  found.peak_force.reshape(b, m))
+
+
+# A setpoint rate so low that every schedule has one step a cycle: its kinks alone.
+LEGS_ONLY = 1e-12

@@ -61,7 +61,8 @@ class Limits:
     `rate` is the hardware's max_rate times (1 - RATE_MARGIN): the setpoints' stamps are
     whole nanoseconds, and a secant between rounded stamps may exceed a leg's own rate by
     about 1e-7 of it. max_force [N] is None for no limit. `assumed` names the limits that
-    were unset and took the designer's defaults.
+    were unset and took the designer's defaults. max_period [s]: the longest cycle the
+    search considers (the slowest objectives improve without end as the rate falls).
     """
 
     low: float
@@ -69,6 +70,7 @@ class Limits:
     max_rate: float
     max_force: Optional[float] = None
     assumed: tuple = ()
+    max_period: float = 60.0
 
     @property
     def rate(self) -> float:
