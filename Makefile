@@ -6,7 +6,7 @@ VENV := .venv
 # Keyed on requirements.txt: the venv is (re)installed only when the pins change.
 STAMP := $(VENV)/.requirements.stamp
 
-.PHONY: setup test demo soak stress paper clean
+.PHONY: setup test demo soak stress paper design-check clean
 
 setup: $(STAMP)
 	$(VENV)/bin/colcon --log-base log build --paths . --build-base build --install-base install
@@ -35,6 +35,12 @@ test: setup
 # the per-cycle table against the paper, and the bag they leave under bags/.
 demo: setup
 	. ./env.sh && crawler run --params config/crawler.yaml --cycles 5
+
+# Not part of `make test`: the designer against the paper's families on all 20 seeded problems
+# (make test runs the first 4), and the table of docs/design.md.
+design-check: setup
+	. ./env.sh && CRAWLER_DESIGN_CASES=20 python -m pytest test/test_design.py -q -k never_worse
+	. ./env.sh && python scripts/design_table.py
 
 # Not part of `make test`: re-make docs/paper/ (the paper by simulation, a few minutes).
 paper: setup

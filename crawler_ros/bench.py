@@ -30,7 +30,10 @@ Every figure is a median over repeats, on fixed pseudo-random inputs (seed 0):
   count lost, from the bag), and the real-time latency from setpoint stamp to odometry
   receive at 200 Hz and 1 kHz (p50, p99);
 - recorder: BagWriter fed directly, and (not --quick) the recorder node fed by a
-  publisher: sustained messages/s and bytes/s, and the messages that did not reach the bag.
+  publisher: sustained messages/s and bytes/s, and the messages that did not reach the bag;
+- design (skipped by --quick; alone with --design): `crawler design --objective speed` over
+  every family at N = 4, 10 and 100 on a Bingham law [s, evaluations/s], and the designer's
+  evaluations per second of one loop population (docs/design.md).
 
 speed_up: each core figure against the numpy code the compiled kernel replaced (its
 figures recorded in NUMPY_BASELINE before it was deleted).
@@ -65,7 +68,8 @@ TARGETS = {'balance_10_us': 2.0, 'balance_10000_us': 100.0, 'breathing_ms': 0.05
            'breathing_error': 1e-9, 'square_wave_1000_ms': 20.0,
            'square_wave_1000_error': 1e-3, 'batch_10000_segment_steps_per_s': 5e7,
            'fast_setpoints_per_s': 5000.0, 'fast_lost_in_bag': 0, 'latency_1000_p99_ms': 3.0,
-           'latency_1000_max_ms': 20.0, 'latency_1000_lost': 0}
+           'latency_1000_max_ms': 20.0, 'latency_1000_lost': 0, 'design_10_s': 10.0,
+           'design_100_s': 60.0}
 LATENCY_SECONDS = 10.0  # a real-time run of the latency bench (issue 13: five of 10 s at 1 kHz)
 
 
@@ -97,10 +101,17 @@ def add_parser(verbs):
     bench.add_argument('--json', action='store_true', help='print JSON instead of a table')
     bench.add_argument('--quick', action='store_true',
                        help='few repeats, no system figures (a smoke test)')
+    bench.add_argument('--design', action='store_true',
+                       help='the design figures alone (crawler design at N = 4, 10, 100)')
     bench.set_defaults(func=cmd_bench)
 
 
 def cmd_bench(args) -> int:
+    if args.design:
+        figures = {'machine': machine(), 'design': bench_design()}
+        figures['machine']['reference_ms'].append(reference_ms())
+        print(json.dumps(figures, indent=2) if args.json else format_design(figures))
+        return 0
     figures = run(quick=args.quick)
     if args.json:
         print(json.dumps(figures, indent=2))
@@ -123,6 +134,7 @@ def run(quick: bool = False) -> dict:
     figures['recorder'] = {'writer': _guarded(bench_writer, quick),
                            'node': ({'skipped': 'quick'} if quick
                                     else _guarded(bench_recorder_node))}
+    figures['design'] = {'skipped': 'quick'} if quick else _guarded(bench_design)
     figures['targets'] = targets(figures)
     figures['speed_up'] = baseline_ratios(figures)
     figures['machine']['reference_ms'] = [figures['machine']['reference_ms'][0],
@@ -575,6 +587,51 @@ def _recorder_at(rate: float) -> dict:
 
 
 # ----------------------------------------------------------------------------------------
+# The designer
+# ----------------------------------------------------------------------------------------
+
+
+def bench_design() -> dict:
+    """Design at N = 4, 10, 100 (every family, objective speed) [s]; a loop population [ev/s]."""
+    from crawler_ros.design import Body, design, families, LawSet, Limits
+    from crawler_ros.design.designer import _score
+    runs = {}
+    for segments in (4, 10, 100):
+        share = 1.0 / segments
+        body, limits = Body(segments, 1.0), Limits(0.5 * share, 1.5 * share, share)
+        began = time.perf_counter()
+        result = design(body, LawSet(BINGHAM), limits, 'speed')
+        seconds = time.perf_counter() - began
+        runs[str(segments)] = {'seconds': round(seconds, 2), 'evaluations': result.evaluations,
+                               'evaluations_per_s': round(result.evaluations / seconds),
+                               'family': result.family, 'value': result.value,
+                               'baseline': result.baseline['family'],
+                               'baseline_value': result.baseline['value']}
+    rng = np.random.default_rng(0)
+    body, limits = Body(10, 1.0), Limits(0.05, 0.15, 0.1)
+    loop = families.REGISTRY['loop']
+    points = rng.uniform(0.0, 1.0, (64, loop.dimension(body)))
+    laws = np.array([BINGHAM.law])
+    seconds = _median_time(lambda: _score(loop, points, body, limits, laws, 'speed'), 9)
+    return {'law': BINGHAM.as_dict(), 'box': '[0.5, 1.5] L/N, max_rate (L/N)/s',
+            'runs': runs, 'loop_population': 64,
+            'loop_evaluations_per_s_10': round(64 / seconds)}
+
+
+def format_design(figures: dict) -> str:
+    """Return the design figures as text lines."""
+    design = figures['design']
+    lines = [f"design (objective speed, every family, law {design['law']}):"]
+    for n, row in design['runs'].items():
+        lines.append(f"  N = {n:>3}: {row['seconds']} s, {row['evaluations']} evaluations "
+                     f"({row['evaluations_per_s']}/s): {row['family']} {row['value']:.5g} m/s, "
+                     f"the paper's best {row['baseline']} {row['baseline_value']:.5g}")
+    lines.append(f"  a loop population of {design['loop_population']} at N = 10: "
+                 f"{design['loop_evaluations_per_s_10']} evaluations/s")
+    return '\n'.join(lines)
+
+
+# ----------------------------------------------------------------------------------------
 # Targets and the table
 # ----------------------------------------------------------------------------------------
 
@@ -613,6 +670,11 @@ def targets(figures: dict) -> dict:
         rows['latency_1000_max_ms'] = (max(fast_hz['max_ms_runs']),
                                        TARGETS['latency_1000_max_ms'], '<=')
         rows['latency_1000_lost'] = (sum(fast_hz['lost_runs']), TARGETS['latency_1000_lost'],
+                                     '<=')
+    design = figures.get('design') or {}
+    for n in ('10', '100'):
+        if n in design.get('runs', {}):
+            rows[f'design_{n}_s'] = (design['runs'][n]['seconds'], TARGETS[f'design_{n}_s'],
                                      '<=')
     out = {}
     for key, (value, bound, sense) in rows.items():
@@ -694,6 +756,8 @@ def format_figures(figures: dict) -> str:
     lines.append('  balance: ' + ', '.join(f'N = {n} {v}x' for n, v in ratios['balance'].items()))
     lines.append('  cycles: ' + ', '.join(f'{k} {v}x' for k, v in ratios['cycles'].items()))
     lines.append('  batch: ' + ', '.join(f'B = {b} {v}x' for b, v in ratios['batch'].items()))
+    if 'runs' in figures.get('design', {}):
+        lines += [''] + format_design(figures).splitlines()
     lines += ['', 'targets']
     for key, row in figures['targets'].items():
         lines.append(f"  {key:<32} {_g(row['value']):>10} {row['sense']} {_g(row['target'])}"

@@ -32,7 +32,8 @@ def test_quick_bench_has_the_figures():
     assert time.monotonic() - start < 60.0
     figures = json.loads(result.stdout)
     assert set(figures) == {'machine', 'quick', 'balance', 'cycles', 'batch', 'system',
-                            'recorder', 'targets', 'speed_up'}
+                            'recorder', 'design', 'targets', 'speed_up'}
+    assert figures['design'] == {'skipped': 'quick'}
     assert figures['quick'] is True
     assert set(figures['machine']) == {'cpu', 'cores', 'python', 'numpy', 'system',
                                        'load_average', 'reference_ms'}

@@ -23,6 +23,7 @@ reach them to 1e-3 relative; the designed params file reproduces its prediction 
 
 import json
 import math
+import os
 
 from crawler_ros import cli
 from crawler_ros.core import params as schema
@@ -105,7 +106,8 @@ def test_the_displacement_of_a_path_does_not_depend_on_its_timing(law):
 
 
 def speed_design(law, rate, segments=1, family='loop', low=0.5, high=1.5):
-    return design(Body(segments, 1.0), LawSet(law), Limits(low, high, rate), 'speed', family)
+    return design(Body(segments, 1.0), LawSet(law), Limits(low, high, rate), 'speed', family,
+                  baseline=False)
 
 
 @pytest.mark.parametrize('law, expected', [
@@ -185,7 +187,7 @@ def test_a_c_plus_a_e_is_one_and_a_e_is_monotone():
 
 def displacement_design(law, rate, max_period=60.0):
     return design(Body(1, 1.0), LawSet(law), Limits(0.5, 1.5, rate, max_period=max_period),
-                  'displacement', 'loop')
+                  'displacement', 'loop', baseline=False)
 
 
 def test_one_segment_displacement_per_travel_at_max_rate():
@@ -208,6 +210,22 @@ def test_one_segment_displacement_supremum_at_zero_rate_is_not_reached():
     assert found.value == pytest.approx(0.5 - backslide(slowest, law), rel=RELATIVE)
     assert found.value > 0.99 * supremum
     assert any('supremum' in note for note in found.notes)
+
+
+def test_one_segment_efficiency_supremum_at_zero_amplitude_is_not_reached():
+    # dry (3, 1): a_e = 1 - alpha = 1/4, psi = (tau_- a^2 + tau_+ (1 - a)^2) / 2 = 3/8;
+    # a cycle between l_0 and l_0 + delta: (1 - 2 a) / ((l_0 + delta/2) 2 psi) [m/J]
+    law, low, high = Friction(3.0, 1.0), 0.5, 1.5
+    floor = 0.01 * (high - low)
+
+    def efficiency(l_0, delta):
+        return 0.5 / ((l_0 + 0.5 * delta) * 0.75)
+    found = design(Body(1, 1.0), LawSet(law), Limits(low, high, 0.5), 'efficiency', 'loop',
+                   baseline=False)
+    assert found.value == pytest.approx(efficiency(low, floor), rel=RELATIVE)
+    assert found.value < efficiency(low, 0.0)
+    assert found.predicted['efficiency'] == pytest.approx(found.value, rel=1e-12)
+    assert any('zero amplitude' in note for note in found.notes)
 
 
 # ----------------------------------------------------------------------------------------
@@ -242,7 +260,7 @@ def test_composite_stride_speed_against_3_26():
                                options={'xatol': 1e-12, 'fatol': 1e-15, 'maxiter': 20000})
     assert -result.fun < (2 * alpha - 1) * rate
     found = design(Body(2, 1.0), LawSet(Friction(3.0, 1.0)), Limits(low, high, rate),
-                   'speed', 'composite_stride')
+                   'speed', 'composite_stride', baseline=False)
     assert found.families['composite_stride']['value'] == pytest.approx(-result.fun,
                                                                         rel=RELATIVE)
 
@@ -250,7 +268,7 @@ def test_composite_stride_speed_against_3_26():
 def test_no_composite_stride_moves_forward_at_alpha_one_half():
     # (3.26) at alpha = 1/2 is delta (1 - h)/2 < 0: every stride moves against +x
     found = design(Body(2, 1.0), LawSet(Friction(1.0, 1.0)), Limits(0.3, 0.7, 0.5),
-                   'speed', 'composite_stride')
+                   'speed', 'composite_stride', baseline=False)
     assert found.families['composite_stride']['value'] < 0.0
 
 
@@ -348,3 +366,54 @@ def test_bad_input_exits_2_and_writes_nothing(tmp_path, capsys, case):
     error = capsys.readouterr().err.strip().splitlines()
     assert len(error) == 1 and 'error' in error[0]
     assert not (tmp_path / 'out.yaml').exists() and not (tmp_path / 'out.png').exists()
+
+
+# ----------------------------------------------------------------------------------------
+# Never worse than the paper's families
+# ----------------------------------------------------------------------------------------
+
+
+def grid_of_paper_families(body, law, limits, points=5):
+    """Return the best speed of the paper's families on a grid of their cubes (no search)."""
+    from crawler_ros.core import limits as hardware
+    from crawler_ros.core.schedule import Schedule
+    from crawler_ros.design import families as fam
+    import itertools
+    best = -math.inf
+    check = {'commands.min_length': limits.low, 'commands.max_length': limits.high,
+             'commands.max_rate': limits.max_rate}
+    for name in fam.PAPER:
+        family = fam.REGISTRY[name]
+        if family.applies(body, limits):
+            continue
+        axis = np.linspace(0.0, 1.0, points)
+        for z in itertools.product(axis, repeat=family.dimension(body)):
+            try:
+                stroke = family.stroke(np.array(z), body, limits)
+            except ValueError:
+                continue
+            if stroke is None:
+                continue
+            schedule = Schedule.of(stroke, body.setpoint_rate)
+            try:
+                hardware.check(schedule, check)
+            except schema.ParamError:
+                continue
+            moved = batch_cycle_displacements([stroke], law, body.setpoint_rate)[0]
+            best = max(best, moved / (schedule.period_ns * 1e-9))
+    return best
+
+
+# make test takes the first CASES; `make design-check` all 20 (docs/design.md has their table)
+CASES = int(os.environ.get('CRAWLER_DESIGN_CASES', '4'))
+
+
+@pytest.mark.parametrize('seed', range(CASES))
+def test_a_design_is_never_worse_than_the_papers_families(seed):
+    from crawler_ros.design.cases import random_case
+    body, law, limits = random_case(seed)
+    found = design(body, LawSet(law), limits, 'speed', seed=seed, restarts=1)
+    assert found.value >= found.baseline['value']
+    # to 1e-4 of max_rate: where no stroke moves forward, the best stands (almost) still
+    grid = grid_of_paper_families(body, law, limits)
+    assert found.value >= grid - max(1e-9 * abs(grid), 1e-4 * limits.max_rate)

@@ -108,7 +108,7 @@ class Design:
 def design(body: fam.Body, law: LawSet, limits: fam.Limits, objective: str = 'speed',
            family: Optional[str] = None, robust: bool = False, seed: int = 0,
            progress: Optional[Callable[[str], None]] = None,
-           restarts: int = RESTARTS) -> Design:
+           restarts: int = RESTARTS, baseline: bool = True) -> Design:
     """
     Search the families for the stroke that maximises `objective` within `limits`.
 
@@ -123,6 +123,7 @@ def design(body: fam.Body, law: LawSet, limits: fam.Limits, objective: str = 'sp
         seed: of the search and of the laws drawn.
         progress: called with one line per restart of each family.
         restarts: of each family's search (IPOP: each doubles the population).
+        baseline: also search the paper's families for the baseline (with `family`).
 
     Returns the best Design; `baseline` is the best of the paper's families (families.PAPER).
     """
@@ -130,7 +131,8 @@ def design(body: fam.Body, law: LawSet, limits: fam.Limits, objective: str = 'sp
     check_inputs(body, law, limits, objective, family, robust)
     laws = law.draws(ROBUST_LAWS, seed) if robust else np.array([law.nominal.law])
     wanted = [family] if family else list(fam.FAMILIES)
-    searched = sorted(set(wanted) | set(fam.PAPER), key=fam.FAMILIES.index)
+    searched = sorted(set(wanted) | (set(fam.PAPER) if baseline else set()),
+                      key=fam.FAMILIES.index)
     found, evaluations = {}, 0
     for name in searched:
         start = _warm_start(name, found, body, limits)
@@ -145,6 +147,10 @@ def design(body: fam.Body, law: LawSet, limits: fam.Limits, objective: str = 'sp
     paper = _best(found, fam.PAPER)
     result = found[chosen]
     notes = list(result['notes'])
+    if result['value'] <= 0.0:
+        notes.append('no stroke within these limits moves the crawler towards +x: the best '
+                     'is the one that moves back least; the law favours -x (design for the '
+                     'mirrored law, minus and plus swapped, to go that way)')
     return Design(objective=objective, value=result['value'], family=chosen,
                   stroke=result['stroke'], gait=result['gait'],
                   predicted=result['predicted'], margins=result['margins'],
@@ -214,7 +220,10 @@ def _search_family(family, body, law, laws, limits, objective, seed, progress,
         return {'skipped': 'no point of its cube builds a stroke within the limits',
                 'evaluations': best.evaluations}
     z, value = _tidy(family, body, score, best.z, best.value)
-    stroke = _within(family.stroke(z, body, limits), body, limits)
+    try:
+        stroke = _within(family.stroke(z, body, limits), body, limits)
+    except ParamError as error:
+        return {'skipped': str(error), 'evaluations': best.evaluations}
     final = _final(stroke, family, body, law, laws, limits, objective)
     final.update(evaluations=best.evaluations, history=best.history, z=z,
                  notes=_notes(family, body, z, objective, stroke, limits))
@@ -380,6 +389,12 @@ def _notes(family, body, z, objective, stroke, limits) -> list:
                      f'{fam.SLOWEST:g} of the fastest rate): the objective grows as the rate '
                      'falls, its supremum is the zero-rate limit and is not reached '
                      '(docs/design.md)')
+    if objective == 'efficiency' and hasattr(stroke, 'legs'):
+        start, end, _ = stroke.legs()
+        if np.abs(end - start).max(axis=1).min() <= 1.05 * fam.SMALLEST * limits.width:
+            notes.append(f'the design sits on the floor of the search ({fam.SMALLEST:g} of the '
+                         'length box per leg): efficiency rises as the stroke shrinks, its '
+                         'supremum is at zero amplitude and is not reached (docs/design.md)')
     return notes
 
 

@@ -256,7 +256,8 @@ class SquareWave(Family):
             return None
         # a covered fraction moves at c: the segment's rate is epsilon c
         speed = limits.rate * speed_fractions(z[2]) / abs(epsilon)
-        return strokes.SquareWave(body.length, epsilon, width, speed, body.segments)
+        return aligned_wave(strokes.SquareWave(body.length, epsilon, width, speed,
+                                               body.segments), body.setpoint_rate)
 
     def gait(self, stroke):
         return {'gait.type': 'square_wave', 'gait.wave_epsilon': stroke.epsilon,
@@ -316,7 +317,8 @@ def _polygon_durations(points: np.ndarray, rate) -> np.ndarray:
     steps = np.roll(points, -1, axis=1) - points
     norms = np.linalg.norm(steps, axis=2)
     with np.errstate(divide='ignore', invalid='ignore'):
-        fastest = np.nanmax(np.abs(steps).max(axis=2) / norms, axis=1)
+        ratio = np.abs(steps).max(axis=2) / norms
+        fastest = np.where(norms > 0.0, ratio, 0.0).max(axis=1)
         period = fastest * norms.sum(axis=1) / rate
         return norms * (period / norms.sum(axis=1))[:, None]
 
@@ -407,7 +409,7 @@ class PolygonFamily(LegFamily):
     """A closed polygon of K shapes, its legs at one Euclidean speed (gait.type polygon)."""
 
     name = 'polygon'
-    budget = 500    # cheap to evaluate, many dimensions
+    budget = 300    # cheap to evaluate, many dimensions
 
     def dimension(self, body):
         return corners(body.segments) * shape_dimension(body.segments) + 1
@@ -431,7 +433,7 @@ class LoopFamily(LegFamily):
     """The general stroke: K shapes, each leg at its own speed fraction (gait.type loop)."""
 
     name = 'loop'
-    budget = 500
+    budget = 300
 
     def dimension(self, body):
         return corners(body.segments) * (shape_dimension(body.segments) + 1)
@@ -495,6 +497,28 @@ def aligned(durations, setpoint_rate: float) -> np.ndarray:
             break
         ns[-1] += extra
     return ns / 1e9
+
+
+def aligned_wave(wave, setpoint_rate: float):
+    """
+    Return the square wave a little slower and narrower, its kinks on whole nanoseconds.
+
+    Its kinks are where an edge crosses a segment boundary, at i L/(N c) and
+    (i L/N + delta)/c: with L/(N c) and delta/c whole nanoseconds, and the period a
+    multiple of the grid's steps, every setpoint stamp is exact (see aligned()).
+    """
+    crossing = math.ceil(wave.length / wave.n_segments / wave.speed * 1e9 - 1e-6)
+    speed = wave.length / wave.n_segments / (crossing * 1e-9)
+    width = max(1, int(wave.width / speed * 1e9))
+    for _ in range(8):
+        total = wave.n_segments * crossing + width
+        steps = max(1, int(round(total * 1e-9 * setpoint_rate)))
+        extra = total % steps
+        if extra == 0:
+            break
+        width = width - extra if width > extra else width + steps - extra
+    return strokes.SquareWave(wave.length, wave.epsilon, width * 1e-9 * speed, speed,
+                              wave.n_segments)
 
 
 def _flat(vertices) -> list:
