@@ -212,6 +212,23 @@ def test_one_segment_displacement_supremum_at_zero_rate_is_not_reached():
     assert any('supremum' in note for note in found.notes)
 
 
+@pytest.mark.parametrize('law', [Friction(3.0, 1.0, 1.0, 0.5), Friction(1.0, 2.0, 3.0, 1.0),
+                                 Friction(0.0, 0.0, 4.0, 1.0), Friction(3.0, 1.0)])
+def test_one_segment_dissipation_closed_form(law):
+    # D = delta (l_0 + delta/2)(psi(r_e) + psi(r_c)), psi from a_e (docs/design.md)
+    from crawler_ros.core import metrics
+    tm, tp, mm, mp = law.law
+    l_0, l_1, r_e, r_c = 0.6, 0.9, 0.3, 0.7
+
+    def psi(rate):
+        a = backslide(rate, law)
+        return (tm * a * a + tp * (1 - a) ** 2) / 2 + rate * (mm * a ** 3 + mp * (1 - a) ** 3) / 3
+    stroke = Loop([[l_0], [l_1]], [(l_1 - l_0) / r_e, (l_1 - l_0) / r_c])
+    found = metrics.evaluate([stroke], law, 200.0)
+    expected = (l_1 * l_1 - l_0 * l_0) / 2 * (psi(r_e) + psi(r_c))
+    assert found.dissipation[0] == pytest.approx(expected, rel=1e-8)
+
+
 def test_one_segment_efficiency_supremum_at_zero_amplitude_is_not_reached():
     # dry (3, 1): a_e = 1 - alpha = 1/4, psi = (tau_- a^2 + tau_+ (1 - a)^2) / 2 = 3/8;
     # a cycle between l_0 and l_0 + delta: (1 - 2 a) / ((l_0 + delta/2) 2 psi) [m/J]

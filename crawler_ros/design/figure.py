@@ -57,8 +57,9 @@ def draw(result, body, law, limits, path: str) -> None:
         if hasattr(result.stroke, 'vertices'):
             vertices = np.array(result.stroke.vertices)
             left.plot(vertices[:, 0], vertices[:, 1], 'o')
-        box = [limits.low, limits.high, limits.high, limits.low, limits.low]
-        left.plot(box, box[1:] + box[:1], color='grey', linestyle='--', linewidth=0.8)
+        low, high = limits.low, limits.high
+        left.plot([low, high, high, low, low], [low, low, high, high, low], color='grey',
+                  linestyle='--', linewidth=0.8)
         left.set_xlabel('l_1 [m]')
         left.set_ylabel('l_2 [m]')
         left.set_aspect('equal', adjustable='datalim')
