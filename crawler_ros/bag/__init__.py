@@ -13,13 +13,16 @@
 # limitations under the License.
 
 """
-Crash-safe rosbag2 bags: writer, repair, reader and the `crawler bag` verbs.
+Crash-safe rosbag2 bags: writer, repair, reader, and what the tools read.
 
 MCAP files are written and recovered with the `mcap` library, read with rosbags.
 
-Nothing here imports rclpy at module level (except `play` and `ros`, which only the recorder
-and the `play` verb load), so bags can be written, repaired and read offline. The names
-below are loaded on first use, so that `crawler` itself starts without importing rosbags.
+`info` (what a bag holds), `completeness` (every scheduled sample there?), `feed` (a bag
+through the estimator's tracker), `reestimate` (that, against what the estimator published),
+`playback` (a bag played onto the graph). Nothing here imports rclpy at module level (except
+`playback` and `ros`, which only the recorder and `crawler bag play` load), so bags can be
+written, repaired and read offline. The names below are loaded on first use, so that
+`crawler` itself starts without importing rosbags.
 """
 
 import importlib

@@ -27,7 +27,7 @@ import math
 import time
 from typing import Callable, Optional
 
-from crawler_ros.core import limits as hardware
+from crawler_ros.core import hardware
 from crawler_ros.core import strokes as st
 from crawler_ros.core.friction import Friction
 from crawler_ros.core.params import ParamError
@@ -320,9 +320,9 @@ def _within(stroke, body, limits):
               'commands.max_rate': limits.max_rate}
     for _ in range(20):
         schedule = Schedule.of(stroke, body.setpoint_rate)
-        fastest = hardware.extremes(schedule)['max_rate']
+        fastest = hardware.peak_rate(schedule)
         if fastest <= limits.max_rate:
-            hardware.check(schedule, params)
+            hardware.check_limits(schedule, params)
             return stroke
         stroke = slower(stroke, fastest / limits.rate, body)
     raise ParamError(f'{stroke.kind}: no schedule of this stroke stays within '
@@ -358,7 +358,7 @@ def _final(stroke, family, body, law, laws, limits, objective) -> dict:
     value = nominal if len(per_law) == 1 else float(np.quantile(per_law, QUANTILE))
     params = {'commands.min_length': limits.low, 'commands.max_length': limits.high,
               'commands.max_rate': limits.max_rate}
-    margins = hardware.slack(schedule, params)
+    margins = slack(schedule, params)
     peak = float(cycles.peak_force[0, 0])
     if limits.max_force is not None:
         margins['commands.max_force'] = limits.max_force - float(cycles.peak_force[0].max())
@@ -376,6 +376,14 @@ def _final(stroke, family, body, law, laws, limits, objective) -> dict:
                          'median': float(np.median(per_law)), 'max': float(per_law.max()),
                          'nominal': float(per_law[0])}
     return out
+
+
+def slack(schedule, params: dict) -> dict:
+    """Return how far inside each limit the setpoints stay (< 0: past it), in its unit."""
+    lengths = np.asarray(schedule.lengths, dtype=float)
+    return {'commands.min_length': float(lengths.min()) - params['commands.min_length'],
+            'commands.max_length': params['commands.max_length'] - float(lengths.max()),
+            'commands.max_rate': params['commands.max_rate'] - hardware.peak_rate(schedule)}
 
 
 def _notes(family, body, z, objective, stroke, limits) -> list:

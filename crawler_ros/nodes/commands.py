@@ -24,7 +24,7 @@ is sent, with one line naming the limit; nothing is clipped.
 """
 
 from builtin_interfaces.msg import Duration
-from crawler_ros.core import limits
+from crawler_ros.core import hardware
 from crawler_ros.core import params as schema
 from crawler_ros.core.schedule import NS
 from rclpy.time import Time
@@ -46,9 +46,9 @@ def joint_names(params: dict) -> list:
 
 
 def check_limits(schedule, params: dict):
-    """Raise ParamError naming the joints' mismatch or the first limit the stroke exceeds."""
+    """Raise ParamError naming the joints or the first limit the stroke would exceed."""
     joint_names(params)
-    limits.check(schedule, params)
+    hardware.check_limits(schedule, params)
 
 
 class CommandOutputs:

@@ -13,12 +13,12 @@
 # limitations under the License.
 
 """
-`crawler design`: the best stroke for the body, the law and the limits of a params file.
+What `crawler design` reads and writes: its problem, its law, its params file and JSON.
 
-The law is the params file's friction, or `--law FILE`, the output of `crawler identify
---json` (its intervals feed --robust). Writes a params file (`--out`) that `crawler run`,
-`crawler simulate` and the launch file take as it is, and a figure beside it; prints the
-design (`--json`: docs/interfaces.md); progress goes to stderr. Nothing here imports rclpy.
+The problem comes from a params file, the JSON document is docs/interfaces.md's; no
+argparse, no rclpy. The law is the params file's friction, or the output of `crawler
+identify --json` (its intervals feed a robust design). The params file written is one that
+`crawler run`, `crawler simulate` and the launch file take as it is.
 """
 
 import json
@@ -35,64 +35,44 @@ NO_LIMIT = 1.0e9
 UNBOUNDED = 10.0
 
 
-def add_parser(verbs):
-    verb = verbs.add_parser(
-        'design', help='design the best stroke for a law, a body and the hardware limits',
-        description='Search the stroke families (docs/design.md) for the stroke that '
-        'maximises the objective within commands.min_length, max_length, max_rate and '
-        "max_force, on the params file's law or on an identified one (--law).")
-    verb.add_argument('--params', metavar='FILE',
-                      help='ROS 2 params file: body, friction, commands.* limits, gait.rate')
-    verb.add_argument('--set', metavar='NAME=VALUE', action='append', default=[],
-                      help='override one parameter, e.g. --set commands.max_rate=0.5')
-    verb.add_argument('--law', metavar='FILE',
-                      help='the law: the JSON of `crawler identify --json` (default: the '
-                      "params file's friction)")
-    verb.add_argument('--objective', required=True, metavar='OBJ',
-                      help='speed (mean velocity [m/s]), displacement (per unit of actuator '
-                      'travel [m/m]) or efficiency (displacement per energy dissipated '
-                      '[m/J])')
-    verb.add_argument('--family', metavar='F',
-                      help='one family (breathing, constant_length, composite_stride, '
-                      'square_wave, peristaltic_wave, polygon, loop); default: all, the best')
-    verb.add_argument('--robust', action='store_true',
-                      help='maximise the 10 %% quantile over laws within the identified '
-                      'intervals (needs --law)')
-    verb.add_argument('--out', metavar='DESIGN.yaml',
-                      help='write the design as a params file (and DESIGN.png beside it)')
-    verb.add_argument('--figure', metavar='PNG', help='where the figure goes (default: '
-                      'beside --out)')
-    verb.add_argument('--max-period', type=float, default=60.0, metavar='S',
-                      help='the longest cycle searched [s] (default 60)')
-    verb.add_argument('--seed', type=int, default=0, help='seed of the search (default 0)')
-    verb.add_argument('--json', action='store_true', help='print JSON instead of text')
-    verb.set_defaults(func=cmd_design)
+def run(params_file, assignments, law_file, objective, family, robust, out, figure,
+        max_period, seed, as_json) -> int:
+    """
+    Design, write the params file and the figure, print the design; 0, or ParamError.
 
-
-def cmd_design(args) -> int:
+    Args:
+        params_file: the ROS 2 params file (None: the defaults).
+        assignments: `name=value` texts (--set).
+        law_file: the JSON of `crawler identify --json`, or None (the params' friction).
+        objective: speed, displacement or efficiency.
+        family: one family, or None for all.
+        robust: maximise the low quantile over the identified intervals.
+        out: the params file to write, or None.
+        figure: the PNG to write, or None (beside `out`).
+        max_period: the longest cycle searched [s].
+        seed: of the search.
+        as_json: print the JSON document instead of text.
+    """
     from crawler_ros.design import design
-    flat = schema.load_file(args.params) if args.params else {}
-    for text in args.set:
+    flat = schema.load_file(params_file) if params_file else {}
+    for text in assignments:
         name, value = schema.parse_assignment(text)
         flat[name] = value
     params = resolve(flat)
-    law = read_law(args.law, params)
-    body, limits = problem(params, args.max_period)
-    for path in (args.out, args.figure):
+    law = read_law(law_file, params)
+    body, limits = problem(params, max_period)
+    for path in (out, figure):
         _writable(path)
-    result = design(body, law, limits, args.objective, args.family, args.robust, args.seed,
+    result = design(body, law, limits, objective, family, robust, seed,
                     progress=lambda line: print(f'crawler design: {line}', file=sys.stderr))
     document = to_json(result, law, limits, params)
-    if args.out:
-        write_params(args.out, flat, law, result.gait)
-    figure = args.figure or (os.path.splitext(args.out)[0] + '.png' if args.out else None)
+    if out:
+        write_params(out, flat, law, result.gait)
+    figure = figure or (os.path.splitext(out)[0] + '.png' if out else None)
     if figure:
         from crawler_ros.design.figure import draw
         draw(result, body, law, limits, figure)
-    if args.json:
-        print(json.dumps(document, indent=2))
-    else:
-        print(format_design(document))
+    print(json.dumps(document, indent=2) if as_json else format_design(document))
     return 0
 
 
