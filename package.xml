@@ -53,12 +53,15 @@
   <!-- pip too: mcap-ros2-support, and the mcap library it depends on (mcap has no key of
        its own in rosdistro: docs/interfaces.md, Dependencies) -->
   <exec_depend>mcap-ros2-support</exec_depend>
+  <!-- pycma: rosdistro has no key for it; the -pip convention, as for rosbags -->
+  <exec_depend>python3-cma-pip</exec_depend>
 
   <test_depend>ament_copyright</test_depend>
   <test_depend>ament_flake8</test_depend>
   <test_depend>ament_pep257</test_depend>
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>
+  <test_depend>python3-scipy</test_depend>
   <test_depend>xacro</test_depend>
 
   <export>

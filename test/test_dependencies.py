@@ -34,6 +34,9 @@ PYTHON_KEYS = {
     'pytest': 'python3-pytest',
     'hypothesis': 'python3-hypothesis',
     'numba': 'python3-numba',
+    # pycma: rosdistro has no key; named by the -pip convention of rosbags' key
+    'cma': 'python3-cma-pip',
+    'scipy': 'python3-scipy',
     # numba's LLVM binding (jit.py declares two LLVM intrinsics with it): it comes with numba
     # (Ubuntu's python3-numba depends on python3-llvmlite), and rosdistro has no key of its own
     'llvmlite': 'python3-numba',
@@ -55,7 +58,7 @@ PYPI = {'python3-numpy': 'numpy', 'python3-yaml': 'PyYAML', 'python3-matplotlib'
         'python3-hypothesis': 'hypothesis', 'python3-numba': 'numba',
         'python3-distributed-pip': 'distributed', 'python3-xarray-pip': 'xarray',
         'python3-zarr-pip': 'zarr', 'python3-scipy': 'scipy', 'python3-tqdm': 'tqdm',
-        'mcap-ros2-support': 'mcap-ros2-support'}
+        'mcap-ros2-support': 'mcap-ros2-support', 'python3-cma-pip': 'cma'}
 # Declared although no module imports them, and why.
 NOT_IMPORTED = {
     'rviz2': 'the launch file starts it (rviz:=true) with share/crawler_ros/rviz/crawler.rviz',

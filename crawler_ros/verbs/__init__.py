@@ -27,7 +27,7 @@ from typing import Callable
 # What `add_subparsers()` returns: the verbs' parsers are added to it.
 Subparsers = argparse._SubParsersAction
 # In the order `crawler --help` lists them.
-VERBS = ('simulate', 'run', 'bag', 'report', 'paper', 'sweep', 'bench', 'identify')
+VERBS = ('simulate', 'run', 'bag', 'report', 'paper', 'sweep', 'bench', 'identify', 'design')
 
 
 def add_verb(verbs: Subparsers, name: str, main: Callable[[argparse.Namespace], int],

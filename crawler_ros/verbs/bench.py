@@ -27,11 +27,17 @@ def add_parser(verbs: Subparsers) -> None:
     bench.add_argument('--json', action='store_true', help='print JSON instead of a table')
     bench.add_argument('--quick', action='store_true',
                        help='few repeats, no system figures (a smoke test)')
+    bench.add_argument('--design', action='store_true',
+                       help='the design figures alone (crawler design at N = 4, 10, 100)')
 
 
 def main(args: argparse.Namespace) -> int:
     """Measure and print the figures."""
     from crawler_ros import bench
+    if args.design:
+        figures = bench.design_figures()
+        print(json.dumps(figures, indent=2) if args.json else bench.format_design(figures))
+        return 0
     figures = bench.run(quick=args.quick)
     print(json.dumps(figures, indent=2) if args.json else bench.format_figures(figures))
     return 0
