@@ -61,7 +61,6 @@
   <test_depend>ament_pep257</test_depend>
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>
-  <test_depend>python3-scipy</test_depend>
   <test_depend>xacro</test_depend>
 
   <export>
