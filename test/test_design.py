@@ -392,7 +392,7 @@ def test_bad_input_exits_2_and_writes_nothing(tmp_path, capsys, case):
 
 def grid_of_paper_families(body, law, limits, points=5):
     """Return the best speed of the paper's families on a grid of their cubes (no search)."""
-    from crawler_ros.core import limits as hardware
+    from crawler_ros.core import hardware
     from crawler_ros.core.schedule import Schedule
     from crawler_ros.design import families as fam
     import itertools
@@ -413,7 +413,7 @@ def grid_of_paper_families(body, law, limits, points=5):
                 continue
             schedule = Schedule.of(stroke, body.setpoint_rate)
             try:
-                hardware.check(schedule, check)
+                hardware.check_limits(schedule, check)
             except schema.ParamError:
                 continue
             moved = batch_cycle_displacements([stroke], law, body.setpoint_rate)[0]

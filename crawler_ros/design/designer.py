@@ -18,7 +18,7 @@ design(): the best stroke of a family, or of every family, for a body, a law and
 Each family is searched by CMA-ES with restarts (search.py) over its unit cube
 (families.py); the best point is tidied (its speed fractions set to 1 where that costs
 nothing: the fastest of equal strokes), slowed until its own schedule passes the limits
-exactly as the gait generator checks them (core.limits), and evaluated on the schedule
+exactly as the gait generator checks them (core.hardware), and evaluated on the schedule
 that `crawler simulate` integrates. docs/design.md gives the objectives and the optima.
 """
 
