@@ -40,7 +40,8 @@ PYTHON_KEYS = {
     # numba's LLVM binding (jit.py declares two LLVM intrinsics with it): it comes with numba
     # (Ubuntu's python3-numba depends on python3-llvmlite), and rosdistro has no key of its own
     'llvmlite': 'python3-numba',
-    # crawler sweep: rosdistro has no key for these three; the -pip convention of rosbags
+    # crawler sweep: rosdistro has no key for these three; the -pip convention of rosbags,
+    # defined in the package's own rosdep source (UNRELEASED below)
     'distributed': 'python3-distributed-pip',
     'dask': 'python3-distributed-pip',   # dask.config: distributed depends on dask
     'xarray': 'python3-xarray-pip',
@@ -59,6 +60,9 @@ PYPI = {'python3-numpy': 'numpy', 'python3-yaml': 'PyYAML', 'python3-matplotlib'
         'python3-distributed-pip': 'distributed', 'python3-xarray-pip': 'xarray',
         'python3-zarr-pip': 'zarr', 'python3-scipy': 'scipy', 'python3-tqdm': 'tqdm',
         'mcap-ros2-support': 'mcap-ros2-support', 'python3-cma-pip': 'cma'}
+# Keys ros/rosdistro does not have (8468e88c): the package's own rosdep source defines them.
+UNRELEASED = {'python3-cma-pip', 'python3-distributed-pip', 'python3-xarray-pip',
+              'python3-zarr-pip'}
 # Declared although no module imports them, and why.
 NOT_IMPORTED = {
     'rviz2': 'the launch file starts it (rviz:=true) with share/crawler_ros/rviz/crawler.rviz',
@@ -143,3 +147,19 @@ def test_each_python_key_is_pinned_for_the_venv(key):
     pins = (ROOT / 'requirements.txt').read_text()
     assert re.search(rf'^{re.escape(PYPI[key])}==', pins, re.MULTILINE), \
         f'{key} ({PYPI[key]}) is not pinned in requirements.txt'
+
+
+def test_every_unreleased_key_is_in_the_packages_rosdep_source():
+    # rosdep install resolves a key of package.xml only from a source: what rosdistro lacks,
+    # rosdep/crawler_ros.yaml defines, as pip packages pinned in requirements.txt
+    import yaml
+    source = yaml.safe_load((ROOT / 'rosdep' / 'crawler_ros.yaml').read_text())
+    declared = set().union(*depends().values())
+    assert set(source) == UNRELEASED and UNRELEASED <= declared, (set(source), UNRELEASED)
+    pinned = {line.split('==')[0].strip().lower() for line in
+              (ROOT / 'requirements.txt').read_text().splitlines() if '==' in line}
+    for key, platforms in source.items():
+        assert set(platforms) >= {'debian', 'ubuntu', 'osx'}, key
+        for installers in platforms.values():
+            assert installers['pip']['packages'] == [PYPI[key]], key
+        assert PYPI[key].lower() in pinned, key
