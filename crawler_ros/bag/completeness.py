@@ -90,8 +90,16 @@ class Timeline:
         schedule = description.schedule
         segment = _Segment(description.start_ns, schedule.period_ns, schedule.offsets_ns,
                            description.run)
-        self.segments = [s for s in self.segments if s.start != segment.start]
+        # what the run announced before from this epoch's first setpoint on is replaced
+        begin = description.begin_ns
+        self.segments = [s for s in self.segments if s.start != segment.start and not (
+            s.run == segment.run and s.start >= begin)]
         self.segments.append(segment)
+        lead = description.transition
+        if lead is not None:
+            # the transition: one pass of its stamps, up to the epoch's start
+            self.segments.append(_Segment(lead.start_ns, lead.schedule.period_ns,
+                                          lead.schedule.offsets_ns, description.run))
         self.segments.sort(key=lambda s: s.start)
         for before, after in zip(self.segments, self.segments[1:]):
             before.stop = after.start

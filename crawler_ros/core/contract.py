@@ -17,7 +17,8 @@ The records that travel between the parts: one type each, one parser each (no RO
 
 What the nodes publish, the bags hold and the tools print, as frozen dataclasses:
 
-- `GaitDescription`: the JSON document on /crawler/gait (and its `GaitSchedule`);
+- `GaitDescription`: the JSON document on /crawler/gait (its `GaitSchedule`, and the
+  `GaitTransition` that leads to it);
 - `SimulatorConfig`: the JSON document on /crawler/config;
 - `CycleResult`: one /crawler/progress status, a closed cycle against the paper;
 - `RunningSummary`: one /crawler/summary status;
@@ -306,6 +307,70 @@ class GaitSchedule:
 
 
 @dataclass(frozen=True)
+class GaitTransition:
+    """
+    The straight path from one stroke's last shape to the next one's first: `transition`.
+
+    A gait epoch of its own, announced with the epoch it leads to and run just before it:
+    setpoint k is stamped start_ns + offsets_ns[k] and carries the lengths
+    start + (offsets_ns[k] / period_ns) (end - start); the next epoch's first setpoint (its
+    `start_ns`, start_ns + period_ns) is `end`. It is not a cycle (the shape does not
+    return): the estimator does not judge it.
+
+    Attributes:
+        epoch: its epoch number (the epoch it leads to is the next).
+        start_ns: the stamp of its first setpoint, the shape `start` [ns].
+        schedule: its stamps: period_ns is its duration.
+        start: the shape it leaves, one length per segment [m] (`from` on the wire).
+        end: the shape it reaches [m] (`to`).
+    """
+
+    epoch: int
+    start_ns: int
+    schedule: GaitSchedule
+    start: tuple
+    end: tuple
+
+    def __post_init__(self) -> None:
+        """Check the shapes: as many finite, positive lengths each (ContractError if not)."""
+        record = GaitDescription.RECORD
+        shapes = []
+        for key, shape in (('from', self.start), ('to', self.end)):
+            values = tuple(_number(v, f'transition.{key}', record)
+                           for v in _list(shape, f'transition.{key}', record))
+            if not values or min(values) <= 0.0:
+                raise ContractError(f'{record}: transition.{key} must hold lengths > 0, got '
+                                    f'{_shown(list(values))}')
+            shapes.append(values)
+        if len(shapes[0]) != len(shapes[1]):
+            raise ContractError(f'{record}: transition.from and transition.to must hold as '
+                                'many lengths')
+        object.__setattr__(self, 'start', shapes[0])
+        object.__setattr__(self, 'end', shapes[1])
+
+    @property
+    def end_ns(self) -> int:
+        """Return the stamp at which the transition reaches `end`: the next epoch's start."""
+        return self.start_ns + self.schedule.period_ns
+
+    def to_dict(self) -> dict:
+        """Return the JSON-able dict: `epoch`, `start_ns`, `schedule`, `from`, `to`."""
+        return {'epoch': self.epoch, 'start_ns': self.start_ns,
+                'schedule': self.schedule.to_dict(), 'from': list(self.start),
+                'to': list(self.end)}
+
+    @classmethod
+    def from_dict(cls, document: Any) -> 'GaitTransition':
+        """Read `transition` of a gait description (ContractError if malformed)."""
+        record = GaitDescription.RECORD
+        document = _mapping(document, 'transition', record)
+        return cls(_integer(_get(document, 'epoch', record), 'transition.epoch', record),
+                   _integer(_get(document, 'start_ns', record), 'transition.start_ns', record),
+                   GaitSchedule.from_dict(_get(document, 'schedule', record)),
+                   _get(document, 'from', record), _get(document, 'to', record))
+
+
+@dataclass(frozen=True)
 class GaitDescription(_Record):
     """
     The gait in force, as the gait generator announces it on /crawler/gait.
@@ -326,6 +391,10 @@ class GaitDescription(_Record):
         first_cycle: cycles completed before this epoch.
         run: `<wall time ns>-<pid>` of the gait generator (a restart is a new run).
         schedule: when the setpoints are stamped.
+        transition: the path run before `start_ns` from the previous epoch's last shape
+            to this one's first (an epoch of its own), None if the shapes are one.
+        held_ns: the stamp of the epoch's last setpoint when the gait generator held the
+            shape there (paused at a cycle boundary, deactivated), None if it did not.
     """
 
     kind: str
@@ -339,31 +408,56 @@ class GaitDescription(_Record):
     first_cycle: int
     run: str
     schedule: GaitSchedule
+    transition: Optional[GaitTransition] = None
+    held_ns: Optional[int] = None
 
     RECORD: ClassVar[str] = 'gait description'
+
+    def __post_init__(self) -> None:
+        """Check that the transition leads to the start and the hold is after it."""
+        record = self.RECORD
+        if self.transition is not None and self.transition.end_ns != self.start_ns:
+            raise ContractError(f'{record}: transition.start_ns + its period_ns must be '
+                                f'start_ns, got {self.transition.end_ns} and {self.start_ns}')
+        if self.held_ns is not None and self.held_ns < self.start_ns:
+            raise ContractError(f'{record}: held_ns must be >= start_ns, got {self.held_ns}')
 
     @property
     def period_ns(self) -> int:
         """Return the period of the stroke [ns]."""
         return self.schedule.period_ns
 
+    @property
+    def begin_ns(self) -> int:
+        """Return the stamp of the epoch's first setpoint, its transition's if it has one."""
+        return self.transition.start_ns if self.transition is not None else self.start_ns
+
     def end_ns(self) -> Optional[int]:
         """
-        Return the stamp of the last setpoint of a finite gait [ns].
+        Return the stamp of the epoch's last setpoint, if it has one [ns].
 
         Returns:
-            start_ns + (cycles - first_cycle) period_ns, or None if the gait runs on.
+            held_ns if the shape was held there; else, for a finite gait, start_ns +
+            (cycles - first_cycle) period_ns; None if the gait runs on.
         """
+        if self.held_ns is not None:
+            return self.held_ns
         if not self.cycles:
             return None
         return self.start_ns + (self.cycles - self.first_cycle) * self.schedule.period_ns
 
     def to_dict(self) -> dict:
-        """Return the JSON-able dict of /crawler/gait."""
-        return {'type': self.kind, 'stroke': dict(self.stroke), 'params': dict(self.params),
-                'rate': self.rate, 'fast': self.fast, 'epoch': self.epoch,
-                'start_ns': self.start_ns, 'first_cycle': self.first_cycle,
-                'cycles': self.cycles, 'run': self.run, 'schedule': self.schedule.to_dict()}
+        """Return the JSON-able dict of /crawler/gait (`transition`, `held_ns` if there)."""
+        document = {'type': self.kind, 'stroke': dict(self.stroke),
+                    'params': dict(self.params), 'rate': self.rate, 'fast': self.fast,
+                    'epoch': self.epoch, 'start_ns': self.start_ns,
+                    'first_cycle': self.first_cycle, 'cycles': self.cycles, 'run': self.run,
+                    'schedule': self.schedule.to_dict()}
+        if self.transition is not None:
+            document['transition'] = self.transition.to_dict()
+        if self.held_ns is not None:
+            document['held_ns'] = self.held_ns
+        return document
 
     @classmethod
     def from_dict(cls, document: Any) -> 'GaitDescription':
@@ -404,7 +498,11 @@ class GaitDescription(_Record):
                    start_ns=_integer(_get(document, 'start_ns', record), 'start_ns', record),
                    first_cycle=first_cycle,
                    run=_text(_get(document, 'run', record, ''), 'run', record),
-                   schedule=GaitSchedule.from_dict(_get(document, 'schedule', record)))
+                   schedule=GaitSchedule.from_dict(_get(document, 'schedule', record)),
+                   transition=(GaitTransition.from_dict(document['transition'])
+                               if document.get('transition') is not None else None),
+                   held_ns=(_integer(document['held_ns'], 'held_ns', record)
+                            if document.get('held_ns') is not None else None))
 
 
 # -- /crawler/config ------------------------------------------------------------------------

@@ -82,6 +82,11 @@ class Epoch:
         return self.description.start_ns
 
     @property
+    def begin_ns(self) -> int:
+        """Return the stamp of its first setpoint, its transition's if it has one [ns]."""
+        return self.description.begin_ns
+
+    @property
     def period_ns(self) -> int:
         """Return the stroke's period [ns]."""
         return self.description.period_ns
@@ -255,9 +260,15 @@ class CycleTracker:
         known = self.epochs.get(gait.start_ns)
         if known is not None and known.epoch >= gait.epoch:
             return []
+        # what the run announced before from this epoch's first setpoint on is replaced (a
+        # change announced again for the same boundary: its transition, its start may differ)
+        for start, other in list(self.epochs.items()):
+            if (other.description.run == run and start >= gait.begin_ns
+                    and other.epoch < gait.epoch):
+                del self.epochs[start]
+                self.last_cycle.pop(start, None)
         self.epochs[gait.start_ns] = gait
-        cycles = description.cycles
-        self.last_cycle[gait.start_ns] = cycles + self.runs[run] if cycles else None
+        self.last_cycle[gait.start_ns] = self._last_cycle(gait)
         self.spans = self._epoch_spans()
         samples = list(self.buffer)
         results = []
@@ -268,10 +279,25 @@ class CycleTracker:
                 results += self._scan(window[-1][0], previous, lambda w=window: w, friction)
         return results
 
+    def _last_cycle(self, gait: Epoch) -> Optional[int]:
+        """Return the number of the epoch's last cycle (held, or finite), None if it runs on."""
+        description = gait.description
+        if description.held_ns is not None:
+            return gait.first_cycle + (description.held_ns - gait.start_ns) // gait.period_ns
+        cycles = description.cycles
+        return cycles + self.runs[description.run] if cycles else None
+
     def _epoch_spans(self):
-        """(epoch, its start, the next epoch's start or None) in time order."""
+        """
+        (epoch, its start, where the next begins or None) in time order.
+
+        An epoch's boundaries run up to the first setpoint of the next: its transition's,
+        if it has one. The transition itself is no cycle (its shape does not return): no
+        boundary falls in it, and the next epoch's first cycle opens at its end.
+        """
         starts = sorted(self.epochs)
-        return [(self.epochs[s], s, starts[i + 1] if i + 1 < len(starts) else None)
+        return [(self.epochs[s], s,
+                 self.epochs[starts[i + 1]].begin_ns if i + 1 < len(starts) else None)
                 for i, s in enumerate(starts)]
 
     def add(self, stamp_ns: int, x1: float, friction: Friction) -> list:

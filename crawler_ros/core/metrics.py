@@ -103,6 +103,25 @@ def evaluate(strokes, frictions, rate: float, nodes: int = 4) -> CycleMetrics:
                         efficiency, travel, resting / period, peak)
 
 
+def peak_force(lengths, rates, friction) -> float:
+    """
+    Return the largest internal force |N| [N] over a path's shapes.
+
+    Args:
+        lengths: the shapes (K, N) [m].
+        rates: each shape's length rates (K, N) [m/s].
+        friction: one Friction.
+
+    Returns:
+        max |N(s)| over the body and the K shapes, as `evaluate` takes it at each shape.
+    """
+    lengths = np.atleast_2d(np.asarray(lengths, dtype=float))
+    rates = np.atleast_2d(np.asarray(rates, dtype=float))
+    laws = law_array(friction, len(lengths))
+    _, _, force = _state(lengths, rates, velocities(lengths, rates, laws), laws)
+    return float(np.max(force))
+
+
 def _integrals(pending, laws, nodes: int, figures) -> None:
     """
     Fill figures[index] for the (stroke index, intervals) pending, in one balance call.

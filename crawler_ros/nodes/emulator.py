@@ -160,7 +160,11 @@ class Emulator(ParameterMixin, GracefulNode, Node):
         except ContractError:
             self.plan = None
             return
-        self.plan = (gait.start_ns, gait.end_ns())
+        # a change is announced before it applies: the plan starts with the run's first
+        start = gait.begin_ns
+        if self.plan is not None and self.plan[2] == gait.run:
+            start = min(start, self.plan[0])
+        self.plan = (start, gait.end_ns(), gait.run)
         self.last_command_at = time.monotonic()  # its commands are due: wait for them
 
     def _holds(self, t_ns: int, now_ns: int) -> bool:

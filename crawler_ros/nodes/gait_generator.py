@@ -19,8 +19,12 @@ Real time: each setpoint is published when the clock reaches its stamp. Fast mod
 stamps start at 0 and setpoints go out as fast as the simulator acknowledges them
 (its odometry carries the setpoint's stamp), a bounded window in flight, and, when a
 recorder runs, as fast as it records them (its ~/recorded stamp), so none is lost.
-A change to the stroke takes effect at the next cycle boundary and is re-published
-on /crawler/gait.
+A change to the stroke (a parameter change, or several at once through the node's
+set_parameters_atomically service, as `ros2 param load` and the designer send them) is
+checked against the limits first (a refused one changes nothing and says why), takes
+effect at the next cycle boundary and is announced on /crawler/gait at once. Where the
+new stroke starts from another shape, a transition within the limits runs first
+(core.transition): an epoch of its own, announced with the new stroke's.
 """
 
 from collections import deque
@@ -30,11 +34,11 @@ import time
 
 from crawler_ros.core import hardware
 from crawler_ros.core import params as schema
-from crawler_ros.core.contract import GaitDescription, GaitSchedule, stamp_ns
-from crawler_ros.core.schedule import Schedule
+from crawler_ros.core import transition as path
+from crawler_ros.core.contract import GaitDescription, GaitSchedule, GaitTransition, stamp_ns
 from crawler_ros.nodes import cdr
 from crawler_ros.nodes.collector import CollectorPauses
-from crawler_ros.nodes.commands import check_limits, CommandOutputs
+from crawler_ros.nodes.commands import CommandOutputs, joint_names
 from crawler_ros.nodes.diagnostics import Health, OK, WARN
 from crawler_ros.nodes.drain import drain
 from crawler_ros.nodes.liveness import heartbeat, PeerWatch
@@ -88,7 +92,9 @@ class GaitGenerator(ParameterMixin, GracefulNode, Node):
     def __init__(self, **kwargs):
         super().__init__('gait_generator', namespace=kwargs.pop('namespace', 'crawler'),
                          **kwargs)
-        self.declare_crawler_parameters(('body', 'gait', 'sim', 'commands'))
+        # friction.*: the law commands.max_force is checked against (the params file's)
+        self.declare_crawler_parameters(('body', 'gait', 'sim', 'commands', 'friction'),
+                                        fixed=('friction',))
         self.fast = self.settings.fast
         # fast mode is throughput, not latency: take the setpoints in batches; real time
         # is the latency path (CRAWLER_EXECUTOR=events, spin.make_executor)
@@ -100,6 +106,7 @@ class GaitGenerator(ParameterMixin, GracefulNode, Node):
         # the controllers' commands (nodes/commands.py), after the limits were checked
         self.commands = CommandOutputs(self, self.settings.params)
         self.pending = None
+        self.after = None    # in a transition: the epoch it leads to (params, start, cycle)
         self.epoch = 0
         self.in_flight = deque()
         self.published = 0
@@ -135,20 +142,52 @@ class GaitGenerator(ParameterMixin, GracefulNode, Node):
 
     def check_params(self, params: dict):
         super().check_params(params)
-        stroke = schema.build_stroke(params)
-        check_limits(Schedule.of(stroke, params['gait.rate']), params)
+        joint_names(params)
+        _, schedule = hardware.check_stroke(params)
+        if getattr(self, 'started', False):
+            self._transition_to(schedule, params)
+
+    def _transition_to(self, schedule, params: dict):
+        """Return the checked transition from the shape at the next boundary, or None."""
+        # the shape at the next boundary: the running stroke's first, or, in a transition,
+        # the first of the stroke it leads to (a change then waits for its first boundary)
+        leaving = self.after_schedule if self.after is not None else self.schedule
+        lengths, rates = schedule.sample(0)
+        found = path.plan(leaving.sample(0)[0], lengths, rates, params)
+        if found is not None:
+            path.check(found, schema.build_friction(params), params)
+        return found
 
     def _new_epoch(self, params: dict, start_ns: int, first_cycle: int):
         self.params = dict(params)
         self.commands.configure(params)
-        self.stroke = schema.build_stroke(params)
-        self.schedule = Schedule.of(self.stroke, params['gait.rate'])
+        self.stroke, self.schedule = hardware.check_stroke(params)
         self.setpoint = cdr.joint_state_template(self.stroke.n_segments)
         self.start_ns, self.first_cycle, self.index = start_ns, first_cycle, 0
+        self.after = None
 
-    def _publish_gait(self, params: dict, start_ns: int, first_cycle: int, epoch: int):
-        stroke = schema.build_stroke(params)
-        schedule = Schedule.of(stroke, params['gait.rate'])
+    def _enter_transition(self, found, params: dict, start_ns: int, first_cycle: int):
+        """Run `found` from start_ns; the epoch of `params` follows at its end."""
+        self.schedule, self.start_ns, self.index = found, start_ns, 0
+        self.first_cycle = first_cycle
+        self.after = (params, start_ns + found.period_ns, first_cycle)
+        self.get_logger().info(f'transition: {found.samples} setpoints over '
+                               f'{found.period_ns / 1e9!r} s to the new stroke')
+
+    @property
+    def after_schedule(self):
+        """Return the schedule of the epoch a running transition leads to."""
+        return hardware.check_stroke(self.after[0])[1]
+
+    def _publish_gait(self, params: dict, start_ns: int, first_cycle: int, epoch: int,
+                      found=None):
+        stroke, schedule = hardware.check_stroke(params)
+        lead = None
+        if found is not None:
+            lead = GaitTransition(epoch - 1, start_ns - found.period_ns,
+                                  GaitSchedule(found.period_ns, found.offsets_ns),
+                                  tuple(found.sample(0)[0].tolist()),
+                                  tuple(found.end.tolist()))
         description = GaitDescription(
             kind=stroke.kind, stroke=stroke.describe(),
             # the hardware limits too: crawler identify designs experiments within them
@@ -156,26 +195,42 @@ class GaitGenerator(ParameterMixin, GracefulNode, Node):
                     if k.split('.')[0] in ('body', 'gait') or k in hardware.LIMITS},
             rate=params['gait.rate'], fast=self.fast, cycles=params['gait.cycles'],
             epoch=epoch, start_ns=start_ns, first_cycle=first_cycle, run=self.run,
-            schedule=GaitSchedule(schedule.period_ns, schedule.offsets_ns))
+            schedule=GaitSchedule(schedule.period_ns, schedule.offsets_ns), transition=lead)
         self.gait_pub.publish(String(data=description.to_json()))
 
     def on_parameters_applied(self, params: dict):
         """Announce the new gait now, for the next cycle boundary, and switch there."""
         self.params['gait.cycles'] = params['gait.cycles']
-        samples = self.schedule.samples
-        boundary = -(-self.index // samples) * samples
-        if not self.started or boundary == 0:
+        if self.finished:
+            return    # every setpoint is sent: no boundary is left to switch at
+        if not self.started or (self.index == 0 and self.after is None):
+            # nothing sent of this epoch yet: it is replaced where it starts
             self._new_epoch(params, self.start_ns, self.first_cycle)
             if self.started:
                 self.epoch += 1
                 self._publish_gait(params, self.start_ns, self.first_cycle, self.epoch)
             return
-        self.pending = (params, self.schedule.stamp_ns(boundary, self.start_ns),
-                        self.first_cycle + boundary // samples)
-        self.epoch += 1
-        self._publish_gait(*self.pending, epoch=self.epoch)
+        found = self._transition_to(hardware.check_stroke(params)[1], params)
+        boundary_ns, cycle = self._next_boundary()
+        start_ns = boundary_ns + (found.period_ns if found is not None else 0)
+        self.pending = (params, boundary_ns, cycle, found)
+        self.epoch += 2 if found is not None else 1
+        self._publish_gait(params, start_ns, cycle, self.epoch, found)
         self.get_logger().info(f'stroke change accepted: it applies at the cycle boundary '
-                               f'{self.pending[1]} ns')
+                               f'{boundary_ns} ns' + (
+                                   f', after a {found.period_ns / 1e9!r} s transition'
+                                   if found is not None else ''))
+
+    def _next_boundary(self):
+        """Return (stamp, cycles done) of the next cycle boundary not yet sent."""
+        if self.after is not None:
+            # in a transition: the first boundary of the epoch it leads to
+            params, start_ns, first_cycle = self.after
+            return start_ns + self.after_schedule.period_ns, first_cycle + 1
+        samples = self.schedule.samples
+        boundary = -(-self.index // samples) * samples
+        return (self.schedule.stamp_ns(boundary, self.start_ns),
+                self.first_cycle + boundary // samples)
 
     def _on_odom(self, data: bytes):
         self._acknowledge(data)
@@ -287,11 +342,16 @@ class GaitGenerator(ParameterMixin, GracefulNode, Node):
     def _publish_next(self) -> int:
         """Publish setpoint `index`; at a cycle boundary count it and apply changes."""
         samples = self.schedule.samples
-        if self.index > 0 and self.index % samples == 0:
+        if self.after is not None and self.index == samples:
+            self._new_epoch(*self.after)    # the transition's end: the new stroke's first
+        elif self.index > 0 and self.index % samples == 0:
             done = self.first_cycle + self.index // samples
             if self.pending is not None:
-                pending, self.pending = self.pending, None
-                self._new_epoch(*pending)
+                (params, boundary_ns, cycle, found), self.pending = self.pending, None
+                if found is None:
+                    self._new_epoch(params, boundary_ns, cycle)
+                else:
+                    self._enter_transition(found, params, boundary_ns, cycle)
             cycles = self.params['gait.cycles']
             if cycles and done >= cycles:
                 self.finished = True

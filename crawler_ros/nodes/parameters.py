@@ -80,20 +80,23 @@ class ParameterMixin:
     Settings: ClassVar[Optional[type]] = None
     start_error: ClassVar[type] = SystemExit
 
-    def declare_crawler_parameters(self, prefixes: Iterable[str],
-                                   read_only: bool = False) -> None:
+    def declare_crawler_parameters(self, prefixes: Iterable[str], read_only: bool = False,
+                                   fixed: Iterable[str] = ()) -> None:
         """
         Declare the parameters of the groups `prefixes`; check them; make the settings.
 
         Args:
             prefixes: the parameter groups ('body', 'friction', ...).
             read_only: declare them read only (chosen once, at start).
+            fixed: groups among `prefixes` declared read only whatever `read_only` says.
         """
+        fixed = tuple(fixed)
         self._crawler_names = [n for n in schema.SPECS if n.split('.')[0] in prefixes]
         for name in self._crawler_names:
             spec = schema.SPECS[name]
+            frozen = read_only or name.split('.')[0] in fixed
             try:
-                self.declare_parameter(name, spec.default, descriptor(spec, read_only))
+                self.declare_parameter(name, spec.default, descriptor(spec, frozen))
             except (InvalidParameterTypeException, InvalidParameterValueException) as error:
                 raise self.start_error(f'{self.get_name()}: invalid parameter {name}: '
                                        f'{self._refusal(name, error)}') from None
