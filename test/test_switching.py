@@ -38,6 +38,7 @@ from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
+from std_srvs.srv import SetBool
 
 LIMITS = {'commands.min_length': 0.8, 'commands.max_length': 1.2, 'commands.max_rate': 0.5}
 # a loop whose first shape (0.9 m) is not the breather's (L = 1 m): a transition first
@@ -246,3 +247,59 @@ def test_bag_check_expects_the_transition_stamps():
     assert not timeline.on_schedule(boundary + breather.offsets_ns[1])
     count, first, last = timeline.between(None, sent[-1] + 1)
     assert (count, first, last) == (len(sent), 0, sent[-1])
+
+
+def test_pause_holds_the_shape_at_a_boundary_and_resume_takes_a_change(ros):
+    context, add, spin_until = ros
+    cycles = 100
+    fast = overrides(dict(LIMITS, **{'sim.fast': True, 'gait.cycles': cycles,
+                                     'gait.rate': 50.0, 'gait.amplitude': 0.1}))
+    sim = add(Simulator(context=context, parameter_overrides=fast))
+    add(Estimator(context=context))
+    with listening(context) as inbox:
+        gen = add(GaitGenerator(context=context, parameter_overrides=fast))
+        caller = add(rclpy.create_node('caller', context=context))
+        pause = caller.create_client(SetBool, '/crawler/gait_generator/pause')
+
+        def call(data: bool):
+            future = pause.call_async(SetBool.Request(data=data))
+            assert spin_until(future.done)
+            return future.result()
+        assert pause.wait_for_service(timeout_sec=5.0)
+        assert spin_until(lambda: len(inbox['progress']) >= 1)
+        answer = call(True)
+        assert answer.success and 'pausing at the cycle boundary' in answer.message
+        assert spin_until(lambda: gen.held_ns is not None)
+        held = gen.held_ns
+        sent = gen.published
+        # paused: nothing more goes out, and the last setpoint is the boundary's shape
+        spin_until(lambda: False, timeout=1.0)
+        assert gen.published == sent
+        assert spin_until(lambda: len(inbox['setpoints']) == sent)
+        stamps, lengths = _setpoints(inbox)
+        assert stamps[-1] == held and held % NS == 0 and list(lengths[-1]) == [1.0]
+        assert spin_until(lambda: sim.stamp_ns == held)
+        assert GaitDescription.from_json(inbox['gait'][-1].data).held_ns == held
+        # a change while paused is checked now, and runs (through its transition) on resume
+        result = gen.set_parameters_atomically([Parameter(k, value=v) for k, v in LOOP.items()])
+        assert result.successful, result.reason
+        assert gen.published == sent
+        answer = call(False)
+        assert answer.success and 'resumed' in answer.message
+        assert spin_until(lambda: gen.finished, timeout=60.0)
+        assert spin_until(lambda: len(inbox['progress']) >= cycles, timeout=60.0)
+    rows = [{kv.key: kv.value for kv in m.status[0].values} for m in inbox['progress']]
+    assert [int(r['cycle']) for r in rows] == list(range(1, cycles + 1))
+    switch = held // NS
+    loop = schema.build_stroke(params_of(**LOOP))
+    exact = cycle_displacements(Schedule.of(loop, 50.0), Friction(3.0, 1.0, 0.0, 0.0), 1)[0]
+    measured = [float(r['measured']) for r in rows]
+    assert measured[:switch] == pytest.approx([0.05] * switch, rel=1e-9)
+    assert measured[switch:] == pytest.approx([exact] * (cycles - switch), rel=1e-9)
+    announced = [GaitDescription.from_json(m.data) for m in inbox['gait']]
+    assert [g.epoch for g in announced] == [0, 1, 3]
+    lead = announced[-1].transition
+    assert lead.start_ns == held + NS // 50 and lead.start == (1.0,) and lead.end == (0.9,)
+    stamps, lengths = _setpoints(inbox)
+    assert lengths.min() >= 0.8 and lengths.max() <= 1.2
+    assert hardware.path_rate(stamps, lengths) <= 0.5

@@ -25,6 +25,11 @@ checked against the limits first (a refused one changes nothing and says why), t
 effect at the next cycle boundary and is announced on /crawler/gait at once. Where the
 new stroke starts from another shape, a transition within the limits runs first
 (core.transition): an epoch of its own, announced with the new stroke's.
+
+~/pause (std_srvs/SetBool): true pauses at the next cycle boundary, holding the shape
+there (nothing more is sent: the last command stands); false resumes from it, with a
+change accepted meanwhile (through its transition). A stopped node holds its last
+shape as well: it sends nothing on the way out.
 """
 
 from collections import deque
@@ -52,6 +57,7 @@ from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Header, String
+from std_srvs.srv import SetBool
 
 # Setpoints in flight in fast mode: far below the QoS depth, enough to keep a pipeline.
 FAST_WINDOW = 1000
@@ -108,6 +114,10 @@ class GaitGenerator(ParameterMixin, GracefulNode, Node):
         self.pending = None
         self.after = None    # in a transition: the epoch it leads to (params, start, cycle)
         self.epoch = 0
+        # ~/pause: asked (at the next boundary), then paused there (held_ns: its stamp)
+        self.pausing = False
+        self.held_ns = None
+        self.create_service(SetBool, '~/pause', self._on_pause)
         self.in_flight = deque()
         self.published = 0
         self.last_ack = time.monotonic()
@@ -180,7 +190,7 @@ class GaitGenerator(ParameterMixin, GracefulNode, Node):
         return hardware.check_stroke(self.after[0])[1]
 
     def _publish_gait(self, params: dict, start_ns: int, first_cycle: int, epoch: int,
-                      found=None):
+                      found=None, held_ns=None):
         stroke, schedule = hardware.check_stroke(params)
         lead = None
         if found is not None:
@@ -195,7 +205,8 @@ class GaitGenerator(ParameterMixin, GracefulNode, Node):
                     if k.split('.')[0] in ('body', 'gait') or k in hardware.LIMITS},
             rate=params['gait.rate'], fast=self.fast, cycles=params['gait.cycles'],
             epoch=epoch, start_ns=start_ns, first_cycle=first_cycle, run=self.run,
-            schedule=GaitSchedule(schedule.period_ns, schedule.offsets_ns), transition=lead)
+            schedule=GaitSchedule(schedule.period_ns, schedule.offsets_ns), transition=lead,
+            held_ns=held_ns)
         self.gait_pub.publish(String(data=description.to_json()))
 
     def on_parameters_applied(self, params: dict):
@@ -203,6 +214,13 @@ class GaitGenerator(ParameterMixin, GracefulNode, Node):
         self.params['gait.cycles'] = params['gait.cycles']
         if self.finished:
             return    # every setpoint is sent: no boundary is left to switch at
+        if self.held_ns is not None:
+            # paused: the change is checked now and applies when the gait resumes
+            found = self._transition_to(hardware.check_stroke(params)[1], params)
+            self.pending = (params, None, self.first_cycle + self.index // self.schedule.samples,
+                            found)
+            self.get_logger().info('stroke change accepted: it applies on resuming')
+            return
         if not self.started or (self.index == 0 and self.after is None):
             # nothing sent of this epoch yet: it is replaced where it starts
             self._new_epoch(params, self.start_ns, self.first_cycle)
@@ -220,6 +238,58 @@ class GaitGenerator(ParameterMixin, GracefulNode, Node):
                                f'{boundary_ns} ns' + (
                                    f', after a {found.period_ns / 1e9!r} s transition'
                                    if found is not None else ''))
+
+    def _on_pause(self, request, response):
+        answer = self._pause() if request.data else self._resume()
+        response.success, response.message = answer
+        self.get_logger().info(response.message)
+        return response
+
+    def _pause(self):
+        """Ask for a pause at the next cycle boundary: (accepted, what happens)."""
+        if self.finished:
+            return False, 'not paused: the gait is done'
+        if not self.started:
+            return False, 'not paused: the gait has not started'
+        if self.held_ns is not None or self.pausing:
+            return True, 'already paused' if self.held_ns is not None else 'already pausing'
+        self.pausing = True
+        return True, f'pausing at the cycle boundary {self._next_boundary()[0]} ns'
+
+    def _resume(self):
+        """Resume from the shape held (a change accepted meanwhile through its transition)."""
+        if self.pausing:
+            self.pausing = False
+            return True, 'pause cancelled: running on'
+        if self.held_ns is None:
+            return True, 'not paused: running'
+        step_ns = max(1, int(round(1e9 / self.params['gait.rate'])))
+        start_ns = self.held_ns + step_ns
+        if not self.fast:
+            start_ns = max(start_ns, self.get_clock().now().nanoseconds)
+        params, found = self.params, None
+        cycle = self.first_cycle + self.index // self.schedule.samples
+        if self.pending is not None:
+            (params, _, _, found), self.pending = self.pending, None
+        self.held_ns = None
+        if found is None:
+            self._new_epoch(params, start_ns, cycle)
+            self.epoch += 1
+        else:
+            self._enter_transition(found, params, start_ns, cycle)
+            self.epoch += 2
+            start_ns += found.period_ns
+        self._publish_gait(params, start_ns, cycle, self.epoch, found)
+        self._pump()
+        return True, f'resumed: the stroke starts again at {start_ns} ns'
+
+    def _hold(self, stamp: int):
+        """Paused at the boundary just sent: announce the epoch held there."""
+        self.pausing, self.held_ns = False, stamp
+        self.epoch += 1
+        self._publish_gait(self.params, self.start_ns, self.first_cycle, self.epoch,
+                           held_ns=stamp)
+        self.get_logger().info(f'paused at the cycle boundary {stamp} ns: holding the shape')
 
     def _next_boundary(self):
         """Return (stamp, cycles done) of the next cycle boundary not yet sent."""
@@ -264,7 +334,7 @@ class GaitGenerator(ParameterMixin, GracefulNode, Node):
         return True
 
     def _pump(self):
-        if self.finished:
+        if self.finished or self.held_ns is not None:
             return
         if not self.started:
             # a robot and its twin must both be matched, or one sees the stroke late
@@ -292,26 +362,30 @@ class GaitGenerator(ParameterMixin, GracefulNode, Node):
             self.get_logger().info(f'{self.stroke.kind}: {self.schedule.samples} setpoints '
                                    f'per {self.stroke.period!r} s cycle')
         if self.fast:
-            while (len(self.in_flight) < FAST_WINDOW and not self.finished
+            while (len(self.in_flight) < FAST_WINDOW and not self._halted()
                    and not self._recorder_lags()):
                 stamp = self._publish_next()
                 self.in_flight.append(stamp)
                 self.unrecorded.append(stamp)
         else:
             now = self.get_clock().now().nanoseconds
-            while not self.finished and self._next_stamp() <= now:
+            while not self._halted() and self._next_stamp() <= now:
                 self._publish_next()
             # fire at the next stamp, not up to a period after it (a periodic timer drifts
             # against the schedule and a setpoint would wait for the following tick)
             self.timer.timer_period_ns = max(self._next_stamp() - now, MIN_WAIT_NS)
             self.timer.reset()
 
+    def _halted(self) -> bool:
+        """Tell whether nothing more is sent for now: done, or paused."""
+        return self.finished or self.held_ns is not None
+
     def _on_progress(self, msg: DiagnosticArray):
         self.last_progress_at = time.monotonic()
 
     def _estimator_quiet(self) -> float:
         """Seconds without progress while cycles go on (two cycles' grace), or 0.0."""
-        if self.last_progress_at is None or self.finished or not self.started:
+        if self.last_progress_at is None or self._halted() or not self.started:
             return 0.0
         quiet = time.monotonic() - self.last_progress_at
         limit = max(SILENCE, 2.5 * self.stroke.period)
@@ -346,6 +420,10 @@ class GaitGenerator(ParameterMixin, GracefulNode, Node):
             self._new_epoch(*self.after)    # the transition's end: the new stroke's first
         elif self.index > 0 and self.index % samples == 0:
             done = self.first_cycle + self.index // samples
+            cycles = self.params['gait.cycles']
+            if self.pausing and not (cycles and done >= cycles):
+                # the boundary's setpoint goes out, then nothing: a change waits for resume
+                return self._send(hold=True)
             if self.pending is not None:
                 (params, boundary_ns, cycle, found), self.pending = self.pending, None
                 if found is None:
@@ -356,6 +434,10 @@ class GaitGenerator(ParameterMixin, GracefulNode, Node):
             if cycles and done >= cycles:
                 self.finished = True
                 self.get_logger().info(f'{done} cycles done')
+        return self._send()
+
+    def _send(self, hold: bool = False) -> int:
+        """Publish setpoint `index` and step on; `hold`: then pause there."""
         stamp = self._next_stamp()
         lengths, rates = self.schedule.sample(self.index)
         setpoint = self.setpoint
@@ -366,6 +448,8 @@ class GaitGenerator(ParameterMixin, GracefulNode, Node):
         self.commands.send(self.schedule, self.index, self.start_ns)
         self.published += 1
         self.index += 1
+        if hold:
+            self._hold(stamp)
         return stamp
 
     def _publish_diagnostics(self):
@@ -381,10 +465,13 @@ class GaitGenerator(ParameterMixin, GracefulNode, Node):
                    f'lost {", ".join(gone)}' if gone else
                    f'{", ".join(silent)} silent (heartbeat deadline missed)' if silent else
                    f'no progress from the estimator for {quiet:.1f} s' if quiet else
-                   'done' if self.finished else 'publishing')
+                   'done' if self.finished else
+                   f'paused at {self.held_ns} ns, holding the shape' if self.held_ns is not None
+                   else 'publishing')
         values = {'published': self.published, 'epoch': self.epoch, 'run': self.run,
                   'cycle': self.first_cycle + self.index // self.schedule.samples,
                   'in_flight': len(self.in_flight), 'finished': self.finished,
+                  'paused': self.held_ns is not None,
                   'peers_gone': ' '.join(gone), 'peers_silent': ' '.join(silent),
                   **CollectorPauses.watch().values()}
         self.health.publish(level, message, values)
