@@ -303,3 +303,53 @@ def test_pause_holds_the_shape_at_a_boundary_and_resume_takes_a_change(ros):
     stamps, lengths = _setpoints(inbox)
     assert lengths.min() >= 0.8 and lengths.max() <= 1.2
     assert hardware.path_rate(stamps, lengths) <= 0.5
+
+
+def test_a_robot_switching_strokes_is_recorded_and_replays_across_the_transition(ros,
+                                                                                 tmp_path):
+    """Real time, the emulated robot on a law unlike the configured one; a bag of it all."""
+    from crawler_ros.bag.info import bag_info
+    from crawler_ros.bag.reader import read_messages
+    from crawler_ros.bag.reestimate import reestimate
+    from crawler_ros.nodes.emulator import Emulator
+    from crawler_ros.nodes.recorder import Recorder
+    context, add, spin_until = ros
+    bag = tmp_path / 'bag'
+    recorder = add(Recorder(context=context, parameter_overrides=overrides(
+        {'recorder.output': str(bag), 'recorder.topics': '/robot/odom'})))
+    remap = ['--ros-args', '-r', 'odom:=/robot/odom']
+    limits = overrides(LIMITS)
+    estimator = add(Estimator(context=context, cli_args=remap))
+    add(Emulator(context=context, cli_args=remap, parameter_overrides=limits + overrides(
+        {'emulator.tau_minus': 2.0, 'emulator.tau_plus': 1.0, 'emulator.seed': 5})))
+    with listening(context) as inbox:
+        assert spin_until(lambda: estimator.best_effort is not None
+                          and len(estimator.measured) > 10)
+        assert spin_until(lambda: '/robot/odom' in recorder.recording)
+        spin_until(lambda: False, timeout=0.3)
+        gen = add(GaitGenerator(context=context, parameter_overrides=limits + overrides(
+            {'gait.rate': 100.0, 'gait.cycles': 4, 'gait.wait_readers': 2})))
+        assert spin_until(lambda: len(inbox['progress']) >= 1, timeout=20.0)
+        result = gen.set_parameters_atomically([Parameter(k, value=v) for k, v in LOOP.items()])
+        assert result.successful, result.reason
+        assert spin_until(lambda: len(inbox['progress']) >= 4, timeout=30.0)
+        assert spin_until(lambda: recorder.writer.counts.get('/crawler/progress', 0) >= 4)
+        spin_until(lambda: False, timeout=0.3)
+        recorder.close()
+    announced = [GaitDescription.from_json(m.data) for m in inbox['gait']]
+    assert [g.epoch for g in announced] == [0, 2] and announced[1].transition is not None
+    # the bag: both epochs, the transition's stamps on the schedule, every setpoint in limits
+    info = bag_info(bag)
+    assert info['complete'], info
+    setpoints = [m for _, _, _, m in read_messages(bag, ['/crawler/setpoints'])]
+    stamps = [m.header.stamp.sec * NS + m.header.stamp.nanosec for m in setpoints]
+    lengths = np.array([list(m.position) for m in setpoints])
+    assert len(setpoints) == gen.published
+    assert lengths.min() >= 0.8 and lengths.max() <= 1.2
+    assert hardware.path_rate(stamps, lengths) <= 0.5
+    described = [GaitDescription.from_json(m.data)
+                 for _, _, _, m in read_messages(bag, ['/crawler/gait'])]
+    assert [g.epoch for g in described] == [0, 2]
+    # the estimator re-run offline across the transition: the same cycles, to the last digit
+    outcome = reestimate(bag, '/robot/odom')
+    assert sorted(outcome.replayed) == [1, 2, 3, 4] and outcome.identical, outcome.differences
