@@ -21,7 +21,7 @@ from setuptools import find_packages, setup
 
 package_name = 'crawler_ros'
 # The node executables (`ros2 run crawler_ros <node>`) and the `crawler` command.
-nodes = ['gait_generator', 'simulator', 'estimator', 'recorder', 'emulator']
+nodes = ['gait_generator', 'simulator', 'estimator', 'recorder', 'emulator', 'designer']
 console_scripts = ['crawler = crawler_ros.cli:main'] + [
     f'{node} = crawler_ros.nodes.{node}:main' for node in nodes]
 

@@ -57,6 +57,8 @@ class RunRequest:
         storage: the bag's storage (None: recorder.storage).
         max_bag_size: bytes of a bag file before the next (None: recorder.max_bag_size).
         max_bag_duration: seconds of a bag file before the next (None: likewise).
+        adapt: start the designer (the live loop).
+        objective: its objective.
     """
 
     params: dict
@@ -71,6 +73,8 @@ class RunRequest:
     storage: Optional[str] = None
     max_bag_size: Optional[int] = None
     max_bag_duration: Optional[int] = None
+    adapt: bool = False
+    objective: str = 'speed'
 
 
 @dataclass
@@ -181,7 +185,7 @@ def plan_for(request: RunRequest, params: dict, params_path: str) -> list:
     return system.plan(params_path, request.namespace, fast=request.fast,
                        record=request.record, log_level=request.log_level,
                        robot_odom=request.robot_odom, robot_commands=request.robot_commands,
-                       params=params)
+                       params=params, adapt=request.adapt, objective=request.objective)
 
 
 def prepare(request: RunRequest) -> Tuple['RunOutcome', list]:

@@ -29,7 +29,7 @@ from dataclasses import dataclass, field
 import re
 from typing import Optional
 
-from crawler_ros.core.params import DEFAULTS, load_file, ParamError
+from crawler_ros.core.params import DEFAULTS, load_file, OBJECTIVES, ParamError
 
 PACKAGE = 'crawler_ros'
 DEFAULT_NAMESPACE = '/crawler'
@@ -52,6 +52,8 @@ NODES = (
     NodeSpec('recorder', 0, switch='record'),
     NodeSpec('estimator', 0),
     NodeSpec('simulator', 0, clock_source=True),
+    # the live loop: off unless asked for (`adapt`)
+    NodeSpec('designer', 0, switch='adapt'),
     NodeSpec('gait_generator', 1),
 )
 # Stopped last, after the others' final messages reached it.
@@ -70,6 +72,10 @@ LAUNCH_ARGUMENTS = (
      'runs beside it as the twin (twin/odom)'),
     ('robot_commands', '', 'with robot_odom: also send the stroke as ros2_control commands on '
      'this topic (commands.output)'),
+    ('adapt', 'false', 'start the designer: design for the law identified and switch the gait '
+     'when it gains enough (real time)'),
+    ('objective', 'speed', 'with adapt: what the designs maximise (speed, displacement, '
+     'efficiency)'),
 )
 RVIZ_CONFIG = ('rviz', 'crawler.rviz')   # under the package's share directory
 
@@ -140,7 +146,8 @@ def _yaml(value) -> str:
 
 def plan(params_file: str, namespace_: str = DEFAULT_NAMESPACE, fast=False, record=True,
          use_sim_time=None, log_level: str = 'info', robot_odom: str = '',
-         robot_commands: str = '', params: Optional[dict] = None) -> list:
+         robot_commands: str = '', params: Optional[dict] = None, adapt=False,
+         objective: str = 'speed') -> list:
     """
     Return the processes of one crawler, in start order (stage 0, then stage 1).
 
@@ -159,6 +166,8 @@ def plan(params_file: str, namespace_: str = DEFAULT_NAMESPACE, fast=False, reco
         params: the parameters in `params_file` (`crawler run` has them resolved); None
             reads what the plan needs of them (commands.output, recorder.topics) from the
             file, and only when a robot needs them.
+        adapt: start the designer (real time only).
+        objective: the designer's objective (designer.objective).
 
     Returns:
         The processes. Each gets, on top of the params file, `sim.fast` and `use_sim_time`,
@@ -172,12 +181,18 @@ def plan(params_file: str, namespace_: str = DEFAULT_NAMESPACE, fast=False, reco
         raise ParamError('robot_commands needs robot_odom')
     if robot_odom and fast:
         raise ParamError('robot_odom runs in real time: a robot cannot go fast')
+    adapt = flag(adapt)
+    if adapt and fast:
+        raise ParamError('adapt runs in real time: a design takes seconds of wall time')
+    if objective not in OBJECTIVES:
+        raise ParamError(f'objective must be one of {", ".join(OBJECTIVES)}, got '
+                         f'{objective!r}')
     follow = use_sim_time in (None, '')
     sim_time = fast if follow else flag(use_sim_time)
     if log_level not in LOG_LEVELS:
         raise ParamError(f'log level must be one of {", ".join(LOG_LEVELS)}, '
                          f'got {log_level!r}')
-    switches = {'record': flag(record)}
+    switches = {'record': flag(record), 'adapt': adapt}
     if params is None:
         # read only when a robot's links need them: a plan without one needs no readable file
         needed = robot_odom and (robot_commands or switches['record'])
@@ -193,6 +208,8 @@ def plan(params_file: str, namespace_: str = DEFAULT_NAMESPACE, fast=False, reco
                      'use_sim_time': uses_sim_time(spec, fast, sim_time)}
         remaps, more = robot_links(spec.executable, robot_odom, robot_commands,
                                    commands_output, recorder_topics, switches['record'])
+        if spec.executable == 'designer':
+            more = dict(more, **{'designer.objective': objective})
         if spec.executable == 'gait_generator' and not robot_odom:
             # the simulator and our recorder matched first: a recorder matched late would
             # miss the start of the stroke, or all of it (a bag with no setpoints was seen)

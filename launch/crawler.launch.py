@@ -17,8 +17,9 @@ Launch one crawler on a native ROS 2 install: its four nodes, optionally rviz2.
 
 What runs, in which order, with which parameters and remaps comes from the installed
 `crawler_ros.system.plan()`, the description `crawler run` starts from too. Arguments:
-namespace, use_sim_time, params_file, log_level, fast, record, rviz (see
-docs/interfaces.md). Example: `ros2 launch crawler_ros crawler.launch.py namespace:=r1`.
+namespace, use_sim_time, params_file, log_level, fast, record, rviz, robot_odom,
+robot_commands, adapt, objective (see docs/interfaces.md). Example:
+`ros2 launch crawler_ros crawler.launch.py namespace:=r1`.
 """
 
 import os
@@ -41,7 +42,8 @@ def _crawler(context, *args, **kwargs):
     processes = system.plan(params, value['namespace'], fast=value['fast'],
                             record=value['record'], use_sim_time=value['use_sim_time'],
                             log_level=value['log_level'], robot_odom=value['robot_odom'],
-                            robot_commands=value['robot_commands'])
+                            robot_commands=value['robot_commands'], adapt=value['adapt'],
+                            objective=value['objective'])
     # nodes are listed in start order; the gait generator itself waits for its readers
     actions = [Node(package=system.PACKAGE, executable=p.executable, namespace=p.namespace,
                     parameters=[p.params_file, p.overrides], remappings=p.remappings,

@@ -85,6 +85,51 @@ def ros():
     rclpy.try_shutdown(context=context)
 
 
+@pytest.fixture
+def listening():
+    """
+    Return a context manager: a node on the setpoints, the gait and the progress.
+
+    `with listening(context) as inbox:` spins it in a thread of its own (a listener spun
+    with the nodes under test takes one message per spin and falls behind a fast run), and
+    `inbox` holds what each topic received: every setpoint (the stream is 10000 deep).
+    """
+    import contextlib
+    import threading
+
+    import rclpy
+    from crawler_ros.nodes.qos import PROGRESS_QOS, SETPOINT_QOS
+    from diagnostic_msgs.msg import DiagnosticArray
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import String
+
+    @contextlib.contextmanager
+    def listen(context):
+        node = rclpy.create_node('listener', context=context)
+        inbox = {'progress': [], 'gait': [], 'setpoints': []}
+        node.create_subscription(DiagnosticArray, '/crawler/progress',
+                                 inbox['progress'].append, PROGRESS_QOS)
+        # deeper than the latched writer: every description, a second one close behind
+        node.create_subscription(String, '/crawler/gait', inbox['gait'].append, QoSProfile(
+            depth=10, reliability=ReliabilityPolicy.RELIABLE,
+            durability=DurabilityPolicy.TRANSIENT_LOCAL))
+        node.create_subscription(JointState, '/crawler/setpoints', inbox['setpoints'].append,
+                                 SETPOINT_QOS)
+        executor = SingleThreadedExecutor(context=context)
+        executor.add_node(node)
+        thread = threading.Thread(target=executor.spin, daemon=True)
+        thread.start()
+        try:
+            yield inbox
+        finally:
+            executor.shutdown(timeout_sec=5.0)
+            thread.join(timeout=5.0)
+            node.destroy_node()
+    return listen
+
+
 def _plain(value):
     """Return a decoded message as dicts, lists and numbers, whichever library decoded it."""
     import dataclasses

@@ -26,7 +26,7 @@ import yaml
 
 PACKAGE = 'crawler_ros'
 SOURCE = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-NODES = ['gait_generator', 'simulator', 'estimator', 'recorder', 'emulator']
+NODES = ['gait_generator', 'simulator', 'estimator', 'recorder', 'emulator', 'designer']
 
 
 def console_scripts() -> list:

@@ -96,7 +96,7 @@ def test_the_launch_file_declares_every_argument(launch_file):
     declared, _ = launched(launch_file)
     assert sorted(declared) == sorted(['namespace', 'use_sim_time', 'params_file',
                                        'log_level', 'fast', 'record', 'rviz', 'robot_odom',
-                                       'robot_commands'])
+                                       'robot_commands', 'adapt', 'objective'])
     assert declared['namespace'] == 'crawler' and declared['rviz'] == 'false'
 
 
@@ -165,6 +165,27 @@ def test_launch_with_a_robot_starts_what_crawler_run_starts(launch_file, tmp_pat
         '/imu /tf /robot/odom /forward_position_controller/commands')
     with pytest.raises(ParamError):
         launched(launch_file, robot_odom='/robot/odom', fast='true')
+
+
+def test_adapt_starts_the_designer_in_launch_and_crawler_run_alike(launch_file, tmp_path):
+    from crawler_ros import inputs, run
+    params = str(tmp_path / 'params.yaml')
+    with open(params, 'w') as stream:
+        stream.write('/**:\n  ros__parameters:\n    recorder:\n      topics: /imu\n')
+    _, plain = launched(launch_file, params_file=params, robot_odom='/robot/odom')
+    assert 'designer' not in [n.kwargs['executable'] for n in plain]
+    _, nodes = launched(launch_file, params_file=params, robot_odom='/robot/odom',
+                        adapt='true', objective='efficiency')
+    request = run.RunRequest(inputs.resolve_params(params), robot_odom='/robot/odom',
+                             bag=str(tmp_path / 'bag'), adapt=True, objective='efficiency')
+    plan = run.plan_for(request, run.run_params(request), params)
+    assert [as_command(n) for n in nodes] == [harness.command(p) for p in plan]
+    designer = next(n for n in nodes if n.kwargs['executable'] == 'designer')
+    assert designer.kwargs['parameters'][1]['designer.objective'] == 'efficiency'
+    with pytest.raises(ParamError, match='adapt runs in real time'):
+        launched(launch_file, adapt='true', fast='true')
+    with pytest.raises(ParamError, match='objective must be one of'):
+        launched(launch_file, adapt='true', objective='fastest')
 
 
 @pytest.mark.parametrize('output', [None, 'forward_command', 'joint_trajectory', 'all'])

@@ -14,9 +14,7 @@
 
 """Live stroke changes: checked before anything is sent, at a cycle boundary, a transition."""
 
-import contextlib
 import json
-import threading
 
 from crawler_ros.core import hardware
 from crawler_ros.core import params as schema
@@ -27,17 +25,11 @@ from crawler_ros.core.metrics import evaluate
 from crawler_ros.core.schedule import cycle_displacements, NS, Schedule
 from crawler_ros.nodes.estimator import Estimator
 from crawler_ros.nodes.gait_generator import GaitGenerator
-from crawler_ros.nodes.qos import PROGRESS_QOS, SETPOINT_QOS
 from crawler_ros.nodes.simulator import Simulator
-from diagnostic_msgs.msg import DiagnosticArray
 import numpy as np
 import pytest
 import rclpy
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-from sensor_msgs.msg import JointState
-from std_msgs.msg import String
 from std_srvs.srv import SetBool
 
 LIMITS = {'commands.min_length': 0.8, 'commands.max_length': 1.2, 'commands.max_rate': 0.5}
@@ -48,35 +40,6 @@ LOOP = {'gait.type': 'loop', 'gait.vertices': [0.9, 1.1], 'gait.leg_durations': 
 
 def overrides(values: dict) -> list:
     return [Parameter(name, value=value) for name, value in values.items()]
-
-
-@contextlib.contextmanager
-def listening(context):
-    """
-    Subscribe to the setpoints, the gait and the progress, spun in a thread of its own.
-
-    Yields:
-        What each received (every setpoint: the stream's history is 10000 deep).
-    """
-    node = rclpy.create_node('listener', context=context)
-    inbox = {'progress': [], 'gait': [], 'setpoints': []}
-    node.create_subscription(DiagnosticArray, '/crawler/progress', inbox['progress'].append,
-                             PROGRESS_QOS)
-    node.create_subscription(String, '/crawler/gait', inbox['gait'].append, QoSProfile(
-        depth=10, reliability=ReliabilityPolicy.RELIABLE,
-        durability=DurabilityPolicy.TRANSIENT_LOCAL))
-    node.create_subscription(JointState, '/crawler/setpoints', inbox['setpoints'].append,
-                             SETPOINT_QOS)
-    executor = SingleThreadedExecutor(context=context)
-    executor.add_node(node)
-    thread = threading.Thread(target=executor.spin, daemon=True)
-    thread.start()
-    try:
-        yield inbox
-    finally:
-        executor.shutdown(timeout_sec=5.0)
-        thread.join(timeout=5.0)
-        node.destroy_node()
 
 
 def params_of(**values) -> dict:
@@ -134,7 +97,7 @@ def _setpoints(inbox):
     return stamps, lengths
 
 
-def test_switch_runs_a_transition_at_the_boundary_within_the_limits(ros):
+def test_switch_runs_a_transition_at_the_boundary_within_the_limits(ros, listening):
     context, add, spin_until = ros
     cycles = 100  # more than the fast-mode window: the change lands mid-run
     fast = overrides(dict(LIMITS, **{'sim.fast': True, 'gait.cycles': cycles,
@@ -249,7 +212,7 @@ def test_bag_check_expects_the_transition_stamps():
     assert (count, first, last) == (len(sent), 0, sent[-1])
 
 
-def test_pause_holds_the_shape_at_a_boundary_and_resume_takes_a_change(ros):
+def test_pause_holds_the_shape_at_a_boundary_and_resume_takes_a_change(ros, listening):
     context, add, spin_until = ros
     cycles = 100
     fast = overrides(dict(LIMITS, **{'sim.fast': True, 'gait.cycles': cycles,
@@ -305,8 +268,8 @@ def test_pause_holds_the_shape_at_a_boundary_and_resume_takes_a_change(ros):
     assert hardware.path_rate(stamps, lengths) <= 0.5
 
 
-def test_a_robot_switching_strokes_is_recorded_and_replays_across_the_transition(ros,
-                                                                                 tmp_path):
+def test_a_robot_switching_strokes_is_recorded_and_replays_across_the_transition(
+        ros, listening, tmp_path):
     """Real time, the emulated robot on a law unlike the configured one; a bag of it all."""
     from crawler_ros.bag.info import bag_info
     from crawler_ros.bag.reader import read_messages

@@ -33,6 +33,8 @@ from .friction import Friction
 GAIT_TYPES = ('breathing', 'constant_length', 'composite_stride', 'square_wave',
               'peristaltic_wave', 'polygon', 'loop')
 STORAGES = ('mcap', 'sqlite3')
+# the designer's objectives (crawler_ros.design.evaluate.OBJECTIVES)
+OBJECTIVES = ('speed', 'displacement', 'efficiency')
 
 
 class ParamError(ValueError):
@@ -99,6 +101,17 @@ SPECS = {s.name: s for s in (
        'diff_drive_controller)', read_only=True),
     _d('estimator.tolerance', 0.01, 'relative error above which a cycle is a WARN',
        0.0, None),
+    # the live loop (docs/design.md, "The live loop"): the designer node
+    _d('designer.objective', 'speed', 'what the designs maximise: speed, displacement or '
+       'efficiency', choices=OBJECTIVES),
+    _d('designer.min_gain', 0.05, 'the predicted relative gain over the running stroke a '
+       'switch needs', 0.0, None),
+    _d('designer.max_width', 0.2, "the widest 95 % interval of the identified law's free "
+       'coefficients, relative to max(|value|, 1), that is designed for', 0.0, None),
+    _d('designer.robust', True, "design for the low quantile over the law's intervals"),
+    _d('designer.family', '', 'the one family searched (empty: all of them)',
+       choices=('',) + GAIT_TYPES),
+    _d('designer.restarts', 1, "restarts of each family's search (CMA-ES, IPOP)", 1, 10),
     # a real robot in the loop (docs/real-robot.md)
     _d('estimator.clock_offset', 0.0, 'seconds added to an odometry stamp to put it on the '
        'ROS clock (robot clock behind: positive)'),

@@ -22,17 +22,14 @@ identify --json` (its intervals feed a robust design). The params file written i
 """
 
 import json
-import math
 import os
 import sys
 
 from crawler_ros.core import params as schema
+from crawler_ros.core.hardware import NO_LIMIT
 
 # An unset limit (its default) takes the designer's: L/N times these, and (L/N) per second.
 DEFAULT_STRAIN = (0.5, 1.5)
-NO_LIMIT = 1.0e9
-# A robust design draws an interval with no upper end up to this many times its value.
-UNBOUNDED = 10.0
 
 
 def run(params_file, assignments, law_file, objective, family, robust, out, figure,
@@ -109,8 +106,6 @@ def problem(params: dict, max_period: float = 60.0):
 def read_law(path, params: dict):
     """Return the LawSet: the params file's friction, or the identified law of `path`."""
     from crawler_ros.core.contract import ContractError, IdentifiedLaw
-    from crawler_ros.core.friction import Friction
-    from crawler_ros.core.identify import MODELS, NAMES
     from crawler_ros.design import LawSet
     if path is None:
         return LawSet(schema.build_friction(params))
@@ -122,28 +117,8 @@ def read_law(path, params: dict):
     except ContractError as error:
         raise schema.ParamError(f'--law {path} is not the output of `crawler identify '
                                 f'--json`: {error}') from None
-    if identified.model not in MODELS or not identified.fitted:
-        raise schema.ParamError(f'--law {path}: no fitted law (model {identified.model!r}'
-                                f'{": " + identified.reason if identified.reason else ""})')
-    values, intervals = {}, {}
-    for name in ('tau_minus', 'tau_plus', 'mu_minus', 'mu_plus'):
-        coefficient = identified.law.get(name)
-        if coefficient is None:
-            values[name] = 0.0
-            continue
-        value, low, high = coefficient.value, coefficient.low, coefficient.high
-        if not (math.isfinite(value) and 0.0 <= low <= value <= high):
-            raise schema.ParamError(f'--law {path}: law.{name} needs 0 <= low <= value <= '
-                                    f'high, got {low!r}, {value!r}, {high!r}')
-        values[name] = value
-        if name in NAMES[identified.model]:
-            # an interval open above is drawn up to UNBOUNDED times its value
-            intervals[name] = (low, min(high, UNBOUNDED * max(value, low)))
-    try:
-        nominal = Friction(**values)
-    except ValueError as error:
-        raise schema.ParamError(f'--law {path}: {error}') from None
-    return LawSet(nominal, intervals, identified.model, 'identified')
+    from crawler_ros.design.adapt import law_set
+    return law_set(identified, f'--law {path}')
 
 
 def _writable(path) -> None:

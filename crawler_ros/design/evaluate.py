@@ -26,10 +26,9 @@ from typing import Optional
 
 from crawler_ros.core import metrics
 from crawler_ros.core.batch import step
+from crawler_ros.core.params import OBJECTIVES
 from crawler_ros.core.schedule import Schedule
 import numpy as np
-
-OBJECTIVES = ('speed', 'displacement', 'efficiency')
 
 
 @dataclass(frozen=True)

@@ -54,6 +54,11 @@ def add_parser(verbs: Subparsers) -> None:
     run.add_argument('--robot-commands', metavar='TOPIC',
                      help='with --robot-odom: also send the stroke as ros2_control commands '
                      'on TOPIC (commands.output: forward_command unless joint_trajectory)')
+    run.add_argument('--adapt', action='store_true',
+                     help='start the designer: design for the law the estimator identifies '
+                     'and switch the gait when the gain passes designer.min_gain')
+    run.add_argument('--objective', default='speed', choices=schema.OBJECTIVES, metavar='OBJ',
+                     help=f'with --adapt: {", ".join(schema.OBJECTIVES)} (default speed)')
 
 
 def main(args: argparse.Namespace) -> int:
@@ -64,7 +69,7 @@ def main(args: argparse.Namespace) -> int:
         log_level=args.log_level, timeout=args.timeout, robot_odom=args.robot_odom or '',
         robot_commands=args.robot_commands or '', record=not args.no_bag, bag=args.bag,
         storage=args.storage, max_bag_size=args.max_bag_size,
-        max_bag_duration=args.max_bag_duration)
+        max_bag_duration=args.max_bag_duration, adapt=args.adapt, objective=args.objective)
     outcome = run.run(request)
     if not outcome.refusal:
         print(report(outcome, args.json))
