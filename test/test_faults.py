@@ -36,7 +36,8 @@ from crawler_ros.core import params as schema
 from crawler_ros.nodes.liveness import LEASE
 import pytest
 
-NODES = tuple(spec.executable for spec in description.NODES)
+# what the default plan runs (the designer runs only with adapt)
+NODES = tuple(p.executable for p in description.plan(''))
 PER_CYCLE = 0.05  # (3.15) for the default breather and dry law
 LOSS_BOUND = 1.5  # a killed recorder loses its open split: about a second, plus slack
 # the lease, a diagnostics period (1 s) and slack for a loaded machine

@@ -138,7 +138,7 @@ class Designer(ParameterMixin, GracefulNode, Node):
     def _decided(self, future):
         try:
             proposal = future.result()
-        except (schema.ParamError, ValueError) as error:
+        except (ArithmeticError, RuntimeError, ValueError) as error:    # ParamError too
             self._say(WARN, f'no design: {error}', {})
             return
         values = {'switch': proposal.switch, 'gain': proposal.gain, 'running': proposal.running,
