@@ -1,7 +1,9 @@
 # Table 2 of the paper as a map: the regime of a square wave on N = 40 segments over its
 # strain epsilon and width delta, law (0.5, 0, 1, 2): sliding for extension waves, stick-slip
-# for contraction waves, neither in the blank. Plot it with
+# for contraction waves, neither in the blank; simulated_regime is the regime the simulated
+# motion shows (the N-segment body's boundaries lie O(L/N) from the continuum's). Plot it with
 #   crawler sweep plot table2.zarr --x gait.wave_epsilon --y gait.wave_width --z regime
+#   crawler sweep plot table2.zarr --x gait.wave_epsilon --y gait.wave_width --z simulated_regime
 set:
   gait.type: square_wave
   body.segments: 40
@@ -12,5 +14,5 @@ set:
 axes:
   gait.wave_width: {linspace: [0.01, 0.99, 99]}
   gait.wave_epsilon: {linspace: [-0.99, 0.99, 100]}   # an even count: epsilon = 0 is no wave
-outputs: [displacement, predicted, difference, regime, sign]
+outputs: [displacement, predicted, difference, regime, simulated_regime, sign]
 chunk: 1000

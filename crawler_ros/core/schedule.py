@@ -79,14 +79,17 @@ class Schedule:
         return None
 
     @cached_property
+    def interval_stamps_ns(self) -> np.ndarray:
+        """Return stamp_ns(j) for j = 0 .. n: the ends of a cycle's n intervals [ns]."""
+        return np.array(self.offsets_ns + (self.period_ns + self.offsets_ns[0],),
+                        dtype=np.int64)
+
+    @cached_property
     def intervals(self):
         """Return a cycle's n intervals: start and end lengths (n, N) [m], durations (n,) [s]."""
         following = np.roll(self.lengths, -1, axis=0)
-        # stamp_ns(j) for j = 0 .. n: the offsets, then the next cycle's first
-        stamps = np.array(self.offsets_ns + (self.period_ns + self.offsets_ns[0],),
-                          dtype=np.int64)
         return (kernel.array(self.lengths), kernel.array(following),
-                np.diff(stamps) / NS)
+                np.diff(self.interval_stamps_ns) / NS)
 
     def describe(self) -> dict:
         return {'period_ns': self.period_ns, 'offsets_ns': list(self.offsets_ns)}

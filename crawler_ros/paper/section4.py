@@ -27,6 +27,7 @@ import math
 from crawler_ros.core import theory as th
 from crawler_ros.core.friction import Friction
 from crawler_ros.core.strokes import Breathing, SquareWave
+from crawler_ros.core.wave_regime import REGIMES as WAVE_REGIMES, REST, SHARE
 from crawler_ros.paper import sim
 from crawler_ros.paper.output import (diff, law_list, law_text, log_floor, number, pyplot,
                                       richardson, Section)
@@ -303,37 +304,9 @@ def fig7(grids, out: str, progress) -> Section:
 REGIME_LAWS = [Friction(1.0, 0.5), Friction(0.5, 0.0, 1.0, 2.0), Friction(0.0, 0.8, 2.0, 1.0),
                Friction(1.0, 0.5, 0.5, 0.5), Friction(0.0, 0.0, 4.0, 1.0),
                Friction(1.0, 0.0, 0.0, 1.0)]
-REGIMES = ('stick-slip', 'sliding', 'none')
-REST = 1e-6         # |velocity| <= REST |eps| c counts as at rest (stamps are whole ns)
-SHARE = 1e-3        # fraction of the period
-
-
-def classify(times, x, eps: float, delta: float, c: float = C):
-    """
-    Classify a simulated square-wave cycle from the velocity of x1 per sample interval.
-
-    The undeformed part moves at nu = x1dot + eps c while the wave enters (t < delta/c),
-    at nu = x1dot after; the deformed part at nu - eps c. Stick-slip: the undeformed part
-    is at rest all the period; sliding: neither part is ever at rest; else 'none'.
-    Returns (regime, share of the period with the undeformed part at rest, with the
-    deformed part at rest).
-    """
-    times, x = np.asarray(times), np.asarray(x)
-    dt = np.diff(times)
-    velocity = np.diff(x) / dt
-    middle = 0.5 * (times[:-1] + times[1:])
-    nu = velocity + eps * c * (middle < delta / c)
-    scale = abs(eps) * c
-    period = times[-1] - times[0]
-    rest_undeformed = float(dt[np.abs(nu) <= REST * scale].sum() / period)
-    rest_deformed = float(dt[np.abs(nu - eps * c) <= REST * scale].sum() / period)
-    if rest_undeformed >= 1.0 - SHARE:
-        regime = 'stick-slip'
-    elif rest_undeformed + rest_deformed <= SHARE:
-        regime = 'sliding'
-    else:
-        regime = 'none'
-    return regime, rest_undeformed, rest_deformed
+REGIMES = ('stick-slip', 'sliding', 'none')     # the order of the map's colours
+# the sweep's outputs of Table 2: the simulated regime (core.wave_regime) and its shares
+SIMULATED = ('displacement', 'simulated_regime', 'rest_undeformed', 'rest_deformed')
 
 
 def _boundaries(friction: Friction, eps):
@@ -354,7 +327,8 @@ def table2(grids, out: str, progress) -> Section:
         'alone: the velocity of the undeformed part is x1dot + eps c while the wave enters '
         'and x1dot after, that of the deformed part eps c less; stick-slip = the undeformed '
         'part at rest all the period, sliding = no part ever at rest, neither otherwise '
-        f'(at rest: |v| <= {REST:g} |eps| c, "all"/"never" up to {SHARE:g} of the period). '
+        f'(at rest: |v| <= {REST:g} |eps| c, "all"/"never" up to {SHARE:g} of the period; '
+        'the outputs simulated_regime, rest_undeformed, rest_deformed of `crawler sweep`). '
         'The background shows the regions of Table 2 (continuum), the lines its boundaries: '
         'solid delta_max of (4.9)/(4.10) (stick-slip below it, where tau_+ resp. tau_- != '
         '0), dashed the sliding bound of (4.14)/(4.23) (sliding below it, where tau_+ '
@@ -367,14 +341,17 @@ def table2(grids, out: str, progress) -> Section:
                                'delta': float(delta), 'segments': n,
                                'table2_regime': th.table2_regime(eps, delta, L, C, friction)})
                 jobs.append(sim.Job(SquareWave(L, eps, float(delta), C, n), friction))
-    for p, (times, x) in zip(points, sim.runs(jobs, progress)):
-        regime, rest_u, rest_d = classify(times, x, p['epsilon'], p['delta'])
+    simulated = sim.outputs(jobs, SIMULATED, progress)
+    for k, p in enumerate(points):
         friction = Friction(*p['law'])
         prediction = th.predict(SquareWave(L, p['epsilon'], p['delta'], C, n), friction)
         stick, slide = _boundaries(friction, [p['epsilon']])
         edges = [b for b in (stick[0], slide[0]) if np.isfinite(b)]
-        p.update(simulated_regime=regime, rest_undeformed=rest_u, rest_deformed=rest_d,
-                 simulated=float(x[-1] - x[0]), closed_form=prediction.displacement,
+        p.update(simulated_regime=WAVE_REGIMES[simulated['simulated_regime'][k]],
+                 rest_undeformed=float(simulated['rest_undeformed'][k]),
+                 rest_deformed=float(simulated['rest_deformed'][k]),
+                 simulated=float(simulated['displacement'][k]),
+                 closed_form=prediction.displacement,
                  equation=prediction.equation,
                  boundary_distance_segments=(min(abs(p['delta'] - b) for b in edges) * n / L
                                              if edges else None))

@@ -18,7 +18,9 @@ Every simulation of `crawler paper` goes through this module.
 The sweeps hand over lists of jobs and get arrays back. Every cycle is sampled by the
 setpoint schedule the nodes send (schedule.Schedule, integer nanoseconds) and integrated
 by the batch kernel, CHUNK strokes a task, through the engine of `crawler sweep` in this
-process (sweep.engine.InProcess and sweep.evaluate: the same path as a sweep's chunks).
+process (sweep.engine.InProcess and sweep.evaluate: the same path as a sweep's chunks),
+into the sweep's outputs (the displacement; Table 2's simulated regime). `runs` gives x1
+at every setpoint of a few cycles (the composite stride's legs), not a map.
 Square waves and polygons are piecewise linear, so their simulated cycles are exact for
 any sampling rate; breathers are sampled at `rate` setpoints per second plus their kinks.
 """
@@ -29,7 +31,8 @@ from crawler_ros.core.balance import solve_velocity
 from crawler_ros.core.friction import Friction
 from crawler_ros.core.schedule import sampled_run
 from crawler_ros.sweep.engine import InProcess
-from crawler_ros.sweep.evaluate import job_displacements
+from crawler_ros.sweep.evaluate import job_outputs
+from crawler_ros.sweep.outputs import OUTPUTS
 import numpy as np
 
 RATE = 10.0     # setpoints per second besides the kinks, as in test/test_theory.py
@@ -56,21 +59,38 @@ _QUIET = Progress()
 
 def displacements(jobs, progress: Optional[Progress] = None) -> np.ndarray:
     """Return the displacement of x1 over the first cycle of every job."""
+    return outputs(jobs, ('displacement',), progress)['displacement']
+
+
+def outputs(jobs, names, progress: Optional[Progress] = None) -> dict:
+    """
+    Return the sweep's outputs of the first cycle of every job.
+
+    Args:
+        jobs: the Jobs.
+        names: outputs of sweep.outputs.OUTPUTS (`displacement`, `simulated_regime`, ...).
+        progress: told the jobs done after every task.
+
+    Returns:
+        {name: (len(jobs),) array}, the stored types (a regime as its code).
+    """
     progress = progress or _QUIET
-    out = np.empty(len(jobs))
+    out = {name: np.empty(len(jobs), dtype=OUTPUTS[name].dtype) for name in names}
     tasks = [slice(lo, min(lo + CHUNK, len(jobs))) for lo in range(0, len(jobs), CHUNK)]
     done = 0
     with InProcess() as engine:
-        for region, values in engine.results(_task, jobs, tasks):
-            out[region] = values
-            done += len(values)
+        for region, values in engine.results(_task, (jobs, tuple(names)), tasks):
+            for name, value in values.items():
+                out[name][region] = value
+            done += region.stop - region.start
             progress.tick(done, len(jobs))
     return out
 
 
-def _task(jobs, region: slice):
+def _task(shared, region: slice):
     """One task: the jobs of `region` through the sweep's evaluator."""
-    return region, job_displacements(jobs[region])
+    jobs, names = shared
+    return region, job_outputs(jobs[region], names)
 
 
 def runs(jobs, progress: Optional[Progress] = None) -> list:

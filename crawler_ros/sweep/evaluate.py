@@ -20,7 +20,8 @@ chunk, so their results are the same to the last bit. A chunk's distinct strokes
 built and sampled once each (schedule.Schedule, as `crawler simulate` samples them);
 every point's cycle is its stroke's setpoint intervals on its own law, in batch.step
 calls of at most BLOCK lengths, summed in order as the simulator accumulates x1 (the
-same bits as schedule.batch_cycle_displacements).
+same bits as schedule.batch_cycle_displacements). Asked for the simulated regime, the
+same interval steps of the square waves are classified as they come (core.wave_regime).
 """
 
 from functools import cached_property
@@ -32,6 +33,7 @@ from crawler_ros.core import params as schema
 from crawler_ros.core.batch import step
 from crawler_ros.core.schedule import Schedule
 from crawler_ros.core.theory import predict
+from crawler_ros.core.wave_regime import classify, WaveRegimes
 from crawler_ros.sweep import grid
 from crawler_ros.sweep import outputs as registry
 import numpy as np
@@ -48,14 +50,16 @@ class Points:
 
     strokes: the distinct strokes; owner: (P,) index into strokes of every point; laws:
     (P, 4) tau_minus, tau_plus, mu_minus, mu_plus; rates: setpoints per second of each
-    stroke. Each quantity is computed when first asked for.
+    stroke; classify: whether the cycles' integration also classifies the square waves
+    (the regime outputs are asked for). Each quantity is computed when first asked for.
     """
 
-    def __init__(self, strokes, owner, laws, rates):
+    def __init__(self, strokes, owner, laws, rates, classify: bool = False):
         self.strokes = list(strokes)
         self.owner = np.asarray(owner, dtype=np.intp)
         self.laws = np.asarray(laws, dtype=float).reshape(len(self.owner), 4)
         self.rates = list(rates)
+        self.classify = classify
 
     @cached_property
     def schedules(self) -> list:
@@ -65,7 +69,27 @@ class Points:
     @cached_property
     def displacement(self) -> np.ndarray:
         """Return x1's displacement [m] over one cycle of every point."""
-        return cycle_displacements(self.schedules, self.owner, self.laws)
+        return self._cycles[0]
+
+    @cached_property
+    def wave_regimes(self) -> WaveRegimes:
+        """Return every point's simulated regime: regime -1 and shares 0.0 but square waves."""
+        if self._cycles[1] is None:     # asked for without `classify`: integrate again
+            self.classify = True
+            del self.__dict__['_cycles']
+        return self._cycles[1]
+
+    @cached_property
+    def square_wave(self) -> np.ndarray:
+        """Return whether each point's stroke is a square wave (its regime is classified)."""
+        return np.array([s.kind == 'square_wave' for s in self.strokes], dtype=bool)[self.owner]
+
+    @cached_property
+    def _cycles(self) -> tuple:
+        """Return (displacement, WaveRegimes or None without `classify`) of every point."""
+        regimes = _Regimes(self) if self.classify else None
+        displacement = cycle_displacements(self.schedules, self.owner, self.laws, regimes)
+        return displacement, None if regimes is None else regimes.result
 
     @cached_property
     def period(self) -> np.ndarray:
@@ -95,15 +119,17 @@ class Points:
                 for k, law in zip(self.owner.tolist(), self.laws.tolist())]
 
 
-def cycle_displacements(schedules, owner, laws) -> np.ndarray:
+def cycle_displacements(schedules, owner, laws, observer=None) -> np.ndarray:
     """
     Return the displacement [m] over one cycle of each point on its stroke and law.
 
     schedules: one Schedule per distinct stroke; owner: (P,) the schedule of each point;
-    laws: (P, 4). Points whose strokes have the same N and number of intervals go through
-    batch.step together, at most BLOCK lengths a call (a large body alone, its arrays not
-    copied); each point's interval steps are summed in order (np.cumsum is a sequential
-    sum; + 0.0 gives the simulator's +0.0 where every step is -0.0).
+    laws: (P, 4); observer: if given, observer.steps(points, steps) gets the (len(points),
+    n) interval displacements [m] of every batch. Points whose strokes have the same N and
+    number of intervals go through batch.step together, at most BLOCK lengths a call (a
+    large body alone, its arrays not copied); each point's interval steps are summed in
+    order (np.cumsum is a sequential sum; + 0.0 gives the simulator's +0.0 where every
+    step is -0.0).
     """
     out = np.empty(len(owner))
     groups = {}
@@ -116,9 +142,38 @@ def cycle_displacements(schedules, owner, laws) -> np.ndarray:
         for lo in range(0, len(points), per_call):
             which = points[lo:lo + per_call]
             parts = [schedules[k].intervals for k in owner[which].tolist()]
-            steps = step(*buffers.fill(parts, laws[which], n))
-            out[which] = np.cumsum(steps.reshape(len(which), n), axis=1)[:, -1] + 0.0
+            steps = step(*buffers.fill(parts, laws[which], n)).reshape(len(which), n)
+            out[which] = np.cumsum(steps, axis=1)[:, -1] + 0.0
+            if observer is not None:
+                observer.steps(which, steps)
     return out
+
+
+class _Regimes:
+    """Classify the square waves' cycles from their interval steps, batch by batch."""
+
+    def __init__(self, points: Points):
+        self.points = points
+        count = len(points.owner)
+        self.result = WaveRegimes(np.full(count, -1, dtype=np.int8), np.zeros(count),
+                                  np.zeros(count))
+        # (epsilon, width, speed) of each stroke; NaN but square waves
+        self.waves = np.array([(s.epsilon, s.width, s.speed) if s.kind == 'square_wave'
+                               else (np.nan,) * 3 for s in points.strokes]).reshape(-1, 3)
+
+    def steps(self, which: np.ndarray, steps: np.ndarray) -> None:
+        """Classify the square waves among points `which` from their (P, n) interval steps."""
+        chosen = self.points.square_wave[which]
+        if not chosen.any():
+            return
+        which, steps = which[chosen], steps[chosen]
+        kinds, inverse = np.unique(self.points.owner[which], return_inverse=True)
+        stamps = np.stack([self.points.schedules[k].interval_stamps_ns
+                           for k in kinds.tolist()])[inverse.ravel()]
+        waves = self.waves[self.points.owner[which]]
+        found = classify(steps, stamps, waves[:, 0], waves[:, 1], waves[:, 2])
+        for target, values in zip(self.result, found):
+            target[which] = values
 
 
 class _Buffers:
@@ -189,17 +244,28 @@ def evaluate_chunk(spec, index: int) -> dict:
     start = time.perf_counter()
     points, region = chunk_points(spec, index)
     shape = tuple(s.stop - s.start for s in region)
-    values = {}
-    for name in registry.stored(spec.outputs):
-        output = registry.OUTPUTS[name]
-        values[name] = np.asarray(output.compute(points), dtype=output.dtype).reshape(shape)
+    values = {name: value.reshape(shape)
+              for name, value in compute(points, registry.stored(spec.outputs)).items()}
     return {'index': index, 'region': region, 'outputs': values,
             'seconds': time.perf_counter() - start,
             'worker': f'{socket.gethostname()}:{os.getpid()}'}
 
 
-def job_displacements(jobs) -> np.ndarray:
-    """Return the one-cycle displacement of each (stroke, Friction, rate) job, in order."""
+def job_outputs(jobs, names) -> dict:
+    """Return {name: (len(jobs),) array} of the named outputs of each (stroke, Friction, rate)."""
     points = Points([j[0] for j in jobs], np.arange(len(jobs)), [j[1].law for j in jobs],
                     [j[2] for j in jobs])
-    return points.displacement
+    return compute(points, names)
+
+
+def compute(points: Points, names) -> dict:
+    """
+    Return {name: (P,) array} of the named outputs of the points (registry.OUTPUTS).
+
+    The square waves are classified in the same pass as the displacement if any output
+    asks for their regime.
+    """
+    names = tuple(names)
+    points.classify = points.classify or registry.classifies(names)
+    return {name: np.asarray(registry.OUTPUTS[name].compute(points),
+                             dtype=registry.OUTPUTS[name].dtype) for name in names}

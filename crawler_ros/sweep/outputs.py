@@ -19,17 +19,19 @@ Each output reads the evaluated points (evaluate.Points: displacement, period, t
 forms and core.metrics' figures, each computed once, when an output first asks for it)
 and gives one value per point. No NaN is stored: where the paper has no closed form, or
 its assumptions fail (Table 2), `predicted` and `difference` hold 0.0 and the mask
-`admissible` holds 0; it is stored whenever either is. A chunk never written reads as
-the fill value (NaN for the doubles, the `fill` of the integers); the store's chunk
-record says which chunks are done.
+`admissible` holds 0; it is stored whenever either is. The simulated regime is read off
+square waves only: elsewhere `simulated_regime` holds -1, the shares at rest 0.0 and the
+mask `classified` 0. A chunk never written reads as the fill value (NaN for the doubles,
+the `fill` of the integers); the store's chunk record says which chunks are done.
 """
 
 from dataclasses import dataclass
 from typing import Callable
 
+from crawler_ros.core import wave_regime
 import numpy as np
 
-REGIMES = ('none', 'stick-slip', 'sliding')   # Table 2; 'none' is the paper's blank
+REGIMES = wave_regime.REGIMES   # Table 2: none (the paper's blank), stick-slip, sliding
 
 
 @dataclass(frozen=True)
@@ -81,6 +83,16 @@ _LIST = [
            'hold (Table 2 for square waves), else 0', _admissible),
     Output('regime', 'i1', -128, '1', "the paper's regime: 0 none (Table 2's blank), 1 "
            'stick-slip, 2 sliding (theory.predict)', _regime),
+    # the simulated cycle's motion (core.wave_regime), square waves only
+    Output('simulated_regime', 'i1', -128, '1', 'regime of the simulated square-wave cycle: '
+           '0 none, 1 stick-slip, 2 sliding; -1 where classified is 0 (core.wave_regime)',
+           lambda p: p.wave_regimes.regime),
+    Output('rest_undeformed', 'f8', np.nan, '1', 'share of the period with the undeformed '
+           'part at rest; 0.0 where classified is 0', lambda p: p.wave_regimes.rest_undeformed),
+    Output('rest_deformed', 'f8', np.nan, '1', 'share of the period with the deformed part '
+           'at rest; 0.0 where classified is 0', lambda p: p.wave_regimes.rest_deformed),
+    Output('classified', 'u1', 255, '1', '1 where the stroke is a square wave (its simulated '
+           'regime is classified), else 0', lambda p: p.square_wave.astype(np.uint8)),
     # core.metrics (the balance at Gauss nodes of every setpoint interval)
     Output('dissipation', 'f8', np.nan, 'J', 'energy the substrate takes in a cycle (= the '
            "actuators' work; core.metrics)", lambda p: p.metrics['dissipation']),
@@ -94,13 +106,22 @@ _LIST = [
            'and the cycle (core.metrics)', lambda p: p.metrics['peak_force']),
 ]
 OUTPUTS = {o.name: o for o in _LIST}
-# asked for one of these, the store also holds the mask
-NEEDS_MASK = {'predicted', 'difference'}
+# the mask stored with each output that holds a fill value where the mask is 0
+MASKS = {'predicted': 'admissible', 'difference': 'admissible',
+         'simulated_regime': 'classified', 'rest_undeformed': 'classified',
+         'rest_deformed': 'classified'}
+WAVE_REGIME = ('simulated_regime', 'rest_undeformed', 'rest_deformed')
 
 
 def stored(names) -> tuple:
-    """Return the outputs stored for the names a spec asks for (the mask added)."""
+    """Return the outputs stored for the names a spec asks for (their masks added)."""
     names = list(names)
-    if NEEDS_MASK & set(names) and 'admissible' not in names:
-        names.append('admissible')
+    for name in list(names):
+        if name in MASKS and MASKS[name] not in names:
+            names.append(MASKS[name])
     return tuple(names)
+
+
+def classifies(names) -> bool:
+    """Return whether any of the outputs named needs the square waves' simulated regime."""
+    return any(name in WAVE_REGIME for name in names)

@@ -18,8 +18,9 @@
 In the style of the paper's Fig. 7 and Table 2 (and `crawler paper`'s table2.png): a
 regime (or sign) is drawn as regions of flat colour with their boundaries; a displacement,
 speed or difference on a diverging scale centred at zero, with the zero line of a
-displacement, speed or prediction (the sign boundary); `predicted` and `difference` are
-blank where no closed form holds. Where the store holds the mask `admissible`, its
+displacement, speed or prediction (the sign boundary); an output is blank where its mask
+is 0 (`predicted` and `difference` where no closed form holds, the simulated regime and
+shares at rest where the stroke is not a square wave). Where the store holds the mask `admissible`, its
 boundary (where the closed form stops holding) is drawn dashed. Chunks not stored yet
 are left blank.
 """
@@ -35,6 +36,9 @@ SIGNED = ('displacement', 'speed', 'predicted', 'efficiency')
 CATEGORIES = {
     'regime': ([0, 1, 2], ['none (Table 2 blank)', 'stick-slip', 'sliding'],
                ['#e5e5e5', '#c6dbef', '#fdd0a2']),
+    'simulated_regime': ([0, 1, 2], ['none (mixed motion)', 'stick-slip', 'sliding'],
+                         ['#e5e5e5', '#c6dbef', '#fdd0a2']),
+    'classified': ([0, 1], ['not a square wave', 'square wave'], ['#f7f7f7', '#c7e9c0']),
     'sign': ([-1, 0, 1], ['negative', 'zero', 'positive'], ['#92c5de', '#f7f7f7', '#f4a582']),
     'admissible': ([0, 1], ['no closed form', 'closed form holds'], ['#e5e5e5', '#c7e9c0']),
 }
@@ -160,10 +164,17 @@ def _label(dataset, name: str) -> str:
     return f'{name}: {described.description}' if described else name
 
 
+def _masked(frame, z: str) -> np.ndarray:
+    """Return z as floats, NaN where its chunk is not stored or its mask is 0 (blank)."""
+    values = _values(frame, z)
+    mask = registry.MASKS.get(z)
+    if mask in frame:
+        values[_values(frame, mask) != 1.0] = np.nan
+    return values
+
+
 def _map(axes, figure, frame, x: str, y: str, z: str) -> None:
-    xs, ys, values = frame[x].values, frame[y].values, _values(frame, z)
-    if z in registry.NEEDS_MASK and 'admissible' in frame:
-        values[_values(frame, 'admissible') != 1.0] = np.nan     # no closed form: blank
+    xs, ys, values = frame[x].values, frame[y].values, _masked(frame, z)
     if z in CATEGORIES:
         codes, names, colours = CATEGORIES[z]
         _categorical(axes, xs, ys, values, codes, names, colours)
@@ -212,7 +223,7 @@ def _diverging(axes, figure, xs, ys, values, z: str) -> None:
 
 
 def _scatter(axes, figure, frame, x: str, y: str, z: str) -> None:
-    values = _values(frame, z)
+    values = _masked(frame, z)
     xs, ys = frame[x].values, frame[y].values
     if z in CATEGORIES:
         codes, names, colours = CATEGORIES[z]
