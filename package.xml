@@ -53,6 +53,8 @@
   <!-- pip too: mcap-ros2-support, and the mcap library it depends on (mcap has no key of
        its own in rosdistro: docs/interfaces.md, Dependencies) -->
   <exec_depend>mcap-ros2-support</exec_depend>
+  <!-- pycma: rosdistro has no key for it; the -pip convention, as for rosbags -->
+  <exec_depend>python3-cma-pip</exec_depend>
 
   <test_depend>ament_copyright</test_depend>
   <test_depend>ament_flake8</test_depend>
