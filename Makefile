@@ -6,7 +6,7 @@ VENV := .venv
 # Keyed on requirements.txt: the venv is (re)installed only when the pins change.
 STAMP := $(VENV)/.requirements.stamp
 
-.PHONY: setup test demo soak stress paper sweep-bench design-check clean
+.PHONY: setup test demo soak stress paper sweep-bench table2 design-check clean
 
 setup: $(STAMP)
 	$(VENV)/bin/colcon --log-base log build --paths . --build-base build --install-base install
@@ -64,6 +64,11 @@ SWEEP_OUT ?= /tmp/crawler-sweep-map-1e6.zarr
 sweep-bench: setup
 	rm -rf $(SWEEP_OUT)
 	. ./env.sh && crawler sweep sweeps/map_1e6.yaml --out $(SWEEP_OUT)
+
+# Not part of `make test` (it runs a 20 x 19 x 6 grid): sweeps/table2.yaml as it is (59 400
+# square waves at N = 40, on a LocalCluster) against the paper's Table 2 and closed forms.
+table2: setup
+	. ./env.sh && CRAWLER_TABLE2=full python -m pytest test/test_sweep_table2.py -q
 
 # Everything `make setup` made, the venv included.
 clean:

@@ -20,9 +20,9 @@ regime (or sign) is drawn as regions of flat colour with their boundaries; a dis
 speed or difference on a diverging scale centred at zero, with the zero line of a
 displacement, speed or prediction (the sign boundary); an output is blank where its mask
 is 0 (`predicted` and `difference` where no closed form holds, the simulated regime and
-shares at rest where the stroke is not a square wave). Where the store holds the mask `admissible`, its
-boundary (where the closed form stops holding) is drawn dashed. Chunks not stored yet
-are left blank.
+shares at rest where the stroke is not a square wave). Where the store holds the mask
+`admissible`, its boundary (where the closed form stops holding) is drawn dashed. Chunks
+not stored yet are left blank.
 """
 
 import os
