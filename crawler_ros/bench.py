@@ -680,6 +680,10 @@ def _g(value) -> str:
     return str(value)
 
 
+def _listed(values) -> str:
+    return ', '.join(f'{v:.2f}' for v in values)
+
+
 def _sweep_lines(sweep: dict) -> list:
     if 'skipped' in sweep or 'error' in sweep:
         return ['  ' + sweep.get('error', 'skipped (--quick)')]
@@ -688,6 +692,9 @@ def _sweep_lines(sweep: dict) -> list:
     lines = [f"  N = 10 map of {rates['points']} points: {per_s['1']:.0f} points/s on 1 worker "
              f"process, {per_s['2']:.0f} on 2 (x{rates['scaling_2_over_1']}), "
              f"{per_s['in_process']:.0f} in process",
+             f"  cores the workers got: 1 worker {_listed(rates['cores_used']['1'])}, 2 workers "
+             f"{_listed(rates['cores_used']['2'])} (load average "
+             f"{_listed(rates['load_average'])})",
              f"  overhead per task {over['overhead_ms_per_task']} ms ({over['tasks']} tasks of "
              f"one point in {over['wall_s']} s on 2 workers)",
              '  store writes per chunk: ' + ', '.join(

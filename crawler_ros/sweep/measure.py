@@ -18,7 +18,8 @@ How fast `crawler sweep` is: the figures of `crawler bench` (docs/benchmarks.md,
 - points/s of one map of 10^5 points (breathing at N = 10, 200 setpoints/s, Bingham
   laws; 20 chunks of 5 strokes on 1000 laws) on LocalClusters of 1 and 2 worker
   processes (alternating, the best of three each), and in this process, with the
-  scaling from 1 to 2 workers;
+  scaling from 1 to 2 workers, the cores the workers got (their CPU seconds over the
+  wall time: on a loaded host, what bounds the scaling) and their points per CPU second;
 - the overhead per task: tiny chunks (one point each) through the same path (scheduler,
   result, store, record), the wall time less the compute time the workers report;
 - the store's write time per chunk of 10^3 to 10^6 points (the client writes every
@@ -76,15 +77,28 @@ def rates(directory: str, quick: bool) -> dict:
     from crawler_ros.core import kernel
     kernel.warm()       # the workers' plugin warms theirs before they run a task
     runs = {'in_process': [], '1': [], '2': []}
+    cores, per_cpu_s, load = {'1': [], '2': []}, {'1': [], '2': []}, []
     with InProcess() as engine:
         runs['in_process'].append(_rate(_run(document, engine, directory)))
     for _ in range(1 if quick else REPEATS):
         for workers in (1, 2):
             with _cluster(workers) as engine:
-                runs[str(workers)].append(_rate(_run(document, engine, directory)))
+                load.append(round(os.getloadavg()[0], 2))
+                before = _worker_cpu_s(engine)
+                done = _run(document, engine, directory)
+                used = _worker_cpu_s(engine) - before
+            runs[str(workers)].append(_rate(done))
+            cores[str(workers)].append(round(used / done['seconds'], 3))
+            per_cpu_s[str(workers)].append(round(done['points'] / max(used, 1e-9), 1))
     best = {name: max(values) for name, values in runs.items()}
     return {'points': 1000 * amplitudes, 'points_per_s': best, 'runs': runs,
-            'scaling_2_over_1': round(best['2'] / best['1'], 3)}
+            'scaling_2_over_1': round(best['2'] / best['1'], 3),
+            'cores_used': cores, 'points_per_worker_cpu_s': per_cpu_s, 'load_average': load}
+
+
+def _worker_cpu_s(engine) -> float:
+    """Return the CPU seconds (user and system) the cluster's worker processes have used."""
+    return sum(t[0] + t[1] for t in engine.client.run(os.times).values())
 
 
 def _rate(done: dict) -> float:

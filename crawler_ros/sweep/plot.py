@@ -16,11 +16,12 @@
 `crawler sweep plot`: one output of a stored sweep over two of its axes, as a map.
 
 In the style of the paper's Fig. 7 and Table 2 (and `crawler paper`'s table2.png): a
-regime (or sign) is drawn as regions of flat colour with their boundaries; a displacement,
-speed or difference on a diverging scale centred at zero, with the zero line of a
-displacement, speed or prediction (the sign boundary); an output is blank where its mask
-is 0 (`predicted` and `difference` where no closed form holds, the simulated regime and
-shares at rest where the stroke is not a square wave). Where the store holds the mask
+regime (or sign) is drawn as regions of flat colour with their boundaries; a share of the
+period (at rest, stuck) on a scale from 0 to 1; a displacement, speed or difference on a
+diverging scale centred at zero, with the zero line of a displacement, speed or prediction
+(the sign boundary). An output is blank where its mask is 0 (`predicted` and `difference`
+where no closed form holds, the simulated regime and shares at rest where the stroke is not
+a square wave). Where the store holds the mask
 `admissible`, its boundary (where the closed form stops holding) is drawn dashed. Chunks
 not stored yet are left blank.
 """
@@ -33,6 +34,7 @@ import numpy as np
 
 # outputs whose zero line is the direction of crawling changing (not a difference's rounding)
 SIGNED = ('displacement', 'speed', 'predicted', 'efficiency')
+SHARES = ('rest_undeformed', 'rest_deformed', 'stick_fraction')    # in [0, 1]
 CATEGORIES = {
     'regime': ([0, 1, 2], ['none (Table 2 blank)', 'stick-slip', 'sliding'],
                ['#e5e5e5', '#c6dbef', '#fdd0a2']),
@@ -209,17 +211,24 @@ def _categorical(axes, xs, ys, values, codes, names, colours) -> None:
 
 
 def _diverging(axes, figure, xs, ys, values, z: str) -> None:
-    from matplotlib.colors import TwoSlopeNorm
-    finite = values[np.isfinite(values)]
-    extent = float(np.max(np.abs(finite))) if finite.size else 1.0
-    extent = extent or 1.0
-    mesh = axes.pcolormesh(xs, ys, values, cmap='RdBu_r', shading='nearest', rasterized=True,
-                           norm=TwoSlopeNorm(0.0, -extent, extent))
+    mesh = axes.pcolormesh(xs, ys, values, shading='nearest', rasterized=True,
+                           **_scale(values, z))
     figure.colorbar(mesh, ax=axes, label=f'{z} [{registry.OUTPUTS[z].units}]')
+    finite = values[np.isfinite(values)]
     if z in SIGNED and finite.size and finite.min() < 0.0 < finite.max():
         axes.contour(xs, ys, values, levels=[0.0], colors='k', linewidths=1.3)
         axes.plot([], [], 'k-', label=f'{z} = 0 (sign boundary)')
         axes.legend(loc='upper left', fontsize=8)
+
+
+def _scale(values, z: str) -> dict:
+    """Return the colour scale: [0, 1] for a share of the period, else centred at zero."""
+    from matplotlib.colors import Normalize, TwoSlopeNorm
+    if z in SHARES:
+        return {'cmap': 'viridis', 'norm': Normalize(0.0, 1.0)}
+    finite = values[np.isfinite(values)]
+    extent = (float(np.max(np.abs(finite))) if finite.size else 1.0) or 1.0
+    return {'cmap': 'RdBu_r', 'norm': TwoSlopeNorm(0.0, -extent, extent)}
 
 
 def _scatter(axes, figure, frame, x: str, y: str, z: str) -> None:
@@ -234,8 +243,5 @@ def _scatter(axes, figure, frame, x: str, y: str, z: str) -> None:
                              edgecolors='k', linewidths=0.2)
         axes.legend(loc='upper right', fontsize=8)
         return
-    finite = values[np.isfinite(values)]
-    extent = float(np.max(np.abs(finite))) if finite.size else 1.0
-    points = axes.scatter(xs, ys, c=values, s=9, cmap='RdBu_r', vmin=-extent or -1.0,
-                          vmax=extent or 1.0)
+    points = axes.scatter(xs, ys, c=values, s=9, **_scale(values, z))
     figure.colorbar(points, ax=axes, label=f'{z} [{registry.OUTPUTS[z].units}]')
