@@ -258,3 +258,19 @@ def test_plot_draws_a_map(tmp_path, capsys):
                           capsys)
         assert code == 2 and field in err and len(err.strip().splitlines()) == 1
         assert not (tmp_path / 'bad.png').exists()
+
+
+def test_a_set_stop_ends_the_sweep_after_the_chunk_being_stored(tmp_path):
+    # the signal handler's Event: its KeyboardInterrupt may be lost in a weakref callback
+    import threading
+    from crawler_ros.sweep.engine import InProcess, sweep as run_chunks
+    from crawler_ros.sweep.store import open_store
+    spec = specs.parse({'axes': {'friction.tau_minus': {'linspace': [1.0, 2.0, 6]}},
+                        'chunk': 2})
+    store = open_store(str(tmp_path / 'out.zarr'), spec)
+    stop = threading.Event()
+    stop.set()
+    with open(os.devnull, 'w') as quiet, InProcess() as engine:
+        with pytest.raises(KeyboardInterrupt):
+            run_chunks(spec, store, engine, quiet, stop)
+    assert (store.chunks, len(store.missing())) == (3, 2)

@@ -54,12 +54,15 @@ class InProcess:
         self.close()
 
 
-def sweep(spec, store, engine, stream=None) -> dict:
+def sweep(spec, store, engine, stream=None, stop=None) -> dict:
     """
     Compute and store every chunk of `spec` that `store` is missing, on `engine`.
 
-    Returns {'chunks', 'computed', 'points', 'seconds'}: the sweep's chunks, those computed
-    in this run and their points, and the wall time.
+    `stop` (a threading.Event, optional): once set, KeyboardInterrupt after the chunk
+    being stored (a signal handler's own KeyboardInterrupt can land where Python ignores
+    it: in a weakref or __del__ callback). Returns {'chunks', 'computed', 'points',
+    'seconds'}: the sweep's chunks, those computed in this run and their points, and the
+    wall time.
     """
     stream = stream or sys.stderr
     todo = store.missing()
@@ -73,6 +76,8 @@ def sweep(spec, store, engine, stream=None) -> dict:
             store.write(result)
             computed += 1
             bar.update(sizes[result['index']])
+            if stop is not None and stop.is_set():
+                raise KeyboardInterrupt
     finally:
         bar.close()
     return {'chunks': store.chunks, 'computed': computed, 'points': sum(sizes.values()),

@@ -23,6 +23,7 @@ sweep runs, not when `crawler` builds its parser.
 
 import signal
 import sys
+import threading
 import time
 
 from crawler_ros.core import params as schema
@@ -53,7 +54,7 @@ def run_sweep(spec_path: str, out: str, scheduler: str = None, workers: int = No
                                 if scheduler else f'--workers must be >= 0, got {workers}')
     spec = specs.load(spec_path)
     resumed = stores.check_existing(out, spec)
-    _stop_on_signals()
+    stop = _stop_on_signals()
     with _engine(scheduler, workers) as engine:
         store = stores.open_store(out, spec)
         _say(stream, f'{spec.points} points ({" x ".join(map(str, spec.shape))} over '
@@ -67,7 +68,7 @@ def run_sweep(spec_path: str, out: str, scheduler: str = None, workers: int = No
              + (' (resumed)' if resumed else '') + f'; computing {todo}')
         from crawler_ros.sweep.engine import sweep
         try:
-            done = sweep(spec, store, engine, stream)
+            done = sweep(spec, store, engine, stream, stop)
         except KeyboardInterrupt:
             left = len(store.missing())
             _say(stream, f'interrupted: {store.chunks - left} of {store.chunks} chunks '
@@ -80,17 +81,24 @@ def run_sweep(spec_path: str, out: str, scheduler: str = None, workers: int = No
     return 0
 
 
-def _stop_on_signals() -> None:
+def _stop_on_signals() -> threading.Event:
     """
     Make SIGINT and SIGTERM stop the sweep as Ctrl-C does (KeyboardInterrupt).
 
     A process started in the background by a non-interactive shell inherits SIGINT
     ignored, and Python then installs no handler of its own: the sweep would not stop.
+    The handler's KeyboardInterrupt is lost if it lands in a callback whose exceptions
+    Python ignores (a weakref's, seen once in 4 runs of the SIGINT test): the Event it
+    sets stops the sweep after the next chunk stored.
     """
+    stop = threading.Event()
+
     def interrupt(signum, frame):
+        stop.set()
         raise KeyboardInterrupt
     signal.signal(signal.SIGINT, interrupt)
     signal.signal(signal.SIGTERM, interrupt)
+    return stop
 
 
 def _engine(scheduler, workers):
