@@ -24,8 +24,11 @@ is reproduced exactly.
 
 from dataclasses import dataclass, field
 import math
+from typing import Any, Dict, List, Tuple
 
 import numpy as np
+
+from .arrays import FloatArray, FloatOrArray
 
 
 def _check(condition: bool, message: str):
@@ -57,28 +60,30 @@ class Stroke:
     kind = 'stroke'
     piecewise_linear = False
 
-    def phase(self, t):
+    def phase(self, t: FloatOrArray) -> FloatOrArray:
+        """Time t [s] folded into one period [0, T)."""
         return np.mod(np.asarray(t, dtype=float), self.period)
 
-    def lengths(self, t) -> np.ndarray:
+    def lengths(self, t: FloatOrArray) -> FloatArray:
         """Segment lengths l_i [m] at time t: shape (N,) for scalar t, (len(t), N) else."""
         return self._lengths(self.phase(t))
 
-    def rates(self, t) -> np.ndarray:
+    def rates(self, t: FloatOrArray) -> FloatArray:
         """Right derivatives dl_i/dt [m/s] at time t, same shapes as lengths()."""
         return self._rates(self.phase(t))
 
-    def reference_lengths(self) -> np.ndarray:
+    def reference_lengths(self) -> FloatArray:
+        """Segment lengths l_i [m] at t = 0, shape (N,)."""
         return self.lengths(0.0)
 
-    def describe(self) -> dict:
+    def describe(self) -> Dict[str, Any]:
         """JSON-ready description: type, parameters, period, segments, kinks."""
         return {'type': self.kind, 'period': self.period, 'segments': self.n_segments,
                 **self.parameters(), 'kinks': [float(k) for k in self.kinks()]}
 
-    def sample_times(self, rate: float, cycles: int = 1) -> np.ndarray:
+    def sample_times(self, rate: float, cycles: int = 1) -> FloatArray:
         """
-        Setpoint times over `cycles` periods: a grid of ~rate per second plus the kinks.
+        Setpoint times [s] over `cycles` periods: a grid of ~rate per second plus the kinks.
 
         Each period holds round(period * rate) equal steps (at least one), so cycle
         boundaries are samples; the kinks are added so polygons and peaks are exact.
@@ -133,10 +138,12 @@ class Breathing(Stroke):
         rate = self.delta * _sin2_rate(t, self.period)
         return np.multiply.outer(rate / self.n_segments, np.ones(self.n_segments))
 
-    def kinks(self):
+    def kinks(self) -> FloatArray:
+        """Kink times [s]: the rest shape 0 and the peak T/2."""
         return np.array([0.0, 0.5 * self.period])
 
-    def parameters(self):
+    def parameters(self) -> Dict[str, float]:
+        """Length L and amplitude delta [m]."""
         return {'length': self.length, 'delta': self.delta}
 
 
@@ -172,10 +179,12 @@ class ConstantLength(Stroke):
         rate = self.delta * _sin2_rate(t, self.period)
         return np.stack([rate, -rate], axis=-1)
 
-    def kinks(self):
+    def kinks(self) -> FloatArray:
+        """Kink times [s]: the rest shape 0 and the peak T/2."""
         return np.array([0.0, 0.5 * self.period])
 
-    def parameters(self):
+    def parameters(self) -> Dict[str, float]:
+        """Length L, amplitude delta [m] and the first segment's fraction L_1/L."""
         return {'length': self.length, 'delta': self.delta,
                 'segment_fraction': self.first_fraction}
 
@@ -201,7 +210,8 @@ class _Legs:
         object.__setattr__(self, '_times', times)
 
     @property
-    def n_segments(self):
+    def n_segments(self) -> int:
+        """Count N of segments: the length of a vertex."""
         return len(self.vertices[0])
 
     def _leg(self, t):
@@ -219,10 +229,11 @@ class _Legs:
         dt = (self._times[leg + 1] - self._times[leg])[..., None]
         return (self._points[leg + 1] - self._points[leg]) / dt
 
-    def kinks(self):
+    def kinks(self) -> FloatArray:
+        """Kink times [s]: the vertices' times in one period."""
         return self._times[:-1].copy()
 
-    def legs(self):
+    def legs(self) -> Tuple[FloatArray, FloatArray, FloatArray]:
         """Return the K legs: start shapes (K, N), end shapes (K, N) [m], durations (K,) [s]."""
         return self._points[:-1], self._points[1:], np.diff(self._times)
 
@@ -250,7 +261,8 @@ class Polygon(_Legs, Stroke):
         times[-1] = self.period
         self._close(points, times)
 
-    def parameters(self):
+    def parameters(self) -> Dict[str, Any]:
+        """Parameters it was built from, else its vertices [m]."""
         return dict(self.params) or {'vertices': [list(v) for v in self.vertices]}
 
 
@@ -283,10 +295,12 @@ class Loop(_Legs, Stroke):
         self._close(points, np.concatenate([[0.0], np.cumsum(durations)]))
 
     @property
-    def period(self):
+    def period(self) -> float:
+        """Period T [s]: the sum of the leg durations."""
         return float(self._times[-1])
 
-    def parameters(self):
+    def parameters(self) -> Dict[str, List]:
+        """Vertices [m] and leg durations [s]."""
         return {'vertices': [list(v) for v in self.vertices],
                 'durations': list(self.durations)}
 
@@ -337,7 +351,8 @@ class SquareWave(Stroke):
                            np.linspace(0.0, self.length, self.n_segments + 1))
 
     @property
-    def period(self):
+    def period(self) -> float:
+        """Period (L + delta)/c [s] (4.1)."""
         return (self.length + self.width) / self.speed
 
     def _lengths(self, t):
@@ -360,11 +375,13 @@ class SquareWave(Stroke):
         leaving = (rear >= low) & (rear < high)
         return self.epsilon * self.speed * (inside.astype(float) - leaving)
 
-    def kinks(self):
+    def kinks(self) -> FloatArray:
+        """Kink times [s]: a wave edge crosses a segment boundary."""
         edge_times = np.concatenate([self._edges, self._edges + self.width]) / self.speed
         return np.unique(edge_times[edge_times < self.period])
 
-    def parameters(self):
+    def parameters(self) -> Dict[str, float]:
+        """Length L [m], strain epsilon [1], width delta [m] and speed c [m/s]."""
         return {'length': self.length, 'epsilon': self.epsilon, 'width': self.width,
                 'speed': self.speed}
 
@@ -397,7 +414,8 @@ class PeristalticWave(Stroke):
         object.__setattr__(self, '_mids', mids)
 
     @property
-    def period(self):
+    def period(self) -> float:
+        """Period lambda/c [s]."""
         return self.wavelength / self.speed
 
     def _argument(self, t):
@@ -411,9 +429,11 @@ class PeristalticWave(Stroke):
         return (self.length / self.n_segments) * self.epsilon * (
             np.pi * self.speed / self.wavelength) * np.sin(2.0 * self._argument(t))
 
-    def kinks(self):
+    def kinks(self) -> FloatArray:
+        """Kink times [s]: only 0 (the history is smooth)."""
         return np.array([0.0])
 
-    def parameters(self):
+    def parameters(self) -> Dict[str, float]:
+        """Length L [m], strain epsilon [1], wavelength lambda [m] and speed c [m/s]."""
         return {'length': self.length, 'epsilon': self.epsilon,
                 'wavelength': self.wavelength, 'speed': self.speed}

@@ -27,12 +27,15 @@ derivation assumes (3.13), so that a test can check both routes agree.
 
 from dataclasses import dataclass
 import math
-from typing import Optional, Tuple
+from typing import Callable, Optional, Sequence, Tuple
 
 import numpy as np
 
+from .arrays import FloatOrArray
 from .friction import Friction
-from .strokes import Breathing, ConstantLength, Polygon, SquareWave
+from .strokes import Breathing, ConstantLength, Polygon, SquareWave, Stroke
+
+Legs = Tuple[float, float, float, float]
 
 # ----------------------------------------------------------------------------------------
 # Section 3.1: breathers, Table 1 and (3.5)-(3.17)
@@ -47,26 +50,28 @@ def eq_3_5(ldot: float, friction: Friction) -> Tuple[float, float, float, float]
     return -tp, mp, tm, mm
 
 
-def eq_3_7(x1dot, ldot, tau_1, mu_1, tau_2, mu_2):
+def eq_3_7(x1dot: float, ldot: float, tau_1: float, mu_1: float, tau_2: float,
+           mu_2: float) -> float:
     """Residual of the quadratic (3.7) for x1dot (zero at the balance), ldot != 0."""
     return ((mu_1 - mu_2) / (2.0 * ldot) * x1dot ** 2
             + ((tau_2 - tau_1) / ldot - mu_2) * x1dot - 0.5 * mu_2 * ldot + tau_2)
 
 
-def eq_3_8(ldot, tau_1, tau_2, mu):
+def eq_3_8(ldot: float, tau_1: float, tau_2: float, mu: float) -> float:
     """(3.8): x1dot for mu_1 = mu_2 = mu, as printed."""
     return -(1.0 + (tau_1 + tau_2) / (tau_2 - tau_1 - mu * ldot)) * 0.5 * ldot
 
 
-def eq_3_9(ldot, tau_1, tau_2, mu_1, mu_2):
+def eq_3_9(ldot: float, tau_1: float, tau_2: float, mu_1: float, mu_2: float) -> float:
     """(3.9): discriminant of (3.7) (times 1, i.e. b^2 - 4ac with a = (mu_1 - mu_2)/(2 ldot))."""
     return (mu_1 * mu_2 + (tau_2 - tau_1) ** 2 / ldot ** 2
             + 2.0 / ldot * (mu_2 * tau_1 - mu_1 * tau_2))
 
 
-def eq_3_10(ldot, tau_1, tau_2, mu_1, mu_2, sign: int = -1):
+def eq_3_10(ldot: float, tau_1: float, tau_2: float, mu_1: float, mu_2: float,
+            sign: int = -1) -> float:
     """
-    (3.10): the two roots x1dot^+- of (3.7), as printed (mu_1 != mu_2); sign=-1 is x1dot^-.
+    (3.10): the two roots x1dot^+- [m/s] of (3.7), as printed (mu_1 != mu_2); sign=-1 is x1dot^-.
 
     The admissible root is x1dot^- for every law and both signs of ldot (3.11)-(3.12).
     The printed form cancels when mu_1 ~ mu_2 or tau/|ldot| >> mu; table1_velocity is
@@ -76,7 +81,8 @@ def eq_3_10(ldot, tau_1, tau_2, mu_1, mu_2, sign: int = -1):
     return (mu_2 + (tau_1 - tau_2) / ldot + sign * np.sqrt(disc)) / (mu_1 - mu_2) * ldot
 
 
-def eq_3_12(ldot, tau_1, tau_2, mu_1, mu_2) -> Tuple[float, float]:
+def eq_3_12(ldot: float, tau_1: float, tau_2: float, mu_1: float,
+            mu_2: float) -> Tuple[float, float]:
     """
     Bounds (lower, upper) on the discriminant Delta of (3.9), corrected.
 
@@ -89,11 +95,12 @@ def eq_3_12(ldot, tau_1, tau_2, mu_1, mu_2) -> Tuple[float, float]:
     return (min(mu_1, mu_2) + a) ** 2, (max(mu_1, mu_2) + a) ** 2
 
 
-def _law(friction: Friction):
+def _law(friction: Friction) -> Tuple[float, float, float, float]:
     return friction.tau_minus, friction.tau_plus, friction.mu_minus, friction.mu_plus
 
 
-def _table1_branches(speed, friction: Friction):
+def _table1_branches(speed: FloatOrArray,
+                     friction: Friction) -> Tuple[FloatOrArray, FloatOrArray]:
     """
     x1dot on elongation and on contraction at |ldot| = speed >= 0, without cancellation.
 
@@ -118,9 +125,9 @@ def _table1_branches(speed, friction: Friction):
     return ext, con
 
 
-def table1_velocity(ldot, friction: Friction):
+def table1_velocity(ldot: FloatOrArray, friction: Friction) -> FloatOrArray:
     """
-    Table 1: velocity x1dot of a breather's left end at length rate ldot (scalar or array).
+    Table 1: velocity x1dot [m/s] of a breather's left end at length rate ldot (scalar or array).
 
     Both columns and the general Bingham case: the root x1dot^- of (3.7) selected by
     (3.11), in the stable form of _table1_branches. ldot = 0 gives 0. Depends on ldot
@@ -147,8 +154,8 @@ def table1_printed(ldot: float, friction: Friction) -> float:
     return (first + total / x - root) / (mm - mp) * x
 
 
-def eq_3_14(ldot, alpha):
-    """(3.14), dry friction: x1dot = -(1 - alpha) ldot (elongation), -alpha ldot (contraction)."""
+def eq_3_14(ldot: FloatOrArray, alpha: float) -> FloatOrArray:
+    """(3.14), dry friction: x1dot [m/s] = -(1 - alpha) ldot (elongation), -alpha ldot (contraction)."""
     rate = np.asarray(ldot, dtype=float)
     out = np.where(rate > 0.0, -(1.0 - alpha) * rate, -alpha * rate)
     return float(out) if out.ndim == 0 else out
@@ -166,7 +173,7 @@ def _beta_weights(beta: float) -> Tuple[float, float]:
     return 1.0 / (beta + 1.0), beta / (beta + 1.0)
 
 
-def eq_3_16(ldot, beta: float):
+def eq_3_16(ldot: FloatOrArray, beta: float) -> FloatOrArray:
     """(3.16), Newtonian: x1dot = -ldot/(beta+1) on elongation, -beta ldot/(beta+1) else."""
     ext, con = _beta_weights(beta)
     rate = np.asarray(ldot, dtype=float)
@@ -185,9 +192,10 @@ def eq_3_17(delta: float, beta: float) -> float:
     return (con - ext) * abs(delta)
 
 
-def _gauss_legendre(fun, a: float, b: float, scale: float, depth: int = 0) -> float:
+def _gauss_legendre(fun: Callable[[np.ndarray], np.ndarray], a: float, b: float, scale: float, depth: int = 0) -> float:
     """Adaptive Gauss-Legendre (20 vs 40 nodes) to ~1e-13 relative of max(|I|, scale (b-a))."""
-    def rule(n):
+    def rule(n: int) -> float:
+        """Gauss-Legendre with n nodes on [a, b]."""
         x, w = _NODES[n]
         half = 0.5 * (b - a)
         return half * float(w @ fun(a + half * (x + 1.0)))
@@ -212,7 +220,8 @@ def breathing_displacement(delta: float, period: float, friction: Friction) -> f
     """
     amplitude = math.pi * abs(delta) / period
 
-    def both(theta):
+    def both(theta: np.ndarray) -> np.ndarray:
+        """x1dot [m/s] on extension plus on contraction at |ldot| = A sin theta."""
         ext, con = _table1_branches(amplitude * np.sin(theta), friction)
         return ext + con
     return period / math.pi * _gauss_legendre(both, 0.0, 0.5 * math.pi, amplitude)
@@ -223,9 +232,9 @@ def breathing_displacement(delta: float, period: float, friction: Friction) -> f
 # ----------------------------------------------------------------------------------------
 
 
-def eq_3_25(delta: float, lam: float, h: float, alpha: float):
+def eq_3_25(delta: float, lam: float, h: float, alpha: float) -> Legs:
     """
-    (3.25), dry friction: the four legs (AB, BC, CD, DA) of the composite stride.
+    (3.25), dry friction: the four legs (AB, BC, CD, DA) [m] of the composite stride.
 
     AB and CD keep l_1 + l_2 fixed: (3.14) on the first segment (ldot_1 = -delta, h delta);
     BC and DA satisfy (3.2): (3.14) on the whole body (ldot = +-(h - 1)(2 lam + delta)).
@@ -254,8 +263,8 @@ def eq_3_27(delta: float, lam: float, h: float, alpha: float) -> Tuple[bool, flo
     return bool(2.0 * alpha - 1.0 < threshold), threshold
 
 
-def eq_3_28(delta: float, lam: float, h: float, beta: float):
-    """(3.28), Newtonian: the four legs (AB, BC, CD, DA) of the composite stride, from (3.16)."""
+def eq_3_28(delta: float, lam: float, h: float, beta: float) -> Legs:
+    """(3.28), Newtonian: the four legs (AB, BC, CD, DA) [m] of the composite stride, from (3.16)."""
     ext, con = _beta_weights(beta)
     return (con * delta,
             -ext * (h - 1.0) * (2.0 * lam + delta),
@@ -276,10 +285,10 @@ def eq_3_30(delta: float, lam: float, h: float, beta: float) -> Tuple[bool, floa
     return bool(beta - 1.0 < threshold), threshold
 
 
-def composite_stride_legs(delta: float, lam: float, h: float, durations,
-                          friction: Friction):
+def composite_stride_legs(delta: float, lam: float, h: float, durations: Sequence[float],
+                          friction: Friction) -> Legs:
     """
-    Give the four legs of (3.25) for any Bingham law: Table 1 at each leg's rate.
+    Give the four legs [m] of (3.25) for any Bingham law: Table 1 at each leg's rate.
 
     AB, CD use the first segment's rate ldot_1 = -delta/t_AB, h delta/t_CD; BC, DA the
     total length rate +-(h - 1)(2 lam + delta)/t. Exact: x1dot depends on the rate only.
@@ -296,8 +305,8 @@ def composite_stride_legs(delta: float, lam: float, h: float, durations,
 # ----------------------------------------------------------------------------------------
 
 
-def eq_4_6(t, delta: float, epsilon: float, c: float):
-    """(4.6): x1dot = -epsilon c for t in [0, delta/c), 0 for the rest of the period."""
+def eq_4_6(t: FloatOrArray, delta: float, epsilon: float, c: float) -> FloatOrArray:
+    """(4.6): x1dot [m/s] = -epsilon c for t in [0, delta/c), 0 for the rest of the period."""
     t = np.asarray(t, dtype=float)
     out = np.where((t >= 0.0) & (t < delta / c), -epsilon * c, 0.0)
     return float(out) if out.ndim == 0 else out
@@ -337,7 +346,8 @@ def eq_4_11(L: float, epsilon: float, alpha: float) -> float:  # noqa: N803
 # ----------------------------------------------------------------------------------------
 
 
-def contraction_swap(tau_minus: float, tau_plus: float, mu_minus: float, mu_plus: float):
+def contraction_swap(tau_minus: float, tau_plus: float, mu_minus: float,
+                     mu_plus: float) -> Tuple[float, float, float, float]:
     """
     Swap the law for the extension-wave formulas (4.12)-(4.22) to serve a contraction wave.
 
@@ -351,9 +361,9 @@ def contraction_swap(tau_minus: float, tau_plus: float, mu_minus: float, mu_plus
     return -tau_plus, -tau_minus, mu_plus, mu_minus
 
 
-def eq_4_13(t, L: float, epsilon: float, c: float, tau_minus: float, tau_plus: float,  # noqa: N803
-            mu_minus: float, mu_plus: float):
-    """(4.13): x1dot in stage a, t in (0, delta/c), sliding extension wave."""
+def eq_4_13(t: FloatOrArray, L: float, epsilon: float, c: float, tau_minus: float, tau_plus: float,  # noqa: N803
+            mu_minus: float, mu_plus: float) -> FloatOrArray:
+    """(4.13): x1dot [m/s] in stage a, t in (0, delta/c), sliding extension wave."""
     y = c * np.asarray(t, dtype=float)
     return ((tau_minus * (1.0 + epsilon) * y - (tau_plus + mu_plus * epsilon * c) * (L - y))
             / (mu_minus * (1.0 + epsilon) * y + mu_plus * (L - y)))
@@ -395,7 +405,7 @@ def eq_4_23(delta: float, L: float, epsilon: float, c: float, tau_minus: float, 
     return bool(-1.0 < epsilon < 0.0 and 0.0 < delta < bound)
 
 
-def _z_minus_log1p_over_z2(z):
+def _z_minus_log1p_over_z2(z: FloatOrArray) -> FloatOrArray:
     """(z - log(1 + z))/z^2 for z > -1, continuous at z = 0 (series below |z| = 0.05)."""
     z = np.asarray(z, dtype=float)
     small = np.abs(z) < 0.05
@@ -409,7 +419,8 @@ def _z_minus_log1p_over_z2(z):
     return float(out) if out.ndim == 0 else out
 
 
-def _sliding_terms(delta, L, epsilon, c, tau_minus, mu_minus, mu_plus):  # noqa: N803
+def _sliding_terms(delta: float, L: float, epsilon: float, c: float, tau_minus: float,  # noqa: N803
+                   mu_minus: float, mu_plus: float) -> Tuple[float, float, float]:
     """
     (G, z, Delta x1^c) of the stable sliding forms.
 
@@ -437,7 +448,8 @@ def eq_4_15(delta: float, L: float, epsilon: float, c: float, tau_minus: float, 
                                              mu_plus)[2]
 
 
-def eq_4_15_printed(delta, L, epsilon, c, tau_minus, mu_minus, mu_plus) -> float:  # noqa: N803
+def eq_4_15_printed(delta: float, L: float, epsilon: float, c: float, tau_minus: float,  # noqa: N803
+                    mu_minus: float, mu_plus: float) -> float:
     """(4.15) exactly as printed (cancels catastrophically near (1 + eps) mu_- = mu_+)."""
     k = (1.0 + epsilon) * mu_minus - mu_plus
     log = math.log(L * mu_plus / (delta * (1.0 + epsilon) * mu_minus + (L - delta) * mu_plus))
@@ -446,7 +458,8 @@ def eq_4_15_printed(delta, L, epsilon, c, tau_minus, mu_minus, mu_plus) -> float
             / (c * k * k) * log)
 
 
-def eq_4_15_star(delta, L, epsilon, c, tau_minus, mu_plus) -> float:  # noqa: N803
+def eq_4_15_star(delta: float, L: float, epsilon: float, c: float, tau_minus: float,  # noqa: N803
+                 mu_plus: float) -> float:
     """(4.15*), footnote 2: Delta x1^a for (1 + epsilon) mu_- = mu_+."""
     return (-epsilon * delta + delta ** 2 * epsilon / (2.0 * L)
             + delta ** 2 * (1.0 + epsilon) * tau_minus / (2.0 * L * mu_plus * c))
@@ -467,9 +480,9 @@ def eq_4_18(delta: float, L: float, epsilon: float, c: float, tau_minus: float, 
             / (delta * (1.0 + epsilon) * mu_minus * c + (L - delta) * mu_plus * c))
 
 
-def eq_4_20(t, delta: float, L: float, epsilon: float, c: float, tau_minus: float,  # noqa: N803
-            tau_plus: float, mu_minus: float, mu_plus: float):
-    """(4.20): x1dot in stage c, t in [L/c, (L + delta)/c)."""
+def eq_4_20(t: FloatOrArray, delta: float, L: float, epsilon: float, c: float, tau_minus: float,  # noqa: N803
+            tau_plus: float, mu_minus: float, mu_plus: float) -> FloatOrArray:
+    """(4.20): x1dot [m/s] in stage c, t in [L/c, (L + delta)/c)."""
     y = c * np.asarray(t, dtype=float)
     wave = L - y + delta
     return (((tau_minus + mu_minus * epsilon * c) * (1.0 + epsilon) * wave
@@ -483,7 +496,8 @@ def eq_4_21(delta: float, L: float, epsilon: float, c: float, tau_minus: float, 
     return _sliding_terms(delta, L, epsilon, c, tau_minus, mu_minus, mu_plus)[2]
 
 
-def eq_4_21_printed(delta, L, epsilon, c, tau_minus, mu_minus, mu_plus) -> float:  # noqa: N803
+def eq_4_21_printed(delta: float, L: float, epsilon: float, c: float, tau_minus: float,  # noqa: N803
+                    mu_minus: float, mu_plus: float) -> float:
     """(4.21) exactly as printed (cancels catastrophically near (1 + eps) mu_- = mu_+)."""
     k = (1.0 + epsilon) * mu_minus - mu_plus
     g_term = (tau_minus + mu_minus * epsilon * c) * (1.0 + epsilon)
@@ -491,7 +505,8 @@ def eq_4_21_printed(delta, L, epsilon, c, tau_minus, mu_minus, mu_plus) -> float
     return delta * g_term / (c * k) + L * g_term * mu_plus / (c * k * k) * log
 
 
-def eq_4_21_star(delta, L, epsilon, c, tau_minus, mu_plus) -> float:  # noqa: N803
+def eq_4_21_star(delta: float, L: float, epsilon: float, c: float, tau_minus: float,  # noqa: N803
+                 mu_plus: float) -> float:
     """(4.21*), footnote 2: Delta x1^c for (1 + epsilon) mu_- = mu_+."""
     return (delta ** 2 * epsilon / (2.0 * L)
             + delta ** 2 * (1.0 + epsilon) * tau_minus / (2.0 * L * mu_plus * c))
@@ -511,7 +526,8 @@ def eq_4_22(delta: float, L: float, epsilon: float, c: float, tau_minus: float, 
             + eq_4_21(delta, L, epsilon, c, tau_minus, mu_minus, mu_plus))
 
 
-def eq_4_22_printed(delta, L, epsilon, c, tau_minus, mu_minus, mu_plus) -> float:  # noqa: N803
+def eq_4_22_printed(delta: float, L: float, epsilon: float, c: float, tau_minus: float,  # noqa: N803
+                    mu_minus: float, mu_plus: float) -> float:
     """(4.22) exactly as printed (cancels catastrophically near (1 + eps) mu_- = mu_+)."""
     k = (1.0 + epsilon) * mu_minus - mu_plus
     g_term = (tau_minus + mu_minus * epsilon * c) * (1.0 + epsilon)
@@ -522,7 +538,8 @@ def eq_4_22_printed(delta, L, epsilon, c, tau_minus, mu_minus, mu_plus) -> float
             + 2.0 * L * g_term * mu_plus / (c * k * k) * log)
 
 
-def eq_4_22_star(delta, L, epsilon, c, tau_minus, mu_minus, mu_plus) -> float:  # noqa: N803
+def eq_4_22_star(delta: float, L: float, epsilon: float, c: float, tau_minus: float,  # noqa: N803
+                 mu_minus: float, mu_plus: float) -> float:
     """(4.22*), footnote 2: the sliding displacement for (1 + epsilon) mu_- = mu_+."""
     return (-epsilon * delta + delta ** 2 * epsilon / L
             + delta ** 2 * (1.0 + epsilon) * tau_minus / (L * mu_plus * c)
@@ -541,7 +558,8 @@ def eq_4_24(delta: float, L: float, epsilon: float, beta: float) -> float:  # no
     return eq_4_22(delta, L, epsilon, 1.0, 0.0, b, 1.0)
 
 
-def eq_4_24_printed(delta, L, epsilon, beta) -> float:  # noqa: N803
+def eq_4_24_printed(delta: float, L: float, epsilon: float,  # noqa: N803
+                    beta: float) -> float:
     """(4.24) exactly as printed (with beta -> 1/beta for epsilon < 0)."""
     b = beta ** 2 if epsilon > 0.0 else beta ** -2
     k = (1.0 + epsilon) * b - 1.0
@@ -723,9 +741,9 @@ def _square_wave(stroke: SquareWave, friction: Friction) -> Prediction:
                  'motion with no closed form in the paper')
 
 
-def predict(stroke, friction: Friction) -> Prediction:
+def predict(stroke: Stroke, friction: Friction) -> Prediction:
     """
-    Predict the paper's displacement of x1 in one period of `stroke` on `friction`.
+    Predict the paper's displacement [m] of x1 in one period of `stroke` on `friction`.
 
     Breathing (any N, the body is one breather): (3.15) dry, (3.17) Newtonian, else Table 1
     integrated. Constant length: the same on the first segment (sec. 3.2). Composite
