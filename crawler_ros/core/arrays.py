@@ -23,3 +23,5 @@ import numpy.typing as npt
 FloatArray = npt.NDArray[np.float64]
 # What the closed forms take and return: a float for a float, an array for an array.
 FloatOrArray = Union[float, FloatArray]
+# Integer scratch and indices (numpy's intp).
+IndexArray = npt.NDArray[np.intp]

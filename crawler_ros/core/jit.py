@@ -34,6 +34,9 @@ edit to them here needs the kernel's cache cleared (`make setup` rebuilds it).
 import os
 import tempfile
 import threading
+from typing import Any, Callable, Dict, Tuple
+
+import numpy.typing as npt
 
 
 def _writable(directory: str) -> bool:
@@ -60,7 +63,7 @@ _LOCK = threading.Lock()    # the batch calls the kernel from threads
 class _Lazy:
     """A kernel function until its first call; then its module holds the compiled one."""
 
-    def __init__(self, function, options):
+    def __init__(self, function: Callable[..., Any], options: Dict[str, Any]):
         self.function = function
         self.options = options
         self.compiled = None
@@ -76,7 +79,7 @@ class _Lazy:
         return self.compiled(*args)
 
 
-def unowned(array):
+def unowned(array: npt.NDArray[Any]) -> npt.NDArray[Any]:
     """
     Return a view of array that owns nothing; the caller keeps the owner alive.
 
@@ -87,12 +90,12 @@ def unowned(array):
     return array
 
 
-def fmax(a, b):
+def fmax(a: float, b: float) -> float:
     """max(a, b); compiled, llvm.maxnum, whose reductions the loop vectorizer handles."""
     return a if a > b else b
 
 
-def fmin(a, b):
+def fmin(a: float, b: float) -> float:
     """min(a, b); compiled, llvm.minnum."""
     return a if a < b else b
 
@@ -102,24 +105,38 @@ def _register():
     import numba
     from llvmlite import ir
     from numba import types
+    from numba.core.base import BaseContext
     from numba.core.extending import intrinsic, overload
+    from numba.core.typing.templates import Signature
+
+    codegen_type = Callable[[BaseContext, ir.IRBuilder, Signature, Tuple[ir.Value, ...]], ir.Value]
 
     @intrinsic
-    def data(typingctx, array):
-        def codegen(context, builder, signature, args):
+    def data(typingctx: object, array: types.Array) -> Tuple[Signature, codegen_type]:
+        """Typing of the pointer to an array's first element (its data, no owner)."""
+        def codegen(context: BaseContext, builder: ir.IRBuilder, signature: Signature,
+                    args: Tuple[ir.Value, ...]) -> ir.Value:
+            """Load the data pointer out of the array's struct."""
             return context.make_array(signature.args[0])(context, builder, args[0]).data
         return types.CPointer(array.dtype)(array), codegen
 
-    @overload(unowned, inline='always')
-    def compiled_unowned(array):
+    # numba wants the typing function's signature to equal its lambdas', annotations included
+    def _unowned_typing(array):
+        """Compiled `unowned`: a C-contiguous array as a carray over its data."""
         if array.layout != 'C':
             return lambda array: array    # strided: a carray would misread it
         return lambda array: numba.carray(data(array), array.shape)
 
-    def llvm(name):
+    overload(unowned, inline='always')(_unowned_typing)
+
+    def llvm(name: str) -> Callable[[types.Type, types.Type], Callable[[float, float], float]]:
+        """Overload of a float64 (a, b) -> float64 helper that calls the LLVM intrinsic `name`."""
         @intrinsic
-        def call(typingctx, a, b):
-            def codegen(context, builder, signature, args):
+        def call(typingctx: object, a: types.Type, b: types.Type) -> Tuple[Signature, codegen_type]:
+            """Typing of the call to `name` on two float64."""
+            def codegen(context: BaseContext, builder: ir.IRBuilder, signature: Signature,
+                        args: Tuple[ir.Value, ...]) -> ir.Value:
+                """Declare the intrinsic in the module and call it on (a, b)."""
                 double = ir.DoubleType()
                 function = builder.module.declare_intrinsic(
                     name, [double], ir.FunctionType(double, [double, double]))
@@ -145,12 +162,12 @@ def _compile_all():
         lazy.compiled = dispatcher
 
 
-def njit(function):
+def njit(function: Callable[..., Any]) -> '_Lazy':
     """Compile `function` in nopython mode at its first call, cached on disk where possible."""
     return _Lazy(function, {})
 
 
-def vectorized(function):
+def vectorized(function: Callable[..., Any]) -> '_Lazy':
     """
     njit, with its loops' sums free to be reordered (fastmath 'reassoc' alone).
 
@@ -161,7 +178,7 @@ def vectorized(function):
     return _Lazy(function, {'fastmath': {'reassoc'}})
 
 
-def inline(function):
+def inline(function: Callable[..., Any]) -> '_Lazy':
     """
     njit, and inline into every caller (numba's IR inlining).
 

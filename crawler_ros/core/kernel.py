@@ -59,9 +59,12 @@ integrated by Gauss-Legendre, 4 nodes against 2, then 8 against 4 and, if that m
 """
 
 import math
+from typing import Tuple
 
 import numpy as np
+import numpy.typing as npt
 
+from .arrays import FloatArray, IndexArray
 from .jit import fmax, fmin, inline, njit, unowned, vectorized
 
 # A body of at most this many elements is a few: its root is walked to, not bisected,
@@ -99,7 +102,7 @@ _X2, _W2 = _rule(2)
 
 
 @inline
-def free_side(tm, tp, mm, mp):
+def free_side(tm: float, tp: float, mm: float, mp: float) -> int:
     """+1: no resistance to motion towards +x; -1: none towards -x; 0: both resist."""
     if tp == 0.0 and mp == 0.0:
         return 1
@@ -109,7 +112,8 @@ def free_side(tm, tp, mm, mp):
 
 
 @inline
-def coefficients(lo, hi, tm, tp, mm, mp):
+def coefficients(lo: float, hi: float, tm: float, tp: float, mm: float,
+                 mp: float) -> Tuple[float, float, float, float, float]:
     """
     Return phi's branches on velocities u + [lo, hi]: nc, pc, (ma, mb, mc).
 
@@ -127,7 +131,8 @@ def coefficients(lo, hi, tm, tp, mm, mp):
 
 
 @inline
-def root(a, b, c, square, low, high, outer, ends):
+def root(a: float, b: float, c: float, square: float, low: float, high: float, outer: bool,
+         ends: bool) -> float:
     """
     Return the root of F = a u^2 + b u + c on [low, high], where F decreases.
 
@@ -158,7 +163,7 @@ def root(a, b, c, square, low, high, outer, ends):
 
 
 @njit
-def single_velocity(rate, tm, tp, mm, mp):
+def single_velocity(rate: float, tm: float, tp: float, mm: float, mp: float) -> float:
     """
     Return u for one segment at length rate `rate` [m/s] (any length): the breather (3.2).
 
@@ -191,7 +196,7 @@ def single_velocity(rate, tm, tp, mm, mp):
 
 
 @njit
-def workspace(count):
+def workspace(count: int) -> Tuple[FloatArray, IndexArray]:
     """
     Scratch for bodies of up to `count` segments: floats (9, count), ints (2, count).
 
@@ -210,7 +215,8 @@ ACTIVE, ASIDE = 0, 1
 
 
 @inline
-def elements(lengths, rates, tm, tp, mm, mp, f):
+def elements(lengths: FloatArray, rates: FloatArray, tm: float, tp: float, mm: float,
+             mp: float, f: FloatArray) -> Tuple[int, Tuple[float, float, float, float], Tuple[float, float, float, float]]:
     """
     Fill the workspace's floats f with the body's elements; return (count, mean, spread).
 
@@ -650,7 +656,8 @@ def _ill_conditioned(m, spread):
 
 
 @njit
-def solve(lengths, rates, tm, tp, mm, mp, floats, ints):
+def solve(lengths: FloatArray, rates: FloatArray, tm: float, tp: float, mm: float, mp: float,
+          floats: FloatArray, ints: IndexArray) -> float:
     """
     Return the left-end velocity u [m/s] with 0 in F(u) (2.6).
 
@@ -836,7 +843,7 @@ def _interval(lengths, final, duration, tm, tp, mm, mp, rates, f, ix, stack):
 
 
 @njit
-def split(lengths, rates, duration, law):
+def split(lengths: FloatArray, rates: FloatArray, duration: float, law: FloatArray) -> float:
     """Return the event-split integral [m] alone, without the constant-velocity shortcuts."""
     tm, tp, mm, mp = law[0], law[1], law[2], law[3]
     floats, ints = workspace(len(rates))
@@ -848,7 +855,8 @@ def split(lengths, rates, duration, law):
 
 
 @njit
-def integrate_rows(start, end, durations, laws, out):
+def integrate_rows(start: FloatArray, end: FloatArray, durations: FloatArray, laws: FloatArray,
+                   out: FloatArray) -> None:
     """
     Fill out (B,) with the displacement [m] of x1 of each row over its interval.
 
@@ -879,7 +887,8 @@ def _integrate_rows(start, end, durations, laws, out, floats, ints, rows, stack)
 
 
 @njit
-def solve_rows(lengths, rates, laws, out):
+def solve_rows(lengths: FloatArray, rates: FloatArray, laws: FloatArray,
+               out: FloatArray) -> None:
     """Fill out (B,) with the balanced velocity [m/s] of each row (B, N) on its law (B, 4)."""
     count = lengths.shape[1]
     floats, ints = workspace(count)
@@ -898,7 +907,7 @@ def _solve_rows(lengths, rates, laws, out, floats, ints, rows):
         out[r] = _solve(body, moving, laws[r, 0], laws[r, 1], laws[r, 2], laws[r, 3], f, ix)
 
 
-def array(values) -> np.ndarray:
+def array(values: npt.ArrayLike) -> FloatArray:
     """
     Return values as float64, C-contiguous and writable: the types the cache holds.
 
@@ -909,7 +918,7 @@ def array(values) -> np.ndarray:
     return out if out.flags.writeable else out.copy()
 
 
-def warm():
+def warm() -> None:
     """Compile (or load from the cache) every entry on the types the wrappers pass."""
     law = np.array([1.0, 0.5, 2.0, 0.7])
     lengths = np.array([0.5, 0.3, 0.2])
