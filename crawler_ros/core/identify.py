@@ -30,12 +30,15 @@ core.comparison compares the models; core.experiment designs the next experiment
 
 from dataclasses import dataclass
 import math
+from typing import Any, Dict, List, Optional, Sequence, Set, Tuple
 
 import numpy as np
 
 from . import params as schema
+from .arrays import FloatArray
 from .friction import Friction
 from .schedule import batch_cycle_displacements
+from .strokes import Stroke
 from .theory import predict
 
 MODELS = ('dry', 'newtonian', 'bingham')
@@ -51,6 +54,11 @@ GAIT_KEYS = ('gait.type', 'body.length', 'body.segments', 'gait.period', 'gait.a
              'gait.stride_h', 'gait.wave_epsilon', 'gait.wave_width', 'gait.wave_speed',
              'gait.vertices', 'gait.leg_durations', 'gait.rate')
 
+# A cycle: {'params': gait params, 'measured': [m], 'uncertainty': [m] or None or -1}
+Observation = Dict[str, Any]
+# A stroke's gait parameters as a hashable tuple of (key, value), GAIT_KEYS order
+StrokeKey = Tuple[Tuple[str, Any], ...]
+
 
 def t975(dof: int) -> float:
     """Two-sided 95 % quantile of Student's t (Cornish-Fisher beyond the table)."""
@@ -62,7 +70,7 @@ def t975(dof: int) -> float:
     return z + (z ** 3 + z) / (4 * dof) + (5 * z ** 5 + 16 * z ** 3 + 3 * z) / (96 * dof ** 2)
 
 
-def law_of(model: str, theta) -> Friction:
+def law_of(model: str, theta: Sequence[float]) -> Friction:
     """Return the normalised law of a model's free coefficients."""
     if model == 'dry':
         return Friction(theta[0], 1.0 - theta[0])
@@ -71,7 +79,7 @@ def law_of(model: str, theta) -> Friction:
     return Friction(theta[0], 1.0 - theta[0], theta[1], theta[2])
 
 
-def normalised(friction: Friction) -> dict:
+def normalised(friction: Friction) -> Dict[str, float]:
     """Return the law scaled: tau_- + tau_+ = 1 (a yield part), else mu_- + mu_+ = 1."""
     total = friction.tau_minus + friction.tau_plus
     if total <= 0.0:
@@ -79,7 +87,8 @@ def normalised(friction: Friction) -> dict:
     return {k: v / total for k, v in friction.as_dict().items()}
 
 
-def stroke_key(params: dict) -> tuple:
+def stroke_key(params: Dict[str, Any]) -> StrokeKey:
+    """Return the gait parameters that make a stroke, hashable (lists become tuples)."""
     return tuple((k, tuple(params[k]) if isinstance(params[k], list) else params[k])
                  for k in GAIT_KEYS if k in params)
 
@@ -88,16 +97,18 @@ class Predictor:
     """One cycle's displacement of a stroke on a law: the paper's closed form, else the core."""
 
     def __init__(self):
-        self.strokes = {}
+        self.strokes: Dict[StrokeKey, Tuple[Stroke, float]] = {}
 
-    def stroke(self, params: dict):
+    def stroke(self, params: Dict[str, Any]) -> Tuple[Stroke, float]:
+        """Return the stroke of gait params and its setpoint rate [Hz], built once."""
         key = stroke_key(params)
         if key not in self.strokes:
             self.strokes[key] = (schema.build_stroke(dict(schema.DEFAULTS, **params)),
                                  params.get('gait.rate', schema.DEFAULTS['gait.rate']))
         return self.strokes[key]
 
-    def displacements(self, keys, friction: Friction) -> np.ndarray:
+    def displacements(self, keys: Sequence[StrokeKey], friction: Friction) -> FloatArray:
+        """Return each registered stroke's displacement [m] of x1 per cycle on `friction`."""
         values = {}
         for key in keys:
             if key in values:
@@ -171,7 +182,8 @@ class Solution:
     jacobian: np.ndarray   # d fitted / d theta, rows scaled by sqrt(weights / max)
 
 
-def observed(observations, predictor: Predictor):
+def observed(observations: Sequence[Observation],
+             predictor: Predictor) -> Tuple[List[StrokeKey], FloatArray, FloatArray]:
     """Return (stroke keys, measured, uncertainties) of observations; strokes registered."""
     keys = [stroke_key(o['params']) for o in observations]
     for o in observations:
@@ -180,7 +192,7 @@ def observed(observations, predictor: Predictor):
     return keys, y, uncertainties(observations)
 
 
-def uncertainties(observations) -> np.ndarray:
+def uncertainties(observations: Sequence[Observation]) -> FloatArray:
     """
     Return the observations' uncertainties [m], -1 where unknown.
 
@@ -194,7 +206,7 @@ def uncertainties(observations) -> np.ndarray:
                      for o in observations], dtype=float)
 
 
-def unidentifiable(model: str, keys, cycles: int) -> str:
+def unidentifiable(model: str, keys: Sequence[StrokeKey], cycles: int) -> str:
     """Return why `model` is not identifiable from cycles of strokes `keys`, else ''."""
     names = NAMES[model]
     if cycles <= len(names):
@@ -211,12 +223,12 @@ def unidentifiable(model: str, keys, cycles: int) -> str:
     return ''
 
 
-def periods(keys) -> set:
-    """Return the distinct gait.period of stroke keys."""
+def periods(keys: Sequence[StrokeKey]) -> Set[float]:
+    """Return the distinct gait.period [s] of stroke keys."""
     return {dict(k)['gait.period'] for k in keys}
 
 
-def solve(observations, model: str, predictor: Predictor) -> Solution:
+def solve(observations: Sequence[Observation], model: str, predictor: Predictor) -> Solution:
     """
     Fit `model` by weighted least squares, identifiable or not.
 
@@ -235,10 +247,12 @@ def solve(observations, model: str, predictor: Predictor) -> Solution:
                        1.0 / np.mean(u[known]) ** 2 if known.any() else 1.0)
     sqrt_w = np.sqrt(weights / weights.max())
 
-    def model_values(theta):
+    def model_values(theta: FloatArray) -> FloatArray:
+        """Predicted displacements [m] per cycle at coefficients theta."""
         return predictor.displacements(keys, law_of(model, theta))
 
-    def cost(theta):
+    def cost(theta: FloatArray) -> float:
+        """Weighted sum of squared residuals [m^2] at theta."""
         r = (y - model_values(theta)) * sqrt_w
         return float(r @ r)
 
@@ -269,7 +283,8 @@ def solve(observations, model: str, predictor: Predictor) -> Solution:
     return Solution(model, theta, y, y - values, weights, known, jac)
 
 
-def fit(observations, model: str, predictor: Predictor = None, design: bool = True) -> Fit:
+def fit(observations: Sequence[Observation], model: str, predictor: Optional[Predictor] = None,
+        design: bool = True) -> Fit:
     """
     Fit `model` to observations [{'params': gait params, 'measured', 'uncertainty'}].
 
@@ -312,12 +327,15 @@ def fit_of(solution: Solution) -> Fit:
                variance * float(weights.max()), jac.T @ jac / max(variance, 1e-200))
 
 
-def _intervals(model, theta, covariance, quantile) -> dict:
+def _intervals(model: str, theta: FloatArray, covariance: FloatArray,
+               quantile: float) -> Dict[str, Dict[str, float]]:
     """Each normalised coefficient: value, low, high (95 %); dependent ones propagated."""
     names = NAMES[model]
     sd = np.sqrt(np.maximum(np.diag(covariance), 0.0))
 
-    def entry(value, half, low=0.0, high=math.inf):
+    def entry(value: float, half: float, low: float = 0.0,
+              high: float = math.inf) -> Dict[str, float]:
+        """Value and its interval value +- half, clipped to [low, high]."""
         return {'value': float(value), 'low': float(max(value - half, low)),
                 'high': float(min(value + half, high))}
     law = {}
