@@ -25,3 +25,5 @@ FloatArray = npt.NDArray[np.float64]
 FloatOrArray = Union[float, FloatArray]
 # Integer scratch and indices (numpy's intp).
 IndexArray = npt.NDArray[np.intp]
+# Time stamps [ns] (int64).
+StampArray = npt.NDArray[np.int64]

@@ -22,7 +22,10 @@ that the tests use as the oracle of every balance.
 
 import threading
 
+from typing import Tuple
+
 import numpy as np
+import numpy.typing as npt
 
 from . import kernel
 from .friction import Friction, Law
@@ -35,7 +38,7 @@ def single_velocity(rate: float, law: Law) -> float:
     return kernel.single_velocity(float(rate), *law)
 
 
-def solve_velocity(lengths, rates, friction: Friction) -> float:
+def solve_velocity(lengths: npt.ArrayLike, rates: npt.ArrayLike, friction: Friction) -> float:
     """
     Return the left-end velocity u = x1dot [m/s] with 0 in F(u) (2.6).
 
@@ -70,7 +73,8 @@ _LOCAL = threading.local()
 _KEEP = 1 << 17     # larger bodies allocate afresh rather than pin ten rows of them
 
 
-def force_bounds(lengths, rates, friction: Friction, u: float):
+def force_bounds(lengths: npt.ArrayLike, rates: npt.ArrayLike, friction: Friction,
+                 u: float) -> Tuple[float, float]:
     """(F(u+), F(u-)) [N], summed segment by segment in a stable form: 0 in F(u) iff lo<=0<=hi."""
     lengths = np.asarray(lengths, dtype=float)
     offsets = np.concatenate([[0.0], np.cumsum(np.asarray(rates, dtype=float))])

@@ -30,14 +30,20 @@ how many (default: the cores this process may run on; 1 turns it off).
 import _thread
 import math
 import os
+from typing import Optional, Sequence, Union
 
 import numpy as np
+import numpy.typing as npt
 
 from . import kernel
+from .arrays import FloatArray
 from .friction import Friction
 
+# One law for every row, a law per row, or their (4,) or (rows, 4) array (law_array)
+Laws = Union[Friction, Sequence[Friction], npt.ArrayLike]
 
-def law_array(frictions, rows: int) -> np.ndarray:
+
+def law_array(frictions: Laws, rows: int) -> FloatArray:
     """
     Return the laws as a (rows, 4) array: tau_minus, tau_plus, mu_minus, mu_plus.
 
@@ -104,7 +110,8 @@ def _by_blocks(function, inputs, out) -> None:
     claimed = [0]
     errors = []
 
-    def work(done=None):
+    def work(done: Optional[_thread.LockType] = None) -> None:
+        """Claim blocks of rows and run them until none is left; release `done` after."""
         try:
             while not errors:
                 with claim:
@@ -154,7 +161,7 @@ def _rows(values) -> np.ndarray:
     return kernel.array(np.atleast_2d(np.asarray(values, dtype=float)))
 
 
-def velocities(lengths, rates, frictions) -> np.ndarray:
+def velocities(lengths: npt.ArrayLike, rates: npt.ArrayLike, frictions: Laws) -> FloatArray:
     """
     Return the balanced left-end velocity [m/s] of each row, shape (B,) (solve_velocity).
 
@@ -168,7 +175,8 @@ def velocities(lengths, rates, frictions) -> np.ndarray:
     return out
 
 
-def step(lengths_start, lengths_end, durations, frictions) -> np.ndarray:
+def step(lengths_start: npt.ArrayLike, lengths_end: npt.ArrayLike, durations: npt.ArrayLike,
+         frictions: Laws) -> FloatArray:
     """
     Return the displacement [m] of x1 of each row over its interval, shape (B,).
 

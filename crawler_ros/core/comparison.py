@@ -30,15 +30,17 @@ docs/real-robot.md gives the reasons for this choice.
 
 import dataclasses
 import math
-from typing import Optional
+from typing import Any, Dict, Optional, Sequence, Tuple
 
 import numpy as np
 
 from .contract import Coefficient, Comparison, IdentifiedLaw, ModelScore, ModelTest
 from .contract import NextExperiment
 from .experiment import next_experiment, separation
-from .identify import default_model, fit_of, MODELS, NAMES, normalised, periods, Predictor
-from .identify import solve, stroke_key, t975, uncertainties, unidentifiable
+from .friction import Friction
+from .identify import default_model, fit_of, MODELS, NAMES, normalised, Observation, periods
+from .identify import Predictor, Solution, solve, stroke_key, StrokeKey, t975, uncertainties
+from .identify import unidentifiable
 from .sensor import SeenOdometry
 
 Z975 = 1.959963984540054
@@ -67,7 +69,7 @@ def f_95(dof: int, residual: int) -> float:
     raise ValueError(f'f_95: {dof} degrees of freedom (1 or 2 only)')
 
 
-def determined(solution, keys) -> int:
+def determined(solution: Solution, keys: Sequence[StrokeKey]) -> int:
     """Return how many coefficients the data fix: the Jacobian's rank, at most the strokes."""
     jac = solution.jacobian
     norms = np.linalg.norm(jac, axis=0)
@@ -149,7 +151,8 @@ class Scores:
                          bool(value > threshold))
 
 
-def compare(observations, predictor: Optional[Predictor] = None) -> tuple:
+def compare(observations: Sequence[Observation],
+            predictor: Optional[Predictor] = None) -> Tuple[Comparison, 'Scores']:
     """
     Fit every admitted model and compare them (no experiment design yet).
 
@@ -222,8 +225,9 @@ def _verdict(preferred, equal, tests, scores, admitted) -> str:
     return f'{preferred} preferred' + (': ' + '; '.join(evidence) if evidence else '')
 
 
-def identified_law(observations, model: Optional[str] = None, configured=None,
-                   limits: Optional[dict] = None, odometry: Optional[SeenOdometry] = None,
+def identified_law(observations: Sequence[Observation], model: Optional[str] = None,
+                   configured: Optional[Friction] = None,
+                   limits: Optional[Dict[str, Any]] = None, odometry: Optional[SeenOdometry] = None,
                    design: bool = True, predictor: Optional[Predictor] = None
                    ) -> IdentifiedLaw:
     """

@@ -31,7 +31,7 @@ shape returns (2.2), so every point moves by the same displacement as x1.
 from collections import deque
 from dataclasses import dataclass
 import math
-from typing import Optional
+from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -146,16 +146,18 @@ def breather_ratios(params: dict, friction: Friction, measured: float) -> dict:
     return {}
 
 
-def errors(measured: float, predicted: float):
+def errors(measured: float, predicted: float) -> Tuple[float, float]:
+    """Return |measured - predicted| [m] and its ratio to |predicted| (inf if that is 0)."""
     absolute = abs(measured - predicted)
     if predicted != 0.0:
         return absolute, absolute / abs(predicted)
     return absolute, (0.0 if absolute == 0.0 else math.inf)
 
 
-def boundary_value(window, boundary_ns: int):
+def boundary_value(window: Sequence[Tuple[int, float]],
+                   boundary_ns: int) -> Tuple[float, float]:
     """
-    Return x at `boundary_ns` and its standard uncertainty from samples `window`.
+    Return x [m] at `boundary_ns` and its standard uncertainty [m] from samples `window`.
 
     `window` is a list of (stamp_ns, x), increasing, whose last two bracket the boundary
     (the last may be on it). x is the linear interpolation between those two (order 1:
@@ -306,7 +308,8 @@ class CycleTracker:
         previous = buffer[-1][0] if buffer else None
         buffer.append((stamp_ns, x1))
 
-        def window():
+        def window() -> List[Tuple[int, float]]:
+            """Return the last WINDOW samples (stamp_ns, x1 [m]), oldest first."""
             count = min(WINDOW, len(buffer))
             return [buffer[-k] for k in range(count, 0, -1)]
         results = self._scan(stamp_ns, previous, window, friction)

@@ -26,17 +26,19 @@ differs most, in units of that uncertainty, between two laws that fit equally.
 """
 
 import math
-from typing import Optional
+from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
 from . import params as schema
+from .arrays import FloatArray, StampArray
 from .contract import GaitDescription, Separation
 from .estimation import CycleTracker
+from .friction import Friction
 from .hardware import check_limits, min_period, peak_rate, SAMPLES_PER_CYCLE
-from .identify import _jacobian, Fit, law_of, NAMES, Predictor, stroke_key
+from .identify import _jacobian, Fit, law_of, NAMES, Observation, Predictor, stroke_key
 from .schedule import Schedule
-from .sensor import measured_run, seen, SeenOdometry
+from .sensor import measured_run, seen, SensorModel, SeenOdometry
 
 # (z_0.975 + z_0.95)^2: a difference d measured with sd s over n cycles is found at the
 # 5 % level with 95 % power when n d^2 / s^2 >= this
@@ -67,7 +69,7 @@ class Bench:
                           'odometry.min_period': self.shortest})
         return found
 
-    def admissible(self, params: dict):
+    def admissible(self, params: Dict[str, Any]) -> Optional[float]:
         """Return the stroke's peak rate [m/s] if the robot can run and judge it, else None."""
         try:
             stroke = schema.build_stroke(dict(schema.DEFAULTS, **params))
@@ -104,7 +106,7 @@ class Bench:
             limit) and limit > 0.0 else 0.0
         return math.ceil(max(by_rate, self.shortest) * 1000.0) / 1000.0
 
-    def uncertainty(self, params: dict, friction) -> Optional[float]:
+    def uncertainty(self, params: Dict[str, Any], friction: Friction) -> Optional[float]:
         """
         Return the per-cycle uncertainty the estimator would state for the stroke [m].
 
@@ -120,7 +122,9 @@ class Bench:
         return self._uncertainty[key]
 
 
-def simulated_cycles(params: dict, friction, sensor, cycles: int = 3, seed: int = 0):
+def simulated_cycles(params: Dict[str, Any], friction: Friction, sensor: SensorModel,
+                     cycles: int = 3,
+                     seed: int = 0) -> Tuple[List[Observation], StampArray, FloatArray]:
     """
     Return what the estimator makes of a sensor on a robot running a stroke.
 
@@ -146,7 +150,9 @@ def simulated_cycles(params: dict, friction, sensor, cycles: int = 3, seed: int 
     return found, stamps, x
 
 
-def simulated_runs(friction, strokes, sensor, cycles: int = 3, seed: int = 0):
+def simulated_runs(friction: Friction, strokes: Sequence[Dict[str, Any]], sensor: SensorModel,
+                   cycles: int = 3,
+                   seed: int = 0) -> Tuple[List[Observation], Optional[SeenOdometry]]:
     """
     Return (observations, SeenOdometry) of one run per stroke (gait params), seeded apart.
 
@@ -162,9 +168,10 @@ def simulated_runs(friction, strokes, sensor, cycles: int = 3, seed: int = 0):
     return observations, odometry
 
 
-def simulated_uncertainty(params: dict, friction, sensor, cycles: int = 3,
+def simulated_uncertainty(params: Dict[str, Any], friction: Friction, sensor: SensorModel,
+                          cycles: int = 3,
                           seed: int = 0) -> float:
-    """Return the RMS uncertainty the estimator states over simulated cycles (inf: unjudged)."""
+    """Return the RMS uncertainty [m] the estimator states over simulated cycles (inf: unjudged)."""
     found, _, _ = simulated_cycles(params, friction, sensor, cycles, seed)
     if len(found) < cycles:
         return math.inf
@@ -199,7 +206,8 @@ def _variants(params: dict, bench: Bench) -> list:
 
 def _within_lengths(params: dict, amplitude: float, bench: Bench):
     """Return `amplitude`, shrunk to the largest the length limits allow (None: none)."""
-    def fits(value):
+    def fits(value: float) -> bool:
+        """Whether the stroke at amplitude `value` [m] keeps within the length limits."""
         return bench.lengths_fit(dict(params, **{'gait.amplitude': value}))
     if fits(amplitude):
         return amplitude
@@ -212,9 +220,9 @@ def _within_lengths(params: dict, amplitude: float, bench: Bench):
     return value if value != 0.0 and fits(value) else None
 
 
-def next_experiment(fit: Fit, observations, predictor: Predictor,
-                    limits: Optional[dict] = None,
-                    odometry: Optional[SeenOdometry] = None) -> dict:
+def next_experiment(fit: Fit, observations: Sequence[Observation], predictor: Predictor,
+                    limits: Optional[Dict[str, Any]] = None,
+                    odometry: Optional[SeenOdometry] = None) -> Dict[str, Any]:
     """
     Return the stroke whose cycles would shrink the widest interval most.
 
@@ -279,7 +287,8 @@ def _row(predictor: Predictor, params: dict, model: str, theta) -> np.ndarray:
     key = stroke_key(params)
     predictor.stroke(params)
 
-    def displacement(t):
+    def displacement(t: FloatArray) -> FloatArray:
+        """Predict the stroke's displacement [m] per cycle at coefficients t."""
         return predictor.displacements([key], law_of(model, t))
     return _jacobian(displacement, theta, NAMES[model], displacement(theta))
 
@@ -294,8 +303,8 @@ def _sd_after(fit: Fit, row, cycles: int, variance: float, index: int) -> float:
     return math.sqrt(max(float(np.linalg.inv(after)[index, index]), 0.0))
 
 
-def separation(thetas: dict, observations, predictor: Predictor,
-               limits: Optional[dict] = None, odometry: Optional[SeenOdometry] = None,
+def separation(thetas: Dict[str, Sequence[float]], observations: Sequence[Observation],
+               predictor: Predictor, limits: Optional[Dict[str, Any]] = None, odometry: Optional[SeenOdometry] = None,
                variance: float = 0.0, scale: float = 1.0) -> Separation:
     """
     Return the stroke that would tell two models apart that fit the data equally.

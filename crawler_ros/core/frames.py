@@ -22,8 +22,10 @@ prefix (`r1` gives `r1/odom`), as diff_drive_controller's `tf_frame_prefix` does
 
 from dataclasses import dataclass
 import math
+from typing import List, Optional, Tuple
 
 import numpy as np
+import numpy.typing as npt
 
 NS = 1_000_000_000
 IDENTITY = (0.0, 0.0, 0.0, 1.0)  # quaternion x, y, z, w
@@ -37,11 +39,11 @@ class Transform:
     nanosec: int
     frame_id: str
     child_frame_id: str
-    translation: tuple
-    rotation: tuple
+    translation: Tuple[float, float, float]
+    rotation: Tuple[float, float, float, float]
 
 
-def frame_problem(value: str, may_be_empty: bool = False):
+def frame_problem(value: str, may_be_empty: bool = False) -> Optional[str]:
     """Return why `value` cannot be a tf2 frame id (or prefix), or None if it can."""
     if not value:
         return None if may_be_empty else 'must not be empty'
@@ -58,7 +60,7 @@ def prefixed(prefix: str, frame: str) -> str:
     return f'{prefix}/{frame}' if prefix else frame
 
 
-def split_stamp(stamp_ns: int):
+def split_stamp(stamp_ns: int) -> Tuple[int, int]:
     """Return (sec, nanosec) of a non-negative stamp in ns, as builtin_interfaces/Time."""
     if stamp_ns < 0:
         raise ValueError(f'stamp {stamp_ns} ns is before time 0')
@@ -74,8 +76,8 @@ def odom_to_base(x1: float, stamp_ns: int, odom_frame: str = 'odom',
     return Transform(sec, nanosec, odom_frame, base_frame, (float(x1), 0.0, 0.0), IDENTITY)
 
 
-def odom_to_base_series(x1, stamps_ns, odom_frame: str = 'odom',
-                        base_frame: str = 'base_link') -> list:
+def odom_to_base_series(x1: npt.ArrayLike, stamps_ns: npt.ArrayLike, odom_frame: str = 'odom',
+                        base_frame: str = 'base_link') -> List[Transform]:
     """Return odom_to_base for each (x1, stamp) of two equally long sequences."""
     x1 = np.asarray(x1, dtype=float)
     stamps = np.asarray(stamps_ns, dtype=np.int64)

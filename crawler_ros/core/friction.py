@@ -16,9 +16,11 @@
 
 from dataclasses import dataclass
 import math
-from typing import NamedTuple
+from typing import Dict, NamedTuple
 
 import numpy as np
+
+from .arrays import FloatOrArray
 
 
 class Law(NamedTuple):
@@ -68,10 +70,11 @@ class Friction:
 
     @property
     def law(self) -> Law:
+        """(tau_minus, tau_plus, mu_minus, mu_plus), the kernel's order."""
         return Law(self.tau_minus, self.tau_plus, self.mu_minus, self.mu_plus)
 
-    def force(self, v):
-        """Single-valued part of f(v); at v = 0 returns nan (f is the whole [-tau_+, tau_-])."""
+    def force(self, v: FloatOrArray) -> FloatOrArray:
+        """Single-valued part of f(v) [N/m] at velocity v [m/s]; at v = 0 returns nan (f is the whole [-tau_+, tau_-])."""
         v = np.asarray(v, dtype=float)
         out = np.where(v < 0.0, self.tau_minus - self.mu_minus * v,
                        -self.tau_plus - self.mu_plus * v)
@@ -90,10 +93,12 @@ class Friction:
 
     @property
     def is_dry(self) -> bool:
+        """Whether the law is dry: mu_- = mu_+ = 0 (section 3.1)."""
         return self.mu_minus == 0.0 and self.mu_plus == 0.0
 
     @property
     def is_newtonian(self) -> bool:
+        """Whether the law is Newtonian: tau_- = tau_+ = 0 (section 3.1)."""
         return self.tau_minus == 0.0 and self.tau_plus == 0.0
 
     @property
@@ -115,6 +120,7 @@ class Friction:
             return self.mu_minus > self.mu_plus
         return self.tau_minus >= self.tau_plus
 
-    def as_dict(self) -> dict:
+    def as_dict(self) -> Dict[str, float]:
+        """Return the four coefficients by name: tau [N/m], mu [N s/m^2]."""
         return {'tau_minus': self.tau_minus, 'tau_plus': self.tau_plus,
                 'mu_minus': self.mu_minus, 'mu_plus': self.mu_plus}

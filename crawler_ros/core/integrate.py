@@ -24,12 +24,13 @@ only on the arguments (no state between calls).
 """
 
 import numpy as np
+import numpy.typing as npt
 
 from . import kernel
 from .friction import Friction
 
 
-def integrate_interval(start_lengths, end_lengths, duration: float,
+def integrate_interval(start_lengths: npt.ArrayLike, end_lengths: npt.ArrayLike, duration: float,
                        friction: Friction) -> float:
     """
     Displacement [m] of the left end x1 while the lengths move linearly over `duration`.
@@ -44,7 +45,8 @@ def integrate_interval(start_lengths, end_lengths, duration: float,
     return float(out[0])
 
 
-def general_interval(start_lengths, rates, duration: float, friction: Friction) -> float:
+def general_interval(start_lengths: npt.ArrayLike, rates: npt.ArrayLike, duration: float,
+                     friction: Friction) -> float:
     """Return the event-split integral [m], without the constant-velocity shortcuts."""
     return float(kernel.split(kernel.array(start_lengths), kernel.array(rates), float(duration),
                               np.array(friction.law)))

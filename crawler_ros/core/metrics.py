@@ -37,11 +37,13 @@ an interval. The peak force is the maximum over the nodes and both ends of every
 """
 
 from dataclasses import dataclass
+from typing import Sequence
 
 import numpy as np
 
-from .batch import law_array, velocities
+from .batch import law_array, Laws, velocities
 from .schedule import batch_cycle_displacements, Schedule
+from .strokes import Stroke
 
 
 @dataclass(frozen=True)
@@ -64,7 +66,8 @@ _ROWS_BLOCK = 1 << 19
 _REST = 1e-12
 
 
-def evaluate(strokes, frictions, rate: float, nodes: int = 4) -> CycleMetrics:
+def evaluate(strokes: Sequence[Stroke], frictions: Laws, rate: float,
+             nodes: int = 4) -> CycleMetrics:
     """
     Return the CycleMetrics of one cycle of each stroke.
 

@@ -24,9 +24,12 @@ dropped samples and a clock offset.
 from collections import deque
 from dataclasses import dataclass
 import math
+from typing import Optional, Tuple
 
 import numpy as np
+import numpy.typing as npt
 
+from .arrays import FloatArray, StampArray
 from .friction import Friction
 from .integrate import integrate_interval
 from .schedule import NS, Schedule
@@ -54,11 +57,11 @@ class SensorModel:
             if not ok:
                 raise ValueError(f'sensor: invalid {name} in {self!r}')
 
-    def next_interval(self, rng) -> float:
+    def next_interval(self, rng: np.random.Generator) -> float:
         """Seconds to the next measurement: 1/rate, jittered uniformly by +-jitter."""
         return (1.0 + self.jitter * rng.uniform(-1.0, 1.0)) / self.rate
 
-    def times(self, start_ns: int, stop_ns: int, rng) -> np.ndarray:
+    def times(self, start_ns: int, stop_ns: int, rng: np.random.Generator) -> StampArray:
         """Measurement times [ns] (true time) in [start_ns, stop_ns)."""
         out, t = [], float(start_ns) + rng.uniform(0.0, 1.0) * NS / self.rate
         while t < stop_ns:
@@ -66,8 +69,9 @@ class SensorModel:
             t += self.next_interval(rng) * NS
         return np.array(out, dtype=np.int64)
 
-    def observe(self, times_ns, positions, rng):
-        """Return (header stamps [ns], measured x, latencies [s]) of the samples not dropped."""
+    def observe(self, times_ns: npt.ArrayLike, positions: npt.ArrayLike,
+                rng: np.random.Generator) -> Tuple[StampArray, FloatArray, FloatArray]:
+        """Return (header stamps [ns], measured x [m], latencies [s]) of the samples not dropped."""
         times_ns = np.asarray(times_ns, dtype=np.int64)
         keep = rng.uniform(size=len(times_ns)) >= self.drop
         measured = np.asarray(positions, dtype=float) + rng.normal(0.0, self.noise,
@@ -77,8 +81,8 @@ class SensorModel:
         return stamps[keep], measured[keep], latency[keep]
 
 
-def point_position(x1: float, lengths, point: float) -> float:
-    """Return x of the material point X = point L: x1 plus the body's length before it."""
+def point_position(x1: float, lengths: npt.ArrayLike, point: float) -> float:
+    """Return x [m] of the material point X = point L: x1 plus the body's length before it."""
     lengths = np.asarray(lengths, dtype=float)
     covered = point * len(lengths)  # reference segments are equal: X in segment units
     whole = int(min(covered, len(lengths)))
@@ -89,7 +93,8 @@ def point_position(x1: float, lengths, point: float) -> float:
 class Body:
     """The body driven through setpoints: x at any time of its recent history."""
 
-    def __init__(self, friction: Friction, lengths=None, stamp_ns: int = None,
+    def __init__(self, friction: Friction, lengths: Optional[npt.ArrayLike] = None,
+                 stamp_ns: Optional[int] = None,
                  history: int = 4096):
         self.friction = friction
         self.history = deque(maxlen=history)  # (stamp_ns, lengths, x1) at each setpoint
@@ -97,11 +102,12 @@ class Body:
             self.history.append((stamp_ns, np.asarray(lengths, dtype=float), 0.0))
 
     @property
-    def stamp_ns(self):
+    def stamp_ns(self) -> Optional[int]:
+        """Stamp [ns] of the last setpoint, None before the first."""
         return self.history[-1][0] if self.history else None
 
-    def command(self, stamp_ns: int, lengths):
-        """Move to `lengths` at `stamp_ns`, linearly from the last setpoint (later only)."""
+    def command(self, stamp_ns: int, lengths: npt.ArrayLike) -> bool:
+        """Move to `lengths` [m] at `stamp_ns`, linearly from the last setpoint; False if not later."""
         lengths = np.asarray(lengths, dtype=float)
         if not self.history:
             self.history.append((stamp_ns, lengths, 0.0))
@@ -113,9 +119,9 @@ class Body:
         self.history.append((stamp_ns, lengths, x1))
         return True
 
-    def at(self, t_ns: int, point: float = 0.0):
+    def at(self, t_ns: int, point: float = 0.0) -> Optional[float]:
         """
-        Return x of the material point at t_ns, None if outside the history.
+        Return x [m] of the material point at t_ns, None if outside the history.
 
         After the last setpoint the body holds still (`hold`: the caller decides).
         """
@@ -134,9 +140,9 @@ class Body:
         return point_position(x1, lengths, point)
 
 
-def positions(schedule: Schedule, friction: Friction, cycles: int, times_ns,
-              point: float = 0.0) -> np.ndarray:
-    """Exact x of a material point at times [ns] (increasing) of a run starting at 0."""
+def positions(schedule: Schedule, friction: Friction, cycles: int, times_ns: npt.ArrayLike,
+              point: float = 0.0) -> FloatArray:
+    """Exact x [m] of a material point at times [ns] (increasing) of a run starting at 0."""
     body = Body(friction)
     times_ns = np.asarray(times_ns, dtype=np.int64)
     out = np.empty(len(times_ns))
@@ -154,9 +160,9 @@ def positions(schedule: Schedule, friction: Friction, cycles: int, times_ns,
 
 
 def measured_run(schedule: Schedule, friction: Friction, cycles: int, sensor: SensorModel,
-                 seed: int = 0):
+                 seed: int = 0) -> Tuple[StampArray, FloatArray]:
     """
-    Odometry a sensor would give of `cycles` cycles from 0: (stamps [ns], x).
+    Odometry a sensor would give of `cycles` cycles from 0: (stamps [ns], x [m]).
 
     The sensor runs from an eighth of a period before the first cycle (the body at rest)
     to an eighth after the last, so that every boundary is bracketed.
@@ -193,7 +199,7 @@ class SeenOdometry:
                             self.samples + other.samples)
 
 
-def seen(stamps_ns, x, window: int = 8) -> SeenOdometry:
+def seen(stamps_ns: npt.ArrayLike, x: npt.ArrayLike, window: int = 8) -> SeenOdometry:
     """
     Estimate the sensor from its samples: (stamps [ns], x [m]), stamps increasing.
 
