@@ -28,6 +28,7 @@ import signal
 import subprocess
 import tempfile
 import time
+from typing import Any, Callable, Collection, Dict, IO, List, Optional, Tuple, Union
 
 from crawler_ros import dds, system
 from crawler_ros.core.contract import (ContractError, CycleResult, pairs_dict, stamp_ns,
@@ -39,7 +40,7 @@ import yaml
 DOMAINS = range(102, 232)
 
 
-def claim_domain(seed: int, avoid=()):
+def claim_domain(seed: int, avoid: Collection[int] = ()) -> Optional[Tuple[int, IO[str]]]:
     """
     Claim a free ROS domain of DOMAINS: (domain, lock), the lock file held while we run.
 
@@ -89,7 +90,7 @@ def executable(name: str) -> str:
     return path
 
 
-def params_file(params: dict, path: str):
+def params_file(params: Dict[str, Any], path: str) -> None:
     """Write a ROS 2 params file (/** for every node) holding the resolved parameters."""
     tree = {}
     for name, value in params.items():
@@ -99,7 +100,7 @@ def params_file(params: dict, path: str):
         yaml.safe_dump({'/**': {'ros__parameters': tree}}, stream, sort_keys=True)
 
 
-def loopback_env(domain: str = None) -> dict:
+def loopback_env(domain: Optional[Union[int, str]] = None) -> Dict[str, str]:
     """Return this process's environment with DDS on loopback (and a domain if none is set)."""
     env = dds.use_profile(dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST'))
     if domain is not None:
@@ -108,7 +109,7 @@ def loopback_env(domain: str = None) -> dict:
     return env
 
 
-def command(process: system.Process) -> list:
+def command(process: system.Process) -> List[str]:
     """Return the command line that starts one process of a plan."""
     return [executable(process.executable), '--ros-args', *process.ros_arguments()]
 
@@ -132,7 +133,8 @@ class Listener:
         self.malformed = 0    # statuses dropped: not of their record's form
         self._diagnostics = False
 
-    def watch_progress(self, namespace: str = system.DEFAULT_NAMESPACE) -> dict:
+    def watch_progress(self,
+                       namespace: str = system.DEFAULT_NAMESPACE) -> Dict[int, CycleResult]:
         """
         Collect `<namespace>/progress`.
 
@@ -147,7 +149,8 @@ class Listener:
         from crawler_ros.nodes.qos import PROGRESS_QOS
         rows = self.rows.setdefault(namespace, {})
 
-        def on_progress(msg):
+        def on_progress(msg: DiagnosticArray) -> None:
+            """Keep each well-formed cycle status; count the others."""
             for status in msg.status:
                 try:
                     result = CycleResult.from_pairs(status_pairs(status),
@@ -161,14 +164,15 @@ class Listener:
                                       PROGRESS_QOS)
         return rows
 
-    def watch_diagnostics(self):
+    def watch_diagnostics(self) -> None:
         """Collect every status on /diagnostics (once): (time, name, level, message, values)."""
         from diagnostic_msgs.msg import DiagnosticArray
         if self._diagnostics:
             return
         self._diagnostics = True
 
-        def on_diagnostics(msg):
+        def on_diagnostics(msg: DiagnosticArray) -> None:
+            """Keep each well-formed status with its key/value pairs; count the others."""
             for s in msg.status:
                 try:
                     values = pairs_dict(status_pairs(s), s.name)
@@ -178,22 +182,26 @@ class Listener:
                 self.statuses.append((time.monotonic(), s.name, s.level, s.message, values))
         self.node.create_subscription(DiagnosticArray, '/diagnostics', on_diagnostics, 100)
 
-    def spin(self, seconds: float):
+    def spin(self, seconds: float) -> None:
+        """Handle what arrives within `seconds` [s] (at most one callback)."""
         self.executor.spin_once(timeout_sec=seconds)
 
     def subscribers(self, topic: str) -> int:
+        """Count the subscribers of `topic` in the graph."""
         return self.node.count_subscribers(topic)
 
     def publishers(self, topic: str) -> int:
+        """Count the publishers of `topic` in the graph."""
         return self.node.count_publishers(topic)
 
-    def publisher_nodes(self, topic: str) -> list:
+    def publisher_nodes(self, topic: str) -> List[str]:
         """Fully qualified names of the nodes publishing `topic` (this one excluded)."""
         return sorted(f'{i.node_namespace.rstrip("/")}/{i.node_name}'
                       for i in self.node.get_publishers_info_by_topic(topic)
                       if i.node_name != self.node.get_name())
 
-    def close(self):
+    def close(self) -> None:
+        """Shut the executor, the node and the private context down."""
         self.executor.shutdown()
         self.node.destroy_node()
         self.rclpy.try_shutdown(context=self.context)
@@ -207,14 +215,16 @@ class Harness:
     result is written once, by `stop`.
     """
 
-    def __init__(self, work: str, env: dict = None, listener: Listener = None):
+    def __init__(self, work: str, env: Optional[Dict[str, str]] = None,
+                 listener: Optional[Listener] = None):
         self.work = work
         self.env = env or loopback_env()
         self.listener = listener
         self.processes = {}   # name -> Popen, in start order
         self.codes = {}
 
-    def start(self, name: str, args: list, log: str = None, output: bool = False):
+    def start(self, name: str, args: List[str], log: Optional[str] = None,
+              output: bool = False) -> subprocess.Popen:
         """
         Start `args` as `name`; its output goes to <work>/<log or name>.log (appended).
 
@@ -235,19 +245,21 @@ class Harness:
         with open(os.path.join(self.work, f'{name}.out')) as stream:
             return stream.read()
 
-    def start_node(self, executable_name: str, ros_args: list, name: str = None):
+    def start_node(self, executable_name: str, ros_args: List[str],
+                   name: Optional[str] = None) -> subprocess.Popen:
         """Start a node executable of the package with `--ros-args ros_args`."""
         return self.start(name or executable_name,
                           [executable(executable_name), '--ros-args', *ros_args])
 
-    def dead(self, ignore=()) -> str:
+    def dead(self, ignore: Collection[str] = ()) -> str:
         """'' while every process runs (but those in `ignore`), else which one ended."""
         for name, process in self.processes.items():
             if name not in ignore and process.poll() is not None:
                 return f'{name} exited with {process.returncode}'
         return ''
 
-    def wait(self, condition, timeout: float, what: str, ignore=()) -> str:
+    def wait(self, condition: Callable[[], bool], timeout: float, what: str,
+             ignore: Collection[str] = ()) -> str:
         """Spin until `condition()`: '' then, else why not (timeout or a process ended)."""
         deadline = time.monotonic() + timeout
         while True:
@@ -263,7 +275,7 @@ class Harness:
             if time.monotonic() >= deadline:
                 return f'{what}: not within {timeout:g} s'
 
-    def matched(self, namespace: str, recording: bool, odom: str = None) -> bool:
+    def matched(self, namespace: str, recording: bool, odom: Optional[str] = None) -> bool:
         """
         Tell whether the simulator, estimator (and recorder) read setpoints and odometry.
 
@@ -274,8 +286,9 @@ class Harness:
                 and self.listener.subscribers(odom or f'{namespace}/odom')
                 >= (need if odom is None else 1))
 
-    def start_plan(self, processes, timeout: float = 30.0, suffix: str = '', odom: str = None,
-                   ready=None) -> str:
+    def start_plan(self, processes: List[system.Process], timeout: float = 30.0,
+                   suffix: str = '', odom: Optional[str] = None,
+                   ready: Optional[Callable[[], str]] = None) -> str:
         """
         Start a plan stage by stage, each once the previous is matched; '' or why not.
 
@@ -294,7 +307,8 @@ class Harness:
                 self.start(process.executable + suffix, command(process))
         return ''
 
-    def stop(self, timeout: float = 15.0, names=None) -> dict:
+    def stop(self, timeout: float = 15.0,
+             names: Optional[Collection[str]] = None) -> Dict[str, Union[int, str]]:
         """
         SIGINT the processes (all, or `names`), the recorder last; kill what outlives timeout.
 
@@ -319,7 +333,7 @@ class Harness:
                     self.codes[name] = f'killed after {timeout:g} s'
         return {n: self.codes[n] for n in chosen}
 
-    def kill(self, name: str, sig=signal.SIGKILL) -> float:
+    def kill(self, name: str, sig: int = signal.SIGKILL) -> float:
         """Send `sig` to one process (SIGKILL: and reap it); return the monotonic time."""
         process = self.processes[name]
         process.send_signal(sig)
@@ -327,7 +341,7 @@ class Harness:
             process.wait(10)
         return time.monotonic()
 
-    def close(self, timeout: float = 15.0) -> dict:
+    def close(self, timeout: float = 15.0) -> Dict[str, Union[int, str]]:
         """Stop whatever still runs and close the listener; the exit codes."""
         codes = self.stop(timeout)
         if self.listener is not None:
@@ -335,7 +349,7 @@ class Harness:
             self.listener = None
         return codes
 
-    def failures(self) -> list:
+    def failures(self) -> List[str]:
         """Return the processes whose exit was not clean (0, or -SIGINT)."""
         return [f'{n} ended with {c}' for n, c in self.codes.items()
                 if c not in (0, -signal.SIGINT)]
