@@ -22,15 +22,22 @@ the JSON-ready data of its points and a line for the summary table of README.md.
 from dataclasses import dataclass, field
 import math
 import os
-from typing import List, Optional
+from types import ModuleType
+from typing import Any, Dict, List, Optional, Sequence, TYPE_CHECKING, Union
 
+from crawler_ros.core.arrays import FloatArray
+from crawler_ros.core.friction import Friction
 import numpy as np
+import numpy.typing as npt
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 DPI = 100
 FLOOR = 1e-17   # exact zeros are drawn here on logarithmic difference axes
 
 
-def pyplot():
+def pyplot() -> ModuleType:
     """Import matplotlib's pyplot on the Agg backend, with the report's style."""
     import matplotlib
     matplotlib.use('Agg')
@@ -43,7 +50,7 @@ def pyplot():
     return plt
 
 
-def number(value, digits: int = 6) -> str:
+def number(value: Optional[Union[float, int, bool]], digits: int = 6) -> str:
     """Format a number for a markdown table ('-' for None, nan or inf spelled out)."""
     if value is None:
         return '-'
@@ -61,7 +68,7 @@ def number(value, digits: int = 6) -> str:
     return f'{value:.{digits}g}'
 
 
-def diff(value) -> str:
+def diff(value: Optional[float]) -> str:
     """Format a difference: two significant digits, exponent form."""
     if value is None:
         return '-'
@@ -71,26 +78,27 @@ def diff(value) -> str:
     return '0' if value == 0.0 else f'{value:.1e}'
 
 
-def law_text(friction) -> str:
+def law_text(friction: Friction) -> str:
     """Write a law as (tau_-, tau_+, mu_-, mu_+), the notation of docs/paper-notes.md."""
     return '(' + ', '.join(f'{v:g}' for v in law_list(friction)) + ')'
 
 
-def law_list(friction) -> list:
+def law_list(friction: Friction) -> List[float]:
     """Return [tau_-, tau_+, mu_-, mu_+] of a law."""
     return [friction.tau_minus, friction.tau_plus, friction.mu_minus, friction.mu_plus]
 
 
-def markdown_table(header, rows) -> str:
+def markdown_table(header: Sequence[Any], rows: Sequence[Sequence[Any]]) -> str:
     """Build a markdown table from a header and rows of already formatted cells."""
-    def cell(value) -> str:
+    def cell(value: Any) -> str:
+        """Return the cell as text, its pipes escaped."""
         return str(value).replace('|', '\\|')
     lines = ['| ' + ' | '.join(cell(c) for c in header) + ' |', '|' + '---|' * len(header)]
     lines += ['| ' + ' | '.join(cell(c) for c in row) + ' |' for row in rows]
     return '\n'.join(lines)
 
 
-def jsonable(value):
+def jsonable(value: Any) -> Any:
     """Return `value` with numpy types converted and non-finite floats as None."""
     if isinstance(value, dict):
         return {str(k): jsonable(v) for k, v in value.items()}
@@ -129,19 +137,20 @@ class Section:
     short: str = ''
     blocks: List[str] = field(default_factory=list)
     figures: List[str] = field(default_factory=list)
-    data: dict = field(default_factory=dict)
+    data: Dict[str, Any] = field(default_factory=dict)
     summary: List[Summary] = field(default_factory=list)
 
     def text(self, paragraph: str) -> None:
         """Add a paragraph (markdown)."""
         self.blocks.append(paragraph.strip())
 
-    def table(self, header, rows, caption: str = '') -> None:
+    def table(self, header: Sequence[Any], rows: Sequence[Sequence[Any]],
+              caption: str = '') -> None:
         """Add a markdown table, optionally preceded by a caption line."""
         block = markdown_table(header, rows)
         self.blocks.append(f'{caption.strip()}\n\n{block}' if caption else block)
 
-    def figure(self, fig, name: str, caption: str) -> None:
+    def figure(self, fig: 'Figure', name: str, caption: str) -> None:
         """Save `fig` as out_dir/name (PNG), embed it with a relative link, close it."""
         path = os.path.join(self.out_dir, name)
         fig.savefig(path, dpi=DPI)
@@ -151,7 +160,8 @@ class Section:
         italic = caption.replace('*', '\\*')
         self.blocks.append(f'![{caption}]({name})\n\n*{italic}*')
 
-    def add_summary(self, what: str, equation: str, points: int, worst, verdict: str) -> None:
+    def add_summary(self, what: str, equation: str, points: int, worst: Optional[float],
+                    verdict: str) -> None:
         """Add a row to the summary table of README.md."""
         self.summary.append(Summary(what, equation, points, worst, verdict))
 
@@ -160,11 +170,11 @@ class Section:
         return f'## {self.title}\n\n' + '\n\n'.join(self.blocks) + '\n'
 
 
-def log_floor(values):
+def log_floor(values: npt.ArrayLike) -> FloatArray:
     """Return |values| with exact zeros raised to FLOOR, for logarithmic axes."""
     return np.maximum(np.abs(np.asarray(values, dtype=float)), FLOOR)
 
 
-def richardson(coarse, fine):
+def richardson(coarse: npt.ArrayLike, fine: npt.ArrayLike) -> FloatArray:
     """First-order Richardson extrapolation of N and 2N segments: 2 S_2N - S_N."""
     return 2.0 * np.asarray(fine) - np.asarray(coarse)

@@ -24,6 +24,7 @@ from crawler_ros.core import theory as th
 from crawler_ros.core.friction import Friction
 from crawler_ros.core.strokes import Breathing, composite_stride
 from crawler_ros.paper import sim
+from crawler_ros.paper.grids import Grids
 from crawler_ros.paper.output import (diff, law_list, law_text, log_floor, number, pyplot,
                                       Section)
 import numpy as np
@@ -56,7 +57,7 @@ def _column(friction: Friction) -> str:
     return 'right' if friction.is_oriented() else 'right (mirrored)'
 
 
-def table1(grids, out: str, progress) -> Section:
+def table1(grids: Grids, out: str, progress: sim.Progress) -> Section:
     """Table 1: the breather's left-end velocity against ldot, balance against closed form."""
     section = Section('table1', "Table 1: velocity of a breather's left end", out, 'Table 1')
     section.text(
@@ -159,7 +160,7 @@ ALPHAS = (0.5, 0.6, 0.75, 0.9, 1.0)
 BETAS = (1.0, 1.5, 2.0, 4.0, math.inf)
 
 
-def breathing(grids, out: str, progress) -> Section:
+def breathing(grids: Grids, out: str, progress: sim.Progress) -> Section:
     """(3.15) and (3.17): net displacement per breathing cycle against delta."""
     section = Section('breathing', 'Breathers: (3.15) dry and (3.17) Newtonian', out,
                       'Breathers')
@@ -252,7 +253,7 @@ def _stride_threshold(kind, lam, h):
     return th.eq_3_30(STRIDE_DELTA, lam, h, 1.0)[1]
 
 
-def composite(grids, out: str, progress) -> Section:
+def composite(grids: Grids, out: str, progress: sim.Progress) -> Section:
     """Section 3.3: sign of the composite stride's displacement over (alpha or beta, h, lam)."""
     section = Section('composite', 'Section 3.3: the composite stride A-B-C-D', out,
                       'Sec. 3.3 stride')
