@@ -16,10 +16,18 @@
 
 import dataclasses
 import math
+from typing import Any, Dict, Optional, Sequence, TYPE_CHECKING
+
+if TYPE_CHECKING:    # the CLI imports this module before it needs the core
+    from crawler_ros.core.friction import Friction
+    from crawler_ros.core.strokes import Stroke
+
+# A cycle's row: cycle, t_start, t_end [s], displacement, predicted, abs_error [m], rel_error
+Row = Dict[str, Any]
 
 
 def cycle_row(cycle: int, t_start: float, t_end: float, displacement: float,
-              predicted) -> dict:
+              predicted: Optional[float]) -> Row:
     """One cycle: measured displacement of x1 [m] beside the prediction."""
     if predicted is None:
         abs_error = rel_error = None
@@ -40,7 +48,7 @@ def _number(value, width: int, digits: int = 12) -> str:
     return f'{value:>{width}.{digits}g}'
 
 
-def format_table(rows, prediction: dict, header: str) -> str:
+def format_table(rows: Sequence[Row], prediction: Dict[str, Any], header: str) -> str:
     """Text table: a header line, the prediction, a row per cycle."""
     lines = [header]
     if prediction.get('displacement') is None:
@@ -65,7 +73,8 @@ def format_table(rows, prediction: dict, header: str) -> str:
     return '\n'.join(lines)
 
 
-def json_document(params: dict, prediction: dict, rows) -> dict:
+def json_document(params: Dict[str, Any], prediction: Dict[str, Any],
+                  rows: Sequence[Row]) -> Dict[str, Any]:
     """Build the `--json` object of `crawler simulate` and `crawler run`."""
     keys = ('cycle', 't_start', 't_end', 'displacement', 'predicted', 'rel_error')
     return {'params': params,
@@ -74,13 +83,13 @@ def json_document(params: dict, prediction: dict, rows) -> dict:
             'cycles': [{k: row[k] for k in keys} for row in rows]}
 
 
-def prediction_dict(stroke, friction) -> dict:
+def prediction_dict(stroke: 'Stroke', friction: 'Friction') -> Dict[str, Any]:
     """Return the paper's prediction for a stroke on a law, as the `--json` prints it."""
     from crawler_ros.core.theory import predict
     return dataclasses.asdict(predict(stroke, friction))
 
 
-def header(params: dict, stroke) -> str:
+def header(params: Dict[str, Any], stroke: 'Stroke') -> str:
     """Return a table's title: the stroke, its period and rate, the friction."""
     friction = ' '.join(f'{k.split(".")[1]}={params[k]!r}' for k in
                         ('friction.tau_minus', 'friction.tau_plus',
