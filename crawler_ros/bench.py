@@ -52,16 +52,18 @@ import statistics
 import subprocess
 import tempfile
 import time
+from typing import Any, Callable, Dict, List, Tuple
 
 from crawler_ros import harness
 from crawler_ros.bag.completeness import header_stamp_ns
 from crawler_ros.core import params as schema
 from crawler_ros.core import theory
+from crawler_ros.core.arrays import FloatArray
 from crawler_ros.core.balance import solve_velocity
 from crawler_ros.core.batch import step, threads as batch_threads
 from crawler_ros.core.friction import Friction
 from crawler_ros.core.schedule import batch_cycle_displacements, interval_displacements, Schedule
-from crawler_ros.core.strokes import composite_stride, SquareWave
+from crawler_ros.core.strokes import composite_stride, SquareWave, Stroke
 import numpy as np
 
 BINGHAM = Friction(1.0, 0.5, 2.0, 0.7)
@@ -183,7 +185,8 @@ def _median_time(function, repeats: int, inner: int = 1) -> float:
 # ----------------------------------------------------------------------------------------
 
 
-def random_body(rng, segments: int):
+def random_body(rng: np.random.Generator, segments: int) -> Tuple[FloatArray, FloatArray]:
+    """Return random lengths [m] and rates [m/s] of a body, 30 % of its segments rigid."""
     lengths = rng.uniform(0.1, 1.0, segments)
     rates = rng.normal(size=segments) * (rng.uniform(size=segments) < 0.7)
     return lengths, rates
@@ -203,7 +206,7 @@ def bench_balance(quick: bool) -> dict:
     return {'law': BINGHAM.as_dict(), 'us': out}
 
 
-def cycle_cases():
+def cycle_cases() -> List[Tuple[str, Stroke, Friction]]:
     """(key, stroke, friction): the stroke families at the defaults of config/crawler.yaml."""
     defaults = schema.resolve({})
     friction = schema.build_friction(defaults)
@@ -246,15 +249,17 @@ def bench_cycles(quick: bool) -> dict:
     return out
 
 
-def peristaltic_states(rng, crawlers: int, segments: int, dt: float):
-    """Lengths of `crawlers` peristaltic waves at random phases, now and dt later."""
+def peristaltic_states(rng: np.random.Generator, crawlers: int, segments: int,
+                       dt: float) -> Tuple[FloatArray, FloatArray]:
+    """Lengths [m] of `crawlers` peristaltic waves at random phases, now and dt [s] later."""
     eps = rng.uniform(0.05, 0.5, crawlers) * rng.choice([-1.0, 1.0], crawlers)
     wavelength = rng.uniform(0.3, 2.0, crawlers)
     speed = rng.uniform(0.2, 2.0, crawlers)
     phase = rng.uniform(0.0, 10.0, crawlers)
     middles = (np.arange(segments) + 0.5) / segments
 
-    def lengths(t):
+    def lengths(t: FloatArray) -> FloatArray:
+        """Return each crawler's segment lengths [m] at its time t [s], (crawlers, N)."""
         argument = np.pi * (speed[:, None] * t[:, None] - middles) / wavelength[:, None]
         return (1.0 + eps[:, None] * np.sin(argument) ** 2) / segments
     return lengths(phase), lengths(phase + dt)
@@ -412,12 +417,15 @@ def _latency_once(rate: int, seconds: float = LATENCY_SECONDS) -> dict:
     odom, setpoints = {}, {}
     listener = harness.Listener('crawler_bench')
 
-    def keep(into):
-        def take(data, info):
+    def keep(into: Dict[int, Tuple[int, int]]) -> Callable[[bytes, Dict[str, int]], None]:
+        """Return a raw callback that keeps each message's DDS times [ns] by its stamp."""
+        def take(data: bytes, info: Dict[str, int]) -> None:
+            """Keep (source, received) times [ns] of one message under its header stamp."""
             into[header_stamp_ns(data)] = (info.get('source_timestamp') or 0,
                                            info.get('received_timestamp') or time.time_ns())
 
-        def on_message(data, info):
+        def on_message(data: bytes, info: Dict[str, int]) -> None:
+            """Keep this message and whatever else is waiting."""
             take(data, info)
             drain(subscriptions[id(into)], take)  # what else is there: one executor turn
         return on_message
@@ -699,7 +707,8 @@ def _sweep_lines(sweep: dict) -> list:
     return lines
 
 
-def format_figures(figures: dict) -> str:
+def format_figures(figures: Dict[str, Any]) -> str:
+    """Return the figures of `crawler bench` as text: the machine, then a block per bench."""
     m = figures['machine']
     lines = [f"crawler bench{' --quick' if figures['quick'] else ''}: {m['cpu']}, "
              f"{m['cores']} cores, Python {m['python']}, numpy {m['numpy']}",
