@@ -26,7 +26,7 @@ are the /crawler/progress statuses recorded live, else those `crawler bag replay
 from dataclasses import dataclass, field
 import math
 from pathlib import Path
-from typing import Optional
+from typing import Dict, Optional, Union
 
 from crawler_ros.bag.errors import BagError
 from crawler_ros.core.contract import (ContractError, CycleResult, GaitDescription,
@@ -113,7 +113,7 @@ class Run:
         return sorted(found)
 
 
-def load(path) -> Run:
+def load(path: Union[str, Path]) -> Run:
     """Read what the report needs from a bag; a BagError if it cannot be read."""
     from crawler_ros.bag.names import CrawlerTopics
     from crawler_ros.bag.reader import expect_type, read_messages, summary
@@ -410,7 +410,7 @@ def write_readme(run: Run, out: Path, figures: dict) -> Path:
     return path
 
 
-def report(path, out=None) -> dict:
+def report(path: Union[str, Path], out: Optional[Union[str, Path]] = None) -> Dict[str, str]:
     """Write the PNGs and README.md of a bag into `out` (default BAG/report); return paths."""
     run = load(path)
     out = Path(out) if out is not None else run.bag / 'report'
