@@ -15,15 +15,19 @@
 """Which crawler a bag holds: its namespace, found from the bag's own topics."""
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from crawler_ros.bag.errors import BagError
+
+if TYPE_CHECKING:    # names is read without rosbags (which reader imports)
+    from crawler_ros.bag.reader import BagSummary
 
 DEFAULT_NAMESPACE = '/crawler'
 # A crawler's namespace is where its gait description is (else its odometry).
 MARKERS = (('gait', 'std_msgs/msg/String'), ('odom', 'nav_msgs/msg/Odometry'))
 
 
-def namespace_of(info, default: str = DEFAULT_NAMESPACE) -> str:
+def namespace_of(info: 'BagSummary', default: str = DEFAULT_NAMESPACE) -> str:
     """
     Return the namespace of the crawler recorded in a bag (a `summary`), e.g. '/r1'.
 
@@ -56,7 +60,7 @@ class CrawlerTopics:
     progress: str
 
     @classmethod
-    def of(cls, info) -> 'CrawlerTopics':
+    def of(cls, info: 'BagSummary') -> 'CrawlerTopics':
         """Return the topics of the crawler in a bag (a `summary`); BagError if several."""
         return cls.under(namespace_of(info))
 

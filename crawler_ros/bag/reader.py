@@ -22,7 +22,7 @@ is wrong with it (missing, not repaired after a kill, truncated, unknown topic).
 from dataclasses import dataclass
 from pathlib import Path
 import sqlite3
-from typing import Iterable, Iterator, Optional, Tuple
+from typing import Iterable, Iterator, Optional, Tuple, Union
 
 from crawler_ros.bag import metadata as meta
 from crawler_ros.bag.errors import BagError
@@ -72,7 +72,7 @@ class BagSummary:
         return next((t for t in self.topics if t.name == name), None)
 
 
-def check_bag(path) -> Path:
+def check_bag(path: Union[str, Path]) -> Path:
     """Return the bag directory as a Path, or raise a BagError saying why it is not one."""
     bag = Path(path)
     if not bag.exists():
@@ -95,7 +95,7 @@ def _unreadable(bag: Path, error: BaseException) -> BagError:
                     f'`crawler bag repair {bag}` keeps what is readable)')
 
 
-def summary(path) -> BagSummary:
+def summary(path: Union[str, Path]) -> BagSummary:
     """Summarize a bag from its metadata, after checking that its files open."""
     bag = check_bag(path)
     try:
@@ -143,7 +143,7 @@ def _iterate(path, topics, convert):
         raise _unreadable(bag, error) from None
 
 
-def read_raw(path, topics: Optional[Iterable[str]] = None
+def read_raw(path: Union[str, Path], topics: Optional[Iterable[str]] = None
              ) -> Iterator[Tuple[str, str, int, bytes]]:
     """
     Yield `(topic, msgtype, timestamp_ns, serialized CDR bytes)` in time order.
@@ -153,7 +153,7 @@ def read_raw(path, topics: Optional[Iterable[str]] = None
     yield from _iterate(path, topics, lambda reader, data, msgtype: bytes(data))
 
 
-def read_messages(path, topics: Optional[Iterable[str]] = None
+def read_messages(path: Union[str, Path], topics: Optional[Iterable[str]] = None
                   ) -> Iterator[Tuple[str, str, int, object]]:
     """
     Yield `(topic, msgtype, timestamp_ns, message)` in time order, deserialized.

@@ -32,16 +32,17 @@ from pathlib import Path
 import re
 import shutil
 import sqlite3
-from typing import Iterator, Optional
+from typing import BinaryIO, Iterator, Optional, Tuple, Union
 
 from crawler_ros.bag import metadata as meta
 from crawler_ros.bag import rewrite, storage as files
 from crawler_ros.bag.errors import BagError
 from crawler_ros.bag.metadata import JOURNAL, OPEN_DIR
-from mcap.records import Channel, Message, Schema
+from mcap.records import Channel, McapRecord, Message, Schema
 from mcap.stream_reader import StreamReader
 from rosbags.rosbag2 import Reader
 from rosbags.typesys import get_types_from_msg, get_typestore, Stores
+from rosbags.typesys.store import Typestore
 import yaml
 
 
@@ -100,7 +101,7 @@ def read_journal(bag: Path) -> dict:
     return state
 
 
-def repair(path, *, force: bool = False) -> RepairReport:
+def repair(path: Union[str, Path], *, force: bool = False) -> RepairReport:
     """
     Rebuild metadata.yaml of a bag from its journal and storage files.
 
@@ -221,7 +222,8 @@ def _storage_files(bag: Path, storage: Optional[str]) -> list:
                                                             meta.STORAGES.values()]
     found = [p for s in suffixes for p in bag.glob(f'*{s}') if p.is_file()]
 
-    def key(path: Path):
+    def key(path: Path) -> Tuple[int, str]:
+        """Sort by the index i of `<stem>_<i>`, then by name (-1: no index)."""
         match = re.search(r'_(\d+)$', path.stem)
         return (int(match.group(1)) if match else -1, path.name)
     return sorted(found, key=key)
@@ -296,7 +298,7 @@ def _read_or_recover(file: Path, storage: str, typestore, report: 'RepairReport'
     return _scan(file, typestore)
 
 
-def recover_mcap(file: Path, typestore=None) -> int:
+def recover_mcap(file: Path, typestore: Optional[Typestore] = None) -> int:
     """
     Rewrite an MCAP file that was never closed (or was cut short) whole.
 
@@ -337,7 +339,7 @@ def recover_mcap(file: Path, typestore=None) -> int:
     return kept
 
 
-def complete_records(stream) -> Iterator:
+def complete_records(stream: BinaryIO) -> Iterator[McapRecord]:
     """Yield the records of an MCAP stream up to where it is torn (StreamReader's)."""
     records = StreamReader(stream, validate_crcs=True).records
     while True:

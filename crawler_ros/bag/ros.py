@@ -15,6 +15,7 @@
 """The ROS side of bags (rclpy): message classes, and QoS between rclpy and rosbags."""
 
 import importlib
+from typing import Sequence
 
 from crawler_ros.bag.errors import BagError
 from rclpy.duration import Duration
@@ -24,7 +25,7 @@ from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness, Q
                                 QosTime)
 
 
-def message_class(msgtype: str):
+def message_class(msgtype: str) -> type:
     """Return the Python class of a message type such as 'std_msgs/msg/String'."""
     parts = msgtype.split('/')
     if len(parts) != 3:
@@ -51,7 +52,7 @@ def qos_to_rosbags(profile: QoSProfile) -> Qos:
         bool(profile.avoid_ros_namespace_conventions))
 
 
-def playback_qos(offered) -> QoSProfile:
+def playback_qos(offered: Sequence[Qos]) -> QoSProfile:
     """
     Choose the QoS to publish a recorded topic with, from what its publishers offered.
 
