@@ -22,12 +22,15 @@ paired with every law: rows (stroke, law, interval), one batch.step for all of t
 """
 
 from dataclasses import dataclass
-from typing import Optional
+from typing import Optional, Sequence, Tuple
 
 from crawler_ros.core import metrics
+from crawler_ros.core.arrays import FloatArray
 from crawler_ros.core.batch import step
 from crawler_ros.core.schedule import Schedule
+from crawler_ros.core.strokes import Stroke
 import numpy as np
+import numpy.typing as npt
 
 OBJECTIVES = ('speed', 'displacement', 'efficiency')
 
@@ -75,7 +78,8 @@ class Cycles:
         raise ValueError(f'objective {name!r}: one of {", ".join(OBJECTIVES)}')
 
 
-def intervals(stroke, setpoint_rate: float, samples: int = None):
+def intervals(stroke: Stroke, setpoint_rate: float,
+              samples: Optional[int] = None) -> Tuple[FloatArray, FloatArray, FloatArray]:
     """
     Return a stroke's cycle as linear pieces: start (n, N), end (n, N) [m], durations [s].
 
@@ -96,7 +100,8 @@ def intervals(stroke, setpoint_rate: float, samples: int = None):
     return Schedule.of(stroke, setpoint_rate).intervals
 
 
-def evaluate(strokes, laws, setpoint_rate: float, samples: int = None) -> Cycles:
+def evaluate(strokes: Sequence[Stroke], laws: npt.ArrayLike, setpoint_rate: float,
+             samples: Optional[int] = None) -> Cycles:
     """
     Integrate one cycle of every stroke on every law.
 
@@ -115,7 +120,7 @@ def evaluate(strokes, laws, setpoint_rate: float, samples: int = None) -> Cycles
                       np.concatenate([p[2] for p in pieces]), counts, laws)
 
 
-def evaluate_legs(points: np.ndarray, durations: np.ndarray, laws) -> Cycles:
+def evaluate_legs(points: FloatArray, durations: FloatArray, laws: npt.ArrayLike) -> Cycles:
     """
     Integrate one cycle of P polygons or loops, given as arrays, on every law.
 
@@ -150,7 +155,8 @@ def _integrate(start, end, durations, counts, laws) -> Cycles:
     return Cycles(displacement, period, travel, fastest)
 
 
-def evaluate_metrics(strokes, laws, setpoint_rate: float) -> Cycles:
+def evaluate_metrics(strokes: Sequence[Stroke], laws: npt.ArrayLike,
+                     setpoint_rate: float) -> Cycles:
     """
     Return the Cycles of B strokes on M laws with dissipation and peak force (core.metrics).
 

@@ -29,10 +29,12 @@ FREE_SEGMENTS segments, beyond that CONTROLS lengths along the body joined linea
 
 from dataclasses import dataclass
 import math
-from typing import Optional
+from typing import Any, Dict, Optional, Sequence, Tuple
 
 from crawler_ros.core import strokes
+from crawler_ros.core.arrays import FloatArray
 import numpy as np
+import numpy.typing as npt
 
 # The slowest a designed stroke runs, as a fraction of the fastest its shape allows.
 SLOWEST = 1e-3
@@ -42,6 +44,11 @@ FREE_SEGMENTS = 6
 CONTROLS = 4
 PAPER = ('breathing', 'constant_length', 'composite_stride', 'square_wave')
 FAMILIES = PAPER + ('peristaltic_wave', 'polygon', 'loop')
+# A population of P points: the family's values by name (P,), periods [s] (P,), valid (P,)
+Values = Dict[str, FloatArray]
+Parameters = Tuple[Values, FloatArray, npt.NDArray[np.bool_]]
+# Vertices (P, K, N) [m], leg durations (P, K) [s], valid (P,)
+Legs = Tuple[FloatArray, FloatArray, npt.NDArray[np.bool_]]
 
 
 @dataclass(frozen=True)
@@ -69,15 +76,17 @@ class Limits:
     high: float
     max_rate: float
     max_force: Optional[float] = None
-    assumed: tuple = ()
+    assumed: Tuple[str, ...] = ()
     max_period: float = 60.0
 
     @property
     def rate(self) -> float:
+        """Fastest segment rate [m/s] a designed stroke may run: max_rate less the margin."""
         return self.max_rate * (1.0 - RATE_MARGIN)
 
     @property
     def width(self) -> float:
+        """Width high - low [m] of the length box."""
         return self.high - self.low
 
 
@@ -96,16 +105,18 @@ class Family:
     budget = 150    # evaluations per dimension of a restart (search.maximise)
 
     def dimension(self, body: Body) -> int:
+        """Return d, the dimension of the family's cube [0, 1]^d at `body`."""
         raise NotImplementedError
 
     def applies(self, body: Body, limits: Limits) -> Optional[str]:
         """Return why the family cannot serve this body in this box, or None."""
         return None
 
-    def stroke(self, z, body: Body, limits: Limits):
+    def stroke(self, z: FloatArray, body: Body, limits: Limits) -> Optional[strokes.Stroke]:
+        """Return the stroke of point z (d,) of the cube, inside the limits; None if none."""
         raise NotImplementedError
 
-    def gait(self, stroke) -> dict:
+    def gait(self, stroke: strokes.Stroke) -> Dict[str, Any]:
         """Return the gait.* parameters that build `stroke` (params.build_stroke)."""
         raise NotImplementedError
 
@@ -130,23 +141,26 @@ class SmoothFamily(Family):
 
     legs = True
 
-    def parameters(self, z: np.ndarray, body: Body, limits: Limits):
+    def parameters(self, z: FloatArray, body: Body, limits: Limits) -> Parameters:
         """Return the family's values as arrays (P,), the periods (P,) and valid (P,)."""
         raise NotImplementedError
 
-    def profile(self, values: dict, phases: np.ndarray, body: Body) -> np.ndarray:
+    def profile(self, values: Values, phases: FloatArray, body: Body) -> FloatArray:
         """Return the lengths (P, n, N) [m] at phases (n,) in [0, 1) of the period."""
         raise NotImplementedError
 
-    def make(self, values: dict, body: Body):
+    def make(self, values: Dict[str, float], body: Body) -> strokes.Stroke:
+        """Return the stroke of one point's values."""
         raise NotImplementedError
 
-    def population(self, z, body, limits):
+    def population(self, z: FloatArray, body: Body, limits: Limits) -> Legs:
+        """Return each point's stroke as PHASES legs: lengths (P, PHASES, N) [m], durations."""
         values, period, valid = self.parameters(np.clip(z, 0.0, 1.0), body, limits)
         points = self.profile(values, np.arange(PHASES) / PHASES, body)
         return points, np.repeat(period[:, None] / PHASES, PHASES, axis=1), valid
 
-    def stroke(self, z, body, limits):
+    def stroke(self, z: FloatArray, body: Body, limits: Limits) -> Optional[strokes.Stroke]:
+        """Return the stroke of point z, or None if it builds none."""
         values, _, valid = self.parameters(np.clip(np.atleast_2d(z), 0.0, 1.0), body, limits)
         if not valid[0]:
             return None
@@ -161,13 +175,16 @@ class Breathing(SmoothFamily):
 
     name = 'breathing'
 
-    def dimension(self, body):
+    def dimension(self, body: Body) -> int:
+        """Return 2: the amplitude delta and the speed fraction s."""
         return 2
 
-    def applies(self, body, limits):
+    def applies(self, body: Body, limits: Limits) -> Optional[str]:
+        """Return why not: the reference shape L/N outside the length limits, else None."""
         return _reference_inside(body, limits)
 
-    def parameters(self, z, body, limits):
+    def parameters(self, z: FloatArray, body: Body, limits: Limits) -> Parameters:
+        """Return delta [m] and the period T [s] of each point; valid where delta is not tiny."""
         n, length = body.segments, body.length
         delta = n * limits.low - length + z[:, 0] * n * limits.width
         # the peak rate of a segment, pi |delta| / (N T) (3.2), at s of the fastest
@@ -175,15 +192,18 @@ class Breathing(SmoothFamily):
         return {'delta': delta, 'period': period}, period, (
             np.abs(delta) >= SMALLEST * n * limits.width)
 
-    def profile(self, values, phases, body):
+    def profile(self, values: Values, phases: FloatArray, body: Body) -> FloatArray:
+        """Return the lengths (P, n, N) [m]: L + delta sin^2(pi phase), shared by the N."""
         total = body.length + values['delta'][:, None] * np.sin(np.pi * phases) ** 2
         return np.repeat(total[:, :, None] / body.segments, body.segments, axis=2)
 
-    def make(self, values, body):
+    def make(self, values: Dict[str, float], body: Body) -> strokes.Breathing:
+        """Return the breather of delta and T."""
         return strokes.Breathing(body.length, values['delta'], values['period'],
                                  body.segments)
 
-    def gait(self, stroke):
+    def gait(self, stroke: strokes.Stroke) -> Dict[str, Any]:
+        """Return gait.type breathing with its amplitude [m] and period [s]."""
         return {'gait.type': 'breathing', 'gait.amplitude': stroke.delta,
                 'gait.period': stroke.period}
 
@@ -193,10 +213,12 @@ class ConstantLength(SmoothFamily):
 
     name = 'constant_length'
 
-    def dimension(self, body):
+    def dimension(self, body: Body) -> int:
+        """Return 3: the first segment's rest and peak lengths, and s."""
         return 3
 
-    def applies(self, body, limits):
+    def applies(self, body: Body, limits: Limits) -> Optional[str]:
+        """Return why not: N != 2, or no first length keeps both inside, else None."""
         if body.segments != 2:
             return 'it needs body.segments = 2'
         low, high = self._range(body, limits)
@@ -209,7 +231,8 @@ class ConstantLength(SmoothFamily):
         return (max(limits.low, body.length - limits.high),
                 min(limits.high, body.length - limits.low))
 
-    def parameters(self, z, body, limits):
+    def parameters(self, z: FloatArray, body: Body, limits: Limits) -> Parameters:
+        """Return L_1 [m], delta [m] and T [s] of each point; valid where delta is not tiny."""
         low, high = self._range(body, limits)
         first, last = low + z[:, 0] * (high - low), low + z[:, 1] * (high - low)
         delta = last - first
@@ -218,16 +241,19 @@ class ConstantLength(SmoothFamily):
             first < body.length)
         return {'first': first, 'delta': delta, 'period': period}, period, valid
 
-    def profile(self, values, phases, body):
+    def profile(self, values: Values, phases: FloatArray, body: Body) -> FloatArray:
+        """Return the lengths (P, n, 2) [m]: l_1 = L_1 + delta sin^2(pi phase), l_2 = L - l_1."""
         first = values['first'][:, None] + values['delta'][:, None] * np.sin(
             np.pi * phases) ** 2
         return np.stack([first, body.length - first], axis=2)
 
-    def make(self, values, body):
+    def make(self, values: Dict[str, float], body: Body) -> strokes.ConstantLength:
+        """Return the constant-length crawler of L_1, delta and T."""
         return strokes.ConstantLength(body.length, values['delta'], values['period'],
                                       values['first'] / body.length)
 
-    def gait(self, stroke):
+    def gait(self, stroke: strokes.Stroke) -> Dict[str, Any]:
+        """Return gait.type constant_length with amplitude [m], period [s] and L_1/L."""
         return {'gait.type': 'constant_length', 'gait.amplitude': stroke.delta,
                 'gait.period': stroke.period, 'gait.segment_fraction': stroke.first_fraction}
 
@@ -237,13 +263,16 @@ class SquareWave(Family):
 
     name = 'square_wave'
 
-    def dimension(self, body):
+    def dimension(self, body: Body) -> int:
+        """Return 3: the width delta, the strain epsilon and s."""
         return 3
 
-    def applies(self, body, limits):
+    def applies(self, body: Body, limits: Limits) -> Optional[str]:
+        """Return why not: the reference shape L/N outside the length limits, else None."""
         return _reference_inside(body, limits)
 
-    def stroke(self, z, body, limits):
+    def stroke(self, z: FloatArray, body: Body, limits: Limits) -> Optional[strokes.SquareWave]:
+        """Return the wave of point z, aligned to whole nanoseconds; None if none."""
         share = body.length / body.segments
         width = _between(z[0], 0.0, body.length)
         if not SMALLEST * body.length < width < body.length:
@@ -259,7 +288,8 @@ class SquareWave(Family):
         return aligned_wave(strokes.SquareWave(body.length, epsilon, width, speed,
                                                body.segments), body.setpoint_rate)
 
-    def gait(self, stroke):
+    def gait(self, stroke: strokes.Stroke) -> Dict[str, Any]:
+        """Return gait.type square_wave with epsilon [1], width [m] and speed [m/s]."""
         return {'gait.type': 'square_wave', 'gait.wave_epsilon': stroke.epsilon,
                 'gait.wave_width': stroke.width, 'gait.wave_speed': stroke.speed}
 
@@ -269,13 +299,16 @@ class PeristalticWave(SmoothFamily):
 
     name = 'peristaltic_wave'
 
-    def dimension(self, body):
+    def dimension(self, body: Body) -> int:
+        """Return 3: the strain epsilon, the wavelength lambda and s."""
         return 3
 
-    def applies(self, body, limits):
+    def applies(self, body: Body, limits: Limits) -> Optional[str]:
+        """Return why not: the reference shape L/N outside the length limits, else None."""
         return _reference_inside(body, limits)
 
-    def parameters(self, z, body, limits):
+    def parameters(self, z: FloatArray, body: Body, limits: Limits) -> Parameters:
+        """Return epsilon [1], lambda [m] and c [m/s] of each point, T = lambda/c [s]."""
         share = body.length / body.segments
         low = max(limits.low / share - 1.0, -1.0 + SMALLEST)
         epsilon = low + z[:, 0] * (limits.high / share - 1.0 - low)
@@ -290,7 +323,8 @@ class PeristalticWave(SmoothFamily):
         return ({'epsilon': epsilon, 'wavelength': wavelength, 'speed': speed},
                 wavelength / speed, valid)
 
-    def profile(self, values, phases, body):
+    def profile(self, values: Values, phases: FloatArray, body: Body) -> FloatArray:
+        """Return the lengths (P, n, N) [m]: (L/N)(1 + epsilon sin^2(pi (phase - X_i/lambda)))."""
         middles = (np.arange(body.segments) + 0.5) * (body.length / body.segments)
         # c t = phase lambda: the argument pi (c t - X_i) / lambda
         argument = np.pi * (phases[None, :, None]
@@ -298,16 +332,18 @@ class PeristalticWave(SmoothFamily):
         return (body.length / body.segments) * (
             1.0 + values['epsilon'][:, None, None] * np.sin(argument) ** 2)
 
-    def make(self, values, body):
+    def make(self, values: Dict[str, float], body: Body) -> strokes.PeristalticWave:
+        """Return the wave of epsilon, lambda and c."""
         return strokes.PeristalticWave(body.length, values['epsilon'], values['wavelength'],
                                        values['speed'], body.segments)
 
-    def gait(self, stroke):
+    def gait(self, stroke: strokes.Stroke) -> Dict[str, Any]:
+        """Return gait.type peristaltic_wave with epsilon [1], wavelength [m], speed [m/s]."""
         return {'gait.type': 'peristaltic_wave', 'gait.wave_epsilon': stroke.epsilon,
                 'gait.wave_width': stroke.wavelength, 'gait.wave_speed': stroke.speed}
 
 
-def _polygon_durations(points: np.ndarray, rate) -> np.ndarray:
+def _polygon_durations(points: FloatArray, rate: FloatArray) -> FloatArray:
     """
     Return leg durations (P, K) [s] of polygons (P, K, N), each at one Euclidean speed.
 
@@ -345,7 +381,7 @@ def shapes(z: np.ndarray, segments: int, limits: Limits) -> np.ndarray:
     return limits.low + z * limits.width
 
 
-def speed_fractions(z) -> np.ndarray:
+def speed_fractions(z: npt.ArrayLike) -> FloatArray:
     """Return s in [SLOWEST, 1], log-uniform in z in [0, 1] (z = 1: full rate)."""
     return SLOWEST ** (1.0 - np.clip(z, 0.0, 1.0))
 
@@ -361,14 +397,16 @@ class LegFamily(Family):
 
     legs = True
 
-    def population(self, z: np.ndarray, body: Body, limits: Limits):
+    def population(self, z: FloatArray, body: Body, limits: Limits) -> Legs:
         """Return vertices (P, K, N) [m], leg durations (P, K) [s], valid (P,) of points z."""
         raise NotImplementedError
 
-    def build(self, points: np.ndarray, durations: np.ndarray, body: Body):
+    def build(self, points: FloatArray, durations: FloatArray, body: Body) -> strokes.Stroke:
+        """Return the stroke of one point's vertices (K, N) [m] and leg durations (K,) [s]."""
         raise NotImplementedError
 
-    def stroke(self, z, body, limits):
+    def stroke(self, z: FloatArray, body: Body, limits: Limits) -> Optional[strokes.Stroke]:
+        """Return the stroke of point z, or None if it builds none."""
         points, durations, valid = self.population(np.atleast_2d(z), body, limits)
         return self.build(points[0], durations[0], body) if valid[0] else None
 
@@ -378,13 +416,16 @@ class CompositeStride(LegFamily):
 
     name = 'composite_stride'
 
-    def dimension(self, body):
+    def dimension(self, body: Body) -> int:
+        """Return 4: lam, delta, h and s."""
         return 4
 
-    def applies(self, body, limits):
+    def applies(self, body: Body, limits: Limits) -> Optional[str]:
+        """Return why not: N != 2, else None."""
         return None if body.segments == 2 else 'it needs body.segments = 2'
 
-    def population(self, z, body, limits):
+    def population(self, z: FloatArray, body: Body, limits: Limits) -> Legs:
+        """Return the strides A-B-C-D of each point, at one Euclidean speed."""
         z = np.clip(z, 0.0, 1.0)
         lam = limits.low + z[:, 0] * limits.width
         delta = z[:, 1] * (limits.high - lam)
@@ -395,11 +436,13 @@ class CompositeStride(LegFamily):
         durations = _polygon_durations(points, limits.rate * speed_fractions(z[:, 3]))
         return points, durations, valid
 
-    def build(self, points, durations, body):
+    def build(self, points: FloatArray, durations: FloatArray, body: Body) -> strokes.Polygon:
+        """Return the composite stride of vertices A, B, C (delta, lam, h) and the period."""
         lam, delta = points[1, 0], points[0, 0] - points[1, 0]
         return strokes.composite_stride(delta, lam, points[2, 0] / lam, float(durations.sum()))
 
-    def gait(self, stroke):
+    def gait(self, stroke: strokes.Stroke) -> Dict[str, Any]:
+        """Return gait.type composite_stride with delta, lambda [m], h [1] and period [s]."""
         return {'gait.type': 'composite_stride', 'gait.stride_delta': stroke.params['delta'],
                 'gait.stride_lambda': stroke.params['lambda'],
                 'gait.stride_h': stroke.params['h'], 'gait.period': stroke.period}
@@ -411,20 +454,24 @@ class PolygonFamily(LegFamily):
     name = 'polygon'
     budget = 300    # cheap to evaluate, many dimensions
 
-    def dimension(self, body):
+    def dimension(self, body: Body) -> int:
+        """Return K vertices of N (or CONTROLS) coordinates each, and s."""
         return corners(body.segments) * shape_dimension(body.segments) + 1
 
-    def population(self, z, body, limits):
+    def population(self, z: FloatArray, body: Body, limits: Limits) -> Legs:
+        """Return the polygons of the points, at one Euclidean speed each."""
         k, n = corners(body.segments), body.segments
         points = shapes(np.reshape(z[:, :-1], (len(z), k, -1)), n, limits)
         valid = _distinct(points, limits)
         durations = _polygon_durations(points, limits.rate * speed_fractions(z[:, -1]))
         return points, durations, valid
 
-    def build(self, points, durations, body):
+    def build(self, points: FloatArray, durations: FloatArray, body: Body) -> strokes.Polygon:
+        """Return the polygon of the vertices, its period the durations' sum [s]."""
         return strokes.Polygon(points, float(durations.sum()))
 
-    def gait(self, stroke):
+    def gait(self, stroke: strokes.Stroke) -> Dict[str, Any]:
+        """Return gait.type polygon with its vertices [m] (flat) and period [s]."""
         return {'gait.type': 'polygon', 'gait.vertices': _flat(stroke.vertices),
                 'gait.period': stroke.period}
 
@@ -435,10 +482,12 @@ class LoopFamily(LegFamily):
     name = 'loop'
     budget = 300
 
-    def dimension(self, body):
+    def dimension(self, body: Body) -> int:
+        """Return K vertices of N (or CONTROLS) coordinates and a speed fraction each."""
         return corners(body.segments) * (shape_dimension(body.segments) + 1)
 
-    def population(self, z, body, limits):
+    def population(self, z: FloatArray, body: Body, limits: Limits) -> Legs:
+        """Return the loops of the points, each leg at its own speed fraction."""
         k, n = corners(body.segments), body.segments
         z = np.reshape(z, (len(z), k, -1))
         points = shapes(z[:, :, :-1], n, limits)
@@ -448,10 +497,12 @@ class LoopFamily(LegFamily):
         durations = steps / (limits.rate * speed_fractions(z[:, :, -1]))
         return points, durations, valid
 
-    def build(self, points, durations, body):
+    def build(self, points: FloatArray, durations: FloatArray, body: Body) -> strokes.Loop:
+        """Return the loop of the vertices, its durations aligned to whole nanoseconds."""
         return strokes.Loop(points, aligned(durations, body.setpoint_rate))
 
-    def cube(self, stroke, body, limits, shape=None) -> Optional[np.ndarray]:
+    def cube(self, stroke: strokes.Stroke, body: Body, limits: Limits,
+             shape: Optional[FloatArray] = None) -> Optional[FloatArray]:
         """
         Return the point of this family's cube that builds polygon or loop `stroke`.
 
@@ -472,12 +523,13 @@ class LoopFamily(LegFamily):
         z[:, -1] = 1.0 - np.log(np.clip(fraction, SLOWEST, 1.0)) / math.log(SLOWEST)
         return np.clip(z.ravel(), 0.0, 1.0)
 
-    def gait(self, stroke):
+    def gait(self, stroke: strokes.Stroke) -> Dict[str, Any]:
+        """Return gait.type loop with vertices [m] (flat), leg durations and period [s]."""
         return {'gait.type': 'loop', 'gait.vertices': _flat(stroke.vertices),
                 'gait.leg_durations': list(stroke.durations), 'gait.period': stroke.period}
 
 
-def aligned(durations, setpoint_rate: float) -> np.ndarray:
+def aligned(durations: npt.ArrayLike, setpoint_rate: float) -> FloatArray:
     """
     Return leg durations [s] of whole nanoseconds, none shorter, the last one a little longer.
 
@@ -499,7 +551,7 @@ def aligned(durations, setpoint_rate: float) -> np.ndarray:
     return ns / 1e9
 
 
-def aligned_wave(wave, setpoint_rate: float):
+def aligned_wave(wave: strokes.SquareWave, setpoint_rate: float) -> strokes.SquareWave:
     """
     Return the square wave a little slower and narrower, its kinks on whole nanoseconds.
 
@@ -521,7 +573,7 @@ def aligned_wave(wave, setpoint_rate: float):
                               wave.n_segments)
 
 
-def _flat(vertices) -> list:
+def _flat(vertices: Sequence[Sequence[float]]) -> list:
     return [float(v) for shape in vertices for v in shape]
 
 
