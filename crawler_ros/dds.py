@@ -22,6 +22,7 @@ A profile already chosen in the environment is kept.
 """
 
 import os
+from typing import MutableMapping
 
 PACKAGE = 'crawler_ros'
 PROFILE_VARIABLES = ('FASTRTPS_DEFAULT_PROFILES_FILE', 'FASTDDS_DEFAULT_PROFILES_FILE')
@@ -44,7 +45,7 @@ def profile() -> str:
     return path if os.path.isfile(path) else ''
 
 
-def use_profile(environ=os.environ):
+def use_profile(environ: MutableMapping[str, str] = os.environ) -> MutableMapping[str, str]:
     """Point environ at the profile unless it names one; before rclpy.init in-process."""
     path = environ.get(PROFILE_VARIABLES[0]) or profile()
     if path:

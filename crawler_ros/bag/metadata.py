@@ -27,7 +27,7 @@ channel metadata, the sqlite3 `topics` table) the same sequence is a YAML string
 from dataclasses import dataclass, field
 import os
 from pathlib import Path
-from typing import Optional, Sequence
+from typing import Any, Dict, Optional, Sequence, Tuple, Union
 
 from rosbags.interfaces import Qos
 from rosbags.rosbag2 import StoragePlugin
@@ -97,7 +97,7 @@ def qos_to_dicts(profiles: Sequence[Qos]) -> list:
     return [dict(d) for d in dump_qos_v9(list(profiles))]
 
 
-def qos_from_dicts(dicts) -> tuple:
+def qos_from_dicts(dicts: Union[str, Sequence[Dict[str, Any]], None]) -> Tuple[Qos, ...]:
     """Return the inverse of `qos_to_dicts` (also reads the YAML string of older versions)."""
     return tuple(parse_qos(dicts)) if dicts else ()
 

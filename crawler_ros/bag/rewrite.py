@@ -29,7 +29,9 @@ from crawler_ros.bag import metadata as meta
 from crawler_ros.bag import storage as files
 from crawler_ros.bag.metadata import OPEN_DIR
 from rosbags.rosbag2 import Reader
+from rosbags.interfaces import Connection
 from rosbags.typesys import get_types_from_msg, get_typestore, Stores
+from rosbags.typesys.store import Typestore
 
 
 def conform(file: Path, topics: dict, custom_data: Optional[dict] = None) -> None:
@@ -66,7 +68,7 @@ def conform(file: Path, topics: dict, custom_data: Optional[dict] = None) -> Non
     shutil.rmtree(work, ignore_errors=True)
 
 
-def connection_hash(connection, typestore) -> str:
+def connection_hash(connection: Connection, typestore: Typestore) -> str:
     """Return the RIHS01 of a connection's type, from the Jazzy store or its definition."""
     if connection.msgtype not in typestore.fielddefs and connection.msgdef.data:
         try:

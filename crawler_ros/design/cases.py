@@ -14,12 +14,14 @@
 
 """Seeded random design problems: a law, a body of N = 1 to 4 and its limits."""
 
+from typing import Tuple
+
 from crawler_ros.core.friction import Friction
 from crawler_ros.design.families import Body, Limits
 import numpy as np
 
 
-def random_case(seed: int):
+def random_case(seed: int) -> Tuple[Body, Friction, Limits]:
     """
     Return (body, law, limits) of seed: N = 1 + seed % 4, dry, Newtonian or Bingham.
 

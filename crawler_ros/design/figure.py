@@ -21,22 +21,27 @@ time stretched by a factor; faster would pass max_rate), its objective against t
 period, the design marked. Matplotlib's Agg canvas: no display needed.
 """
 
+from typing import Tuple
+
+from crawler_ros.core.arrays import FloatArray
 from crawler_ros.core.schedule import Schedule
-from crawler_ros.design.designer import slower
+from crawler_ros.design.designer import Design, LawSet, slower
+from crawler_ros.design.families import Body, Limits
 from crawler_ros.design.evaluate import evaluate
 import numpy as np
 
 STRETCHES = np.geomspace(1.0, 30.0, 24)
 
 
-def objective_against_period(result, body, law):
+def objective_against_period(result: Design, body: Body,
+                             law: LawSet) -> Tuple[FloatArray, FloatArray]:
     """Return periods (n,) [s] and the objective (n,) of the design run slower."""
     strokes = [result.stroke] + [slower(result.stroke, f, body) for f in STRETCHES[1:]]
     cycles = evaluate(strokes, np.array([law.nominal.law]), body.setpoint_rate)
     return cycles.period, cycles.objective(result.objective)[:, 0]
 
 
-def draw(result, body, law, limits, path: str) -> None:
+def draw(result: Design, body: Body, law: LawSet, limits: Limits, path: str) -> None:
     """Write the figure as a PNG at path."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure

@@ -23,7 +23,7 @@ score worse than every stroke.
 
 from dataclasses import dataclass, field
 import time
-from typing import Callable, Optional
+from typing import Any, Callable, Optional, Tuple
 
 import cma
 import numpy as np
@@ -52,7 +52,8 @@ class Best:
 
 
 def maximise(score: Callable, dimension: int, seed: int, progress: Callable = None,
-             restarts: int = RESTARTS, budget: int = None, start=None) -> Best:
+             restarts: int = RESTARTS, budget: Optional[int] = None,
+             start: Optional[np.ndarray] = None) -> Best:
     """
     Maximise score over [0, 1]^dimension with IPOP-CMA-ES.
 
@@ -107,8 +108,8 @@ def maximise(score: Callable, dimension: int, seed: int, progress: Callable = No
     return best
 
 
-def timed(function, *args, **kwargs):
-    """Return (result, seconds)."""
+def timed(function: Callable[..., Any], *args: Any, **kwargs: Any) -> Tuple[Any, float]:
+    """Return (function(*args, **kwargs), its wall time [s])."""
     began = time.perf_counter()
     result = function(*args, **kwargs)
     return result, time.perf_counter() - began

@@ -40,7 +40,7 @@ class OdomTf:
         self._message, self._transform = TFMessage, TransformStamped
         self.publisher = node.create_publisher(TFMessage, '/tf', TF_QOS)
 
-    def publish(self, x1: float, stamp_ns: int):
+    def publish(self, x1: float, stamp_ns: int) -> None:
         """Publish the transform for x1 at stamp_ns unless one went out just before."""
         if self.publisher is None:
             return

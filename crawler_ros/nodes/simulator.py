@@ -28,6 +28,7 @@ that is the source already reports a newcomer on /diagnostics.
 from dataclasses import dataclass
 import math
 import time
+from typing import Any, Dict, List, Optional, Tuple
 
 from crawler_ros.core import frames, kernel
 from crawler_ros.core import params as schema
@@ -61,8 +62,9 @@ MARKER_PERIOD_NS = 50_000_000  # RViz needs 20 Hz, not every setpoint
 JUMP_STRAIN = 0.5  # a step of more than 50 % of a length between setpoints is reported
 
 
-def check_setpoint(msg: JointState, segments: int):
-    """Return the lengths of a setpoint, or the reason it must be dropped."""
+def check_setpoint(msg: JointState,
+                   segments: int) -> Tuple[Optional[np.ndarray], Optional[str], Optional[str]]:
+    """Return (lengths [m], None, None) of a setpoint, or (None, counter, reason) to drop it."""
     if len(msg.position) != segments:
         return None, 'size', f'{len(msg.position)} lengths for {segments} segments'
     if msg.name and list(msg.name) != [f'segment_{i}' for i in range(segments)]:
@@ -172,10 +174,12 @@ class Simulator(ParameterMixin, GracefulNode, Node):
         self.expected_index = None
         self.last_marker_ns = -MARKER_PERIOD_NS
 
-    def check_params(self, params: dict):
+    def check_params(self, params: Dict[str, Any]) -> None:
+        """Check that the parameters build a friction law (ParamError if not)."""
         schema.build_friction(params)
 
-    def on_parameters_applied(self, params: dict):
+    def on_parameters_applied(self, params: Dict[str, Any]) -> None:
+        """Take the new law from the next setpoint on, and announce it on config."""
         self.friction = self.settings.friction
         self.get_logger().info(f'friction now {self.friction.as_dict()}; applies from the '
                                'next setpoint')
@@ -343,7 +347,8 @@ class Simulator(ParameterMixin, GracefulNode, Node):
         self.health.publish(level, message, values)
 
 
-def main(args=None):
+def main(args: Optional[List[str]] = None) -> int:
+    """Run the simulator until SIGINT or SIGTERM."""
     return spin_node(Simulator, args=args)
 
 

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import os
 import signal
 import time
-from typing import Optional
+from typing import Any, Optional
 
 from crawler_ros import dds
 from crawler_ros.nodes.collector import freeze_start_up
@@ -133,7 +133,7 @@ class GracefulNode:
         """Release what the node holds before it is destroyed (nothing by default)."""
 
 
-def spin_node(node_class: type, args: Optional[list] = None, **kwargs) -> int:
+def spin_node(node_class: type, args: Optional[list] = None, **kwargs: Any) -> int:
     """
     Run a node until SIGINT or SIGTERM: every node's `main`.
 

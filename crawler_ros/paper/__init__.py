@@ -28,6 +28,10 @@ import json
 import os
 import sys
 import time
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:    # nothing of the report is imported before write_paper runs
+    from crawler_ros.paper.grids import Grids
 
 # (module, function) of every item, in the order of the report
 ITEMS = [
@@ -51,18 +55,22 @@ class _Progress:
         self.index, self.title, self.item_start = 0, '', self.start
 
     def elapsed(self) -> float:
+        """Return the seconds since the report started."""
         return time.monotonic() - self.start
 
     def item(self, title: str) -> None:
+        """Announce the next item."""
         self.index += 1
         self.title, self.item_start = title, time.monotonic()
         self._say(f'[{self.index}/{self.total}] {title} ...')
 
     def done(self) -> None:
+        """Report the current item done, with its time."""
         took = time.monotonic() - self.item_start
         self._say(f'[{self.index}/{self.total}] {self.title}: {took:.1f} s')
 
     def tick(self, done: int, total: int) -> None:
+        """Report `done` of `total` simulations, every few seconds at most."""
         now = time.monotonic()
         if now - self.last >= 5.0 and done < total:
             self._say(f'[{self.index}/{self.total}] {self.title}: {done}/{total} simulations')
@@ -116,7 +124,7 @@ def write_paper(out: str, quick: bool = False, with_json: bool = False) -> tuple
     return readme, len(figures), elapsed
 
 
-def vars_of(grids) -> dict:
+def vars_of(grids: 'Grids') -> dict:
     """Return the grids as a dict (a frozen dataclass)."""
     import dataclasses
     return dataclasses.asdict(grids)

@@ -25,6 +25,7 @@ from crawler_ros.core import theory as th
 from crawler_ros.core.friction import Friction
 from crawler_ros.core.strokes import Breathing, SquareWave
 from crawler_ros.paper import sim
+from crawler_ros.paper.grids import Grids
 from crawler_ros.paper.output import (diff, law_list, law_text, log_floor, number, pyplot,
                                       richardson, Section)
 from crawler_ros.paper.section4 import delta_max, sliding_bound
@@ -33,7 +34,7 @@ import numpy as np
 L, C = 1.0, 1.0
 
 
-def errata(grids, out: str, progress) -> Section:
+def errata(grids: Grids, out: str, progress: sim.Progress) -> Section:
     """Errata: the paper's errors found by the cross-checks, each with its simulation."""
     section = Section('errata', "Errata: the paper's errors, each with its simulation", out,
                       'Errata')
