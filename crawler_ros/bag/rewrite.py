@@ -28,8 +28,8 @@ from typing import Optional
 from crawler_ros.bag import metadata as meta
 from crawler_ros.bag import storage as files
 from crawler_ros.bag.metadata import OPEN_DIR
-from rosbags.rosbag2 import Reader
 from rosbags.interfaces import Connection
+from rosbags.rosbag2 import Reader
 from rosbags.typesys import get_types_from_msg, get_typestore, Stores
 from rosbags.typesys.store import Typestore
 

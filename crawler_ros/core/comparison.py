@@ -227,7 +227,8 @@ def _verdict(preferred, equal, tests, scores, admitted) -> str:
 
 def identified_law(observations: Sequence[Observation], model: Optional[str] = None,
                    configured: Optional[Friction] = None,
-                   limits: Optional[Dict[str, Any]] = None, odometry: Optional[SeenOdometry] = None,
+                   limits: Optional[Dict[str, Any]] = None,
+                   odometry: Optional[SeenOdometry] = None,
                    design: bool = True, predictor: Optional[Predictor] = None
                    ) -> IdentifiedLaw:
     """

@@ -38,7 +38,7 @@ from .friction import Friction
 from .hardware import check_limits, min_period, peak_rate, SAMPLES_PER_CYCLE
 from .identify import _jacobian, Fit, law_of, NAMES, Observation, Predictor, stroke_key
 from .schedule import Schedule
-from .sensor import measured_run, seen, SensorModel, SeenOdometry
+from .sensor import measured_run, seen, SeenOdometry, SensorModel
 
 # (z_0.975 + z_0.95)^2: a difference d measured with sd s over n cycles is found at the
 # 5 % level with 95 % power when n d^2 / s^2 >= this
@@ -171,7 +171,7 @@ def simulated_runs(friction: Friction, strokes: Sequence[Dict[str, Any]], sensor
 def simulated_uncertainty(params: Dict[str, Any], friction: Friction, sensor: SensorModel,
                           cycles: int = 3,
                           seed: int = 0) -> float:
-    """Return the RMS uncertainty [m] the estimator states over simulated cycles (inf: unjudged)."""
+    """Return the RMS uncertainty [m] the estimator states of simulated cycles (inf: unjudged)."""
     found, _, _ = simulated_cycles(params, friction, sensor, cycles, seed)
     if len(found) < cycles:
         return math.inf
@@ -304,7 +304,8 @@ def _sd_after(fit: Fit, row, cycles: int, variance: float, index: int) -> float:
 
 
 def separation(thetas: Dict[str, Sequence[float]], observations: Sequence[Observation],
-               predictor: Predictor, limits: Optional[Dict[str, Any]] = None, odometry: Optional[SeenOdometry] = None,
+               predictor: Predictor, limits: Optional[Dict[str, Any]] = None,
+               odometry: Optional[SeenOdometry] = None,
                variance: float = 0.0, scale: float = 1.0) -> Separation:
     """
     Return the stroke that would tell two models apart that fit the data equally.

@@ -74,7 +74,7 @@ class Friction:
         return Law(self.tau_minus, self.tau_plus, self.mu_minus, self.mu_plus)
 
     def force(self, v: FloatOrArray) -> FloatOrArray:
-        """Single-valued part of f(v) [N/m] at velocity v [m/s]; at v = 0 returns nan (f is the whole [-tau_+, tau_-])."""
+        """Single-valued part of f(v) [N/m] at v [m/s]; nan at v = 0 (f is [-tau_+, tau_-])."""
         v = np.asarray(v, dtype=float)
         out = np.where(v < 0.0, self.tau_minus - self.mu_minus * v,
                        -self.tau_plus - self.mu_plus * v)

@@ -132,7 +132,8 @@ def _register():
     def llvm(name: str) -> Callable[[types.Type, types.Type], Callable[[float, float], float]]:
         """Overload of a float64 (a, b) -> float64 helper that calls the LLVM intrinsic `name`."""
         @intrinsic
-        def call(typingctx: object, a: types.Type, b: types.Type) -> Tuple[Signature, codegen_type]:
+        def call(typingctx: object, a: types.Type,
+                 b: types.Type) -> Tuple[Signature, codegen_type]:
             """Typing of the call to `name` on two float64."""
             def codegen(context: BaseContext, builder: ir.IRBuilder, signature: Signature,
                         args: Tuple[ir.Value, ...]) -> ir.Value:

@@ -67,6 +67,9 @@ import numpy.typing as npt
 from .arrays import FloatArray, IndexArray
 from .jit import fmax, fmin, inline, njit, unowned, vectorized
 
+# (total0, total1, weighted0, weighted1) and (smallest, largest, lowest, highest) of elements
+Four = Tuple[float, float, float, float]
+
 # A body of at most this many elements is a few: its root is walked to, not bisected,
 # and its conditioning is checked at the tighter threshold (ILL_CONDITIONED; larger ones
 # at ILL_CONDITIONED_LARGE).
@@ -216,7 +219,7 @@ ACTIVE, ASIDE = 0, 1
 
 @inline
 def elements(lengths: FloatArray, rates: FloatArray, tm: float, tp: float, mm: float,
-             mp: float, f: FloatArray) -> Tuple[int, Tuple[float, float, float, float], Tuple[float, float, float, float]]:
+             mp: float, f: FloatArray) -> Tuple[int, Four, Four]:
     """
     Fill the workspace's floats f with the body's elements; return (count, mean, spread).
 

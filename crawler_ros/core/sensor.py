@@ -71,7 +71,7 @@ class SensorModel:
 
     def observe(self, times_ns: npt.ArrayLike, positions: npt.ArrayLike,
                 rng: np.random.Generator) -> Tuple[StampArray, FloatArray, FloatArray]:
-        """Return (header stamps [ns], measured x [m], latencies [s]) of the samples not dropped."""
+        """Return (header stamps [ns], measured x [m], latencies [s]) of the samples kept."""
         times_ns = np.asarray(times_ns, dtype=np.int64)
         keep = rng.uniform(size=len(times_ns)) >= self.drop
         measured = np.asarray(positions, dtype=float) + rng.normal(0.0, self.noise,
@@ -107,7 +107,11 @@ class Body:
         return self.history[-1][0] if self.history else None
 
     def command(self, stamp_ns: int, lengths: npt.ArrayLike) -> bool:
-        """Move to `lengths` [m] at `stamp_ns`, linearly from the last setpoint; False if not later."""
+        """
+        Move to `lengths` [m] at `stamp_ns`, linearly from the last setpoint; True if it moved.
+
+        False if `stamp_ns` is not after the last setpoint (the body is left as it was).
+        """
         lengths = np.asarray(lengths, dtype=float)
         if not self.history:
             self.history.append((stamp_ns, lengths, 0.0))

@@ -155,7 +155,7 @@ def table1_printed(ldot: float, friction: Friction) -> float:
 
 
 def eq_3_14(ldot: FloatOrArray, alpha: float) -> FloatOrArray:
-    """(3.14), dry friction: x1dot [m/s] = -(1 - alpha) ldot (elongation), -alpha ldot (contraction)."""
+    """(3.14), dry friction: x1dot [m/s] = -(1 - alpha) ldot (elongation), else -alpha ldot."""
     rate = np.asarray(ldot, dtype=float)
     out = np.where(rate > 0.0, -(1.0 - alpha) * rate, -alpha * rate)
     return float(out) if out.ndim == 0 else out
@@ -192,7 +192,8 @@ def eq_3_17(delta: float, beta: float) -> float:
     return (con - ext) * abs(delta)
 
 
-def _gauss_legendre(fun: Callable[[np.ndarray], np.ndarray], a: float, b: float, scale: float, depth: int = 0) -> float:
+def _gauss_legendre(fun: Callable[[np.ndarray], np.ndarray], a: float, b: float, scale: float,
+                    depth: int = 0) -> float:
     """Adaptive Gauss-Legendre (20 vs 40 nodes) to ~1e-13 relative of max(|I|, scale (b-a))."""
     def rule(n: int) -> float:
         """Gauss-Legendre with n nodes on [a, b]."""
@@ -264,7 +265,7 @@ def eq_3_27(delta: float, lam: float, h: float, alpha: float) -> Tuple[bool, flo
 
 
 def eq_3_28(delta: float, lam: float, h: float, beta: float) -> Legs:
-    """(3.28), Newtonian: the four legs (AB, BC, CD, DA) [m] of the composite stride, from (3.16)."""
+    """(3.28), Newtonian: the four legs (AB, BC, CD, DA) [m] of the composite stride, by (3.16)."""
     ext, con = _beta_weights(beta)
     return (con * delta,
             -ext * (h - 1.0) * (2.0 * lam + delta),
@@ -361,7 +362,8 @@ def contraction_swap(tau_minus: float, tau_plus: float, mu_minus: float,
     return -tau_plus, -tau_minus, mu_plus, mu_minus
 
 
-def eq_4_13(t: FloatOrArray, L: float, epsilon: float, c: float, tau_minus: float, tau_plus: float,  # noqa: N803
+def eq_4_13(t: FloatOrArray, L: float, epsilon: float, c: float,  # noqa: N803
+            tau_minus: float, tau_plus: float,
             mu_minus: float, mu_plus: float) -> FloatOrArray:
     """(4.13): x1dot [m/s] in stage a, t in (0, delta/c), sliding extension wave."""
     y = c * np.asarray(t, dtype=float)
@@ -419,7 +421,8 @@ def _z_minus_log1p_over_z2(z: FloatOrArray) -> FloatOrArray:
     return float(out) if out.ndim == 0 else out
 
 
-def _sliding_terms(delta: float, L: float, epsilon: float, c: float, tau_minus: float,  # noqa: N803
+def _sliding_terms(delta: float, L: float, epsilon: float, c: float,  # noqa: N803
+                   tau_minus: float,
                    mu_minus: float, mu_plus: float) -> Tuple[float, float, float]:
     """
     (G, z, Delta x1^c) of the stable sliding forms.
@@ -448,7 +451,8 @@ def eq_4_15(delta: float, L: float, epsilon: float, c: float, tau_minus: float, 
                                              mu_plus)[2]
 
 
-def eq_4_15_printed(delta: float, L: float, epsilon: float, c: float, tau_minus: float,  # noqa: N803
+def eq_4_15_printed(delta: float, L: float, epsilon: float, c: float,  # noqa: N803
+                    tau_minus: float,
                     mu_minus: float, mu_plus: float) -> float:
     """(4.15) exactly as printed (cancels catastrophically near (1 + eps) mu_- = mu_+)."""
     k = (1.0 + epsilon) * mu_minus - mu_plus
@@ -480,7 +484,8 @@ def eq_4_18(delta: float, L: float, epsilon: float, c: float, tau_minus: float, 
             / (delta * (1.0 + epsilon) * mu_minus * c + (L - delta) * mu_plus * c))
 
 
-def eq_4_20(t: FloatOrArray, delta: float, L: float, epsilon: float, c: float, tau_minus: float,  # noqa: N803
+def eq_4_20(t: FloatOrArray, delta: float, L: float, epsilon: float, c: float,  # noqa: N803
+            tau_minus: float,
             tau_plus: float, mu_minus: float, mu_plus: float) -> FloatOrArray:
     """(4.20): x1dot [m/s] in stage c, t in [L/c, (L + delta)/c)."""
     y = c * np.asarray(t, dtype=float)
@@ -496,7 +501,8 @@ def eq_4_21(delta: float, L: float, epsilon: float, c: float, tau_minus: float, 
     return _sliding_terms(delta, L, epsilon, c, tau_minus, mu_minus, mu_plus)[2]
 
 
-def eq_4_21_printed(delta: float, L: float, epsilon: float, c: float, tau_minus: float,  # noqa: N803
+def eq_4_21_printed(delta: float, L: float, epsilon: float, c: float,  # noqa: N803
+                    tau_minus: float,
                     mu_minus: float, mu_plus: float) -> float:
     """(4.21) exactly as printed (cancels catastrophically near (1 + eps) mu_- = mu_+)."""
     k = (1.0 + epsilon) * mu_minus - mu_plus
@@ -526,7 +532,8 @@ def eq_4_22(delta: float, L: float, epsilon: float, c: float, tau_minus: float, 
             + eq_4_21(delta, L, epsilon, c, tau_minus, mu_minus, mu_plus))
 
 
-def eq_4_22_printed(delta: float, L: float, epsilon: float, c: float, tau_minus: float,  # noqa: N803
+def eq_4_22_printed(delta: float, L: float, epsilon: float, c: float,  # noqa: N803
+                    tau_minus: float,
                     mu_minus: float, mu_plus: float) -> float:
     """(4.22) exactly as printed (cancels catastrophically near (1 + eps) mu_- = mu_+)."""
     k = (1.0 + epsilon) * mu_minus - mu_plus

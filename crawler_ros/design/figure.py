@@ -26,8 +26,8 @@ from typing import Tuple
 from crawler_ros.core.arrays import FloatArray
 from crawler_ros.core.schedule import Schedule
 from crawler_ros.design.designer import Design, LawSet, slower
-from crawler_ros.design.families import Body, Limits
 from crawler_ros.design.evaluate import evaluate
+from crawler_ros.design.families import Body, Limits
 import numpy as np
 
 STRETCHES = np.geomspace(1.0, 30.0, 24)
