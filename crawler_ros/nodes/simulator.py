@@ -64,7 +64,7 @@ JUMP_STRAIN = 0.5  # a step of more than 50 % of a length between setpoints is r
 
 def check_setpoint(msg: JointState,
                    segments: int) -> Tuple[Optional[np.ndarray], Optional[str], Optional[str]]:
-    """Return (lengths [m], None, None) of a setpoint, or (None, counter, reason) to drop it."""
+    """Return (lengths [m], None, None) of a setpoint, or (None, kind, reason) to drop it."""
     if len(msg.position) != segments:
         return None, 'size', f'{len(msg.position)} lengths for {segments} segments'
     if msg.name and list(msg.name) != [f'segment_{i}' for i in range(segments)]:
