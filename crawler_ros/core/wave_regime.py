@@ -26,6 +26,7 @@ all the period (nu = 0, section 4.1); sliding: no part is ever at rest (section 
 from typing import NamedTuple
 
 import numpy as np
+import numpy.typing as npt
 
 REGIMES = ('none', 'stick-slip', 'sliding')     # the codes; 'none' is Table 2's blank
 REST = 1e-6         # |velocity| <= REST |eps| c counts as at rest (stamps are whole ns)
@@ -40,7 +41,8 @@ class WaveRegimes(NamedTuple):
     rest_deformed: np.ndarray     # (P,) the same for the deformed part
 
 
-def classify(steps, stamps_ns, epsilon, width, speed) -> WaveRegimes:
+def classify(steps: npt.ArrayLike, stamps_ns: npt.ArrayLike, epsilon: npt.ArrayLike,
+             width: npt.ArrayLike, speed: npt.ArrayLike) -> WaveRegimes:
     """
     Classify square-wave cycles from the displacement of x1 over each setpoint interval.
 
