@@ -42,6 +42,7 @@ from typing import Sequence
 import numpy as np
 
 from .batch import law_array, Laws, velocities
+from .friction import Friction
 from .schedule import batch_cycle_displacements, Schedule
 from .strokes import Stroke
 
@@ -106,7 +107,7 @@ def evaluate(strokes: Sequence[Stroke], frictions: Laws, rate: float,
                         efficiency, travel, resting / period, peak)
 
 
-def peak_force(lengths, rates, friction) -> float:
+def peak_force(lengths: np.ndarray, rates: np.ndarray, friction: Friction) -> float:
     """
     Return the largest internal force |N| [N] over a path's shapes.
 

@@ -28,11 +28,12 @@ so inside them; its force is checked against commands.max_force (core.hardware).
 
 from dataclasses import dataclass
 import math
-from typing import Optional
+from typing import Optional, Tuple
 
 import numpy as np
 
 from . import hardware
+from .friction import Friction
 from .schedule import NS
 
 # Below max_rate by this fraction: the secants between whole-nanosecond stamps stay under it.
@@ -67,20 +68,21 @@ class Transition:
             return start_ns + self.period_ns
         return start_ns + self.offsets_ns[index]
 
-    def sample(self, index: int):
+    def sample(self, index: int) -> Tuple[np.ndarray, np.ndarray]:
         """Return the lengths and rates of setpoint `index` (from `samples` on: the end)."""
         if index >= self.samples:
             return self.end, self.end_rates
         return self.lengths[index], self.rates[index]
 
-    def path(self):
+    def path(self) -> Tuple[list, np.ndarray, np.ndarray]:
         """Return the stamps (K + 1,) [ns] from 0, lengths (K + 1, N) and rates (K + 1, N)."""
         stamps = list(self.offsets_ns) + [self.period_ns]
         return (stamps, np.vstack([self.lengths, self.end]),
                 np.vstack([self.rates, self.rates[:1]]))
 
 
-def plan(start, end, end_rates, params: dict) -> Optional[Transition]:
+def plan(start: np.ndarray, end: np.ndarray, end_rates: np.ndarray,
+         params: dict) -> Optional[Transition]:
     """
     Return the transition from shape `start` to shape `end`, None if they are one.
 
@@ -115,7 +117,7 @@ def plan(start, end, end_rates, params: dict) -> Optional[Transition]:
                       np.asarray(end_rates, dtype=float))
 
 
-def check(transition: Transition, friction, params: dict) -> None:
+def check(transition: Transition, friction: Friction, params: dict) -> None:
     """
     Raise ParamError if the transition passes a limit (as a stroke's check says it).
 

@@ -34,6 +34,7 @@ from crawler_ros.core import params as schema
 from crawler_ros.core.contract import IdentifiedLaw
 from crawler_ros.core.friction import Friction
 from crawler_ros.core.identify import MODELS, NAMES
+from crawler_ros.core.strokes import Stroke
 from crawler_ros.design import designer
 from crawler_ros.design.evaluate import evaluate_metrics
 from crawler_ros.design.families import Body, Limits
@@ -131,7 +132,7 @@ def due(cycles: int, designed_for: int) -> bool:
     return designed_for <= 0 or cycles >= 2 * designed_for
 
 
-def objective_of(stroke, law: designer.LawSet, rate: float, objective: str,
+def objective_of(stroke: Stroke, law: designer.LawSet, rate: float, objective: str,
                  robust: bool, seed: int = 0) -> float:
     """Return a stroke's objective as a design is scored: nominal, or the low quantile."""
     laws = (law.draws(designer.ROBUST_LAWS, seed) if robust and law.intervals

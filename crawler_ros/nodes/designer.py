@@ -186,12 +186,14 @@ class Designer(ParameterMixin, GracefulNode, Node):
         self.health.publish(self.level, self.last, {'switches': self.switches,
                                                     'designing': self.future is not None})
 
-    def destroy_node(self):
+    def destroy_node(self) -> bool:
+        """Stop the worker (a design under way is not waited for) and the node."""
         self.work.shutdown(wait=False, cancel_futures=True)
         return super().destroy_node()
 
 
-def main(args=None):
+def main(args: Optional[list] = None) -> int:
+    """Run the designer node; return the exit code."""
     return spin_node(Designer, args=args)
 
 
