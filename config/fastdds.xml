@@ -11,11 +11,25 @@
   3 s more for each announcement lost. Announcing every 0.5 s bounds that at 0.5 s.
   rmw_fastrtps with ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST sets its own transports and
   initial peers and keeps this discovery_config.
+
+  The data goes over UDP on 127.0.0.1, not shared memory (defaultUnicastLocatorList: the
+  locators every reader and writer announces; rmw's LOCALHOST setup adds the SHM
+  transport but leaves these alone, so no endpoint offers a SHM locator). Fast DDS 2.14's
+  SHM after a SIGKILL wedges running writers for good (eProsima/Fast-DDS#6485: a port's
+  recovery locks a mutex it holds) or leaves the restarted reader deaf; over UDP a killed
+  peer leaves nothing behind. docs/reliability.md, Faults.
 -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
     <profiles>
         <participant profile_name="crawler_ros" is_default_profile="true">
             <rtps>
+                <defaultUnicastLocatorList>
+                    <locator>
+                        <udpv4>
+                            <address>127.0.0.1</address>
+                        </udpv4>
+                    </locator>
+                </defaultUnicastLocatorList>
                 <builtin>
                     <discovery_config>
                         <leaseAnnouncement>
