@@ -181,7 +181,12 @@ def test_a_restarted_generator_is_not_a_gap(tmp_path):
 def test_no_gait_is_not_complete(tmp_path):
     bag = write_bag(tmp_path / 'b', [], {'/crawler/setpoints': [0, 5_000_000]})
     result = comp.check(bag)
-    assert not result.complete and 'no /crawler/gait' in result.lines()[0]
+    # unknown, not complete: without a schedule no stamp is known to be due
+    assert result.complete is None and result.complete_text() == 'unknown'
+    assert 'no /crawler/gait' in result.lines()[0]
+    info = bag_info(bag)
+    assert info['complete'] is None and info['missing'] is None
+    assert 'complete:   unknown (no /crawler/gait' in format_info(info)
 
 
 def test_stamps_off_the_schedule_and_repeats():

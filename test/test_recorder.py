@@ -287,3 +287,145 @@ def test_fault_hooks_need_the_test_flag_as_well():
         [False] * 20 + [True] * 7 + [False])
     with pytest.raises(ValueError, match='bad fault hook'):
         recorder_faults({'CRAWLER_RECORDER_STALL': 'often', 'CRAWLER_FAULTS': '1'})
+
+
+class Crawler:
+    """A peer in the recorder's namespace: its heartbeat, a gait, setpoints every 10 ms."""
+
+    def __init__(self, context, gait=True):
+        from crawler_ros.nodes.liveness import heartbeat
+        from crawler_ros.nodes.qos import LATCHED_QOS, SETPOINT_QOS
+        self.node = rclpy.create_node('gait_generator', namespace='crawler', context=context)
+        heartbeat(self.node)
+        if gait:
+            self.node.create_publisher(String, '/crawler/gait', LATCHED_QOS).publish(
+                String(data=gait_json()))
+        # transient local, 10 000 deep: a reader made again gets what it missed
+        self.pub = self.node.create_publisher(JointState, '/crawler/setpoints', SETPOINT_QOS)
+        self.sent = 0
+        self.node.create_timer(0.01, self._send)
+
+    def _send(self):
+        if self.pub.get_subscription_count():
+            publish_setpoints(self.pub, [self.sent * 10_000_000])
+            self.sent += 1
+
+
+def deaf_recorder(context, tmp_path, deaf):
+    """Make a recorder with the deaf fault, a peer, a /diagnostics listener, one executor."""
+    crawler = Crawler(context)
+    recorder = Recorder(faults=RecorderFaults(deaf=deaf), context=context, parameter_overrides=[
+        Parameter('recorder.output', value=str(tmp_path / 'bag'))])
+    health = []
+    listener = rclpy.create_node('listener', context=context)
+    listener.create_subscription(
+        DiagnosticArray, '/diagnostics',
+        lambda msg: health.extend(s for s in msg.status if 'recorder' in s.name), 100)
+    executor = SingleThreadedExecutor(context=context)
+    for node in (crawler.node, recorder, listener):
+        executor.add_node(node)
+    return crawler, recorder, health, executor
+
+
+def stop(executor, recorder):
+    """Close the bag and destroy every node (a writer left alive would feed the next test)."""
+    nodes = executor.get_nodes()
+    executor.shutdown()
+    recorder.close()
+    for node in nodes:
+        node.destroy_node()
+
+
+def states(executor, recorder, until, timeout):
+    """Spin; return {hearing state: monotonic time it was first seen} once `until` is seen."""
+    seen = {}
+    end = time.monotonic() + timeout
+    while time.monotonic() < end and until not in seen:
+        executor.spin_once(timeout_sec=0.01)
+        seen.setdefault(recorder.hearing.state, time.monotonic())
+    return seen
+
+
+def custom_data(bag):
+    return yaml.safe_load((bag / 'metadata.yaml').read_text())[
+        'rosbag2_bagfile_information']['custom_data']
+
+
+# The recorder's own timers run late on a loaded machine: its checks may come this much
+# after they are due (the bound is the recorder's, DEAF_AFTER + CHECK, on its own clock).
+SCHEDULING = 0.5
+
+
+def test_a_deaf_recorder_notices_it_heals_and_says_so(context, tmp_path):
+    from crawler_ros.nodes import hearing
+    # deaf (everything received dropped) from 2 s after its start, until its first heal
+    crawler, recorder, health, executor = deaf_recorder(context, tmp_path, '2:1')
+    try:
+        seen = states(executor, recorder, hearing.HEALED, 30.0)
+        assert hearing.HEALED in seen, seen
+        # the last heartbeat before the deafness came at most a heartbeat before it began
+        deaf_from = recorder.faults.deaf_from
+        noticed = seen[hearing.HEALING] - deaf_from
+        assert 0.0 < noticed <= hearing.DEAF_AFTER + hearing.CHECK + SCHEDULING, seen
+        assert seen[hearing.HEALED] - seen[hearing.HEALING] <= hearing.HEAL_WAIT, seen
+        sent = crawler.sent
+        assert spin_until(executor, lambda: recorder.tracks['/crawler/setpoints'].received
+                          >= sent and health and 'healed' in health[-1].message, 10.0)
+    finally:
+        stop(executor, recorder)
+    said = [(s.level, s.message, {kv.key: kv.value for kv in s.values}) for s in health]
+    warned = [m for level, m, v in said if level == DiagnosticStatus.WARN
+              and v['hearing'] == 'healing']
+    assert warned and 'deaf: no heartbeat from 1 live peer(s)' in warned[0], said
+    assert said[-1][0] == DiagnosticStatus.OK and said[-1][2]['healed'] == '1', said[-1]
+    assert 'healed 1 time(s) by recreating the readers' in said[-1][1]
+    # what the deaf reader dropped came again from the writer's history: nothing missing
+    custom = custom_data(tmp_path / 'bag')
+    assert custom['recorder_hearing'] == 'healed'
+    assert custom['recorder_complete'] == 'true' and custom['recorder_missing'] == '0'
+
+
+def test_a_recorder_that_cannot_heal_is_an_error(context, tmp_path, capfd):
+    from crawler_ros.nodes import hearing
+    crawler, recorder, health, executor = deaf_recorder(context, tmp_path, '1:0')
+    try:
+        seen = states(executor, recorder, hearing.NOT_HEALED, 40.0)
+        assert hearing.NOT_HEALED in seen, seen
+        bound = hearing.DEAF_AFTER + hearing.CHECK + hearing.HEALS * (hearing.HEAL_WAIT
+                                                                      + hearing.CHECK)
+        assert seen[hearing.NOT_HEALED] - recorder.faults.deaf_from <= bound + SCHEDULING
+        assert recorder.hearing.heals == hearing.HEALS
+        assert spin_until(executor, lambda: health and health[-1].level ==
+                          DiagnosticStatus.ERROR, 5.0)
+    finally:
+        stop(executor, recorder)
+    assert health[-1].message.endswith(
+        f'readers recreated {hearing.HEALS} times without effect'), health[-1].message
+    assert custom_data(tmp_path / 'bag')['recorder_hearing'] == 'deaf'
+    said = [line for line in capfd.readouterr().err.splitlines() if 'hearing: deaf:' in line]
+    assert len(said) == 1 and said[0].startswith('[ERROR]'), said
+
+
+def test_without_a_schedule_completeness_is_unknown_and_said(context, tmp_path):
+    crawler = Crawler(context, gait=False)
+    recorder = Recorder(context=context, parameter_overrides=[
+        Parameter('recorder.output', value=str(tmp_path / 'bag'))])
+    health = []
+    listener = rclpy.create_node('listener', context=context)
+    listener.create_subscription(DiagnosticArray, '/diagnostics', health.append, 10)
+    executor = SingleThreadedExecutor(context=context)
+    for node in (crawler.node, recorder, listener):
+        executor.add_node(node)
+
+    def last():
+        return [s for m in health for s in m.status if 'recorder' in s.name][-1:]
+    try:
+        assert spin_until(executor, lambda: recorder.writer.counts.get('/crawler/setpoints', 0)
+                          >= 20 and last() and 'no schedule' in last()[0].message, 15.0)
+    finally:
+        stop(executor, recorder)
+    status = last()[0]
+    values = {kv.key: kv.value for kv in status.values}
+    assert status.level == DiagnosticStatus.WARN and values['complete'] == 'unknown'
+    assert 'no schedule known (no /crawler/gait): completeness unknown' in status.message
+    assert custom_data(tmp_path / 'bag')['recorder_complete'] == 'unknown'

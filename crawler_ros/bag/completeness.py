@@ -260,9 +260,15 @@ class Completeness:
     gait_topic: str = GAIT_TOPIC
 
     @property
-    def complete(self) -> bool:
-        return self.gait and all(not t.missing and not t.unexpected
-                                 for t in self.streams.values())
+    def complete(self) -> Optional[bool]:
+        """Every scheduled sample there: True, False; None without a schedule (unknown)."""
+        if not self.gait:
+            return None
+        return all(not t.missing and not t.unexpected for t in self.streams.values())
+
+    def complete_text(self) -> str:
+        """Return `complete` as the recorder says it: 'true', 'false' or 'unknown'."""
+        return {True: 'true', False: 'false', None: 'unknown'}[self.complete]
 
     @property
     def missing(self) -> int:
@@ -350,6 +356,8 @@ def check_run(bag, finished: bool, out) -> bool:
     """
     `crawler run`'s check of its bag: one line per short stream on `out`; True if complete.
 
+    A bag without a schedule (no gait) is not complete: its expected stamps are unknown.
+
     `finished`: every cycle was reported, so each stream must reach the gait's last stamp.
     """
     from crawler_ros.bag.errors import BagError
@@ -360,4 +368,4 @@ def check_run(bag, finished: bool, out) -> bool:
         return False
     for line in result.lines():
         print(f'crawler run: bag incomplete: {line}', file=out)
-    return result.complete
+    return bool(result.complete)

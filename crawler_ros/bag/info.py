@@ -137,13 +137,13 @@ def format_info(result: dict) -> str:
 
 
 def _complete_text(result: dict) -> str:
-    if result.get('complete') is None:
+    if not result.get('streams'):
         return '- (no stamped crawler streams)'
+    if result['complete'] is None:
+        namespace = result.get('namespace', '/crawler').rstrip('/')
+        return f'unknown (no {namespace}/gait: the schedule is not in the bag)'
     if result['complete']:
         count = sum(s['received'] for s in result['streams'].values())
         return (f'yes, every scheduled sample of {", ".join(result["streams"])} '
                 f'({count} messages)')
-    if result['missing'] is None:
-        namespace = result.get('namespace', '/crawler').rstrip('/')
-        return f'unknown (no {namespace}/gait: the schedule is not in the bag)'
     return f'no, {result["missing"]} scheduled samples missing'

@@ -21,7 +21,10 @@ cannot trip one by accident (one set alone is ignored, with a warning):
 - CRAWLER_RECORDER_DROP=<topic>:<first>:<count> leaves out `count` messages of a topic from
   its `first`-th (0-based), as a loss would;
 - CRAWLER_RECORDER_STALL=<every>:<seconds> makes the write path sleep `seconds` every
-  `every` seconds (a slow disk).
+  `every` seconds (a slow disk);
+- CRAWLER_RECORDER_DEAF=<after>:<heals> makes the recorder drop everything it receives
+  (data and heartbeats) from `after` seconds after its start until its `heals`-th heal
+  (nodes/hearing.py); 0 heals: deaf for good.
 """
 
 import os
@@ -29,7 +32,7 @@ import time
 from typing import Mapping, Tuple
 
 ENABLE = 'CRAWLER_FAULTS'
-DROP, STALL = 'CRAWLER_RECORDER_DROP', 'CRAWLER_RECORDER_STALL'
+DROP, STALL, DEAF = 'CRAWLER_RECORDER_DROP', 'CRAWLER_RECORDER_STALL', 'CRAWLER_RECORDER_DEAF'
 
 
 class NoFaults:
@@ -42,17 +45,25 @@ class NoFaults:
     def stall(self) -> None:
         """Sleep as a stalling disk would (never)."""
 
+    def deaf(self) -> bool:
+        """Tell whether to drop everything received, as a deaf reader would (never)."""
+        return False
+
+    def healed(self) -> None:
+        """Take note that the readers were recreated."""
+
 
 class RecorderFaults(NoFaults):
-    """Messages of one topic left out, and the write path stalled now and then."""
+    """Messages of one topic left out, the write path stalled, the readers made deaf."""
 
-    def __init__(self, drop: str = '', stall: str = ''):
+    def __init__(self, drop: str = '', stall: str = '', deaf: str = ''):
         """
         Parse the hooks.
 
         Args:
             drop: `<topic>:<first>:<count>`, or '' for none.
             stall: `<every>:<seconds>`, or '' for none.
+            deaf: `<after>:<heals>`, or '' for none.
 
         Raises:
             ValueError: a hook that does not parse (its text named).
@@ -60,6 +71,7 @@ class RecorderFaults(NoFaults):
         self.drop_topic, self.drop_first, self.drop_count = None, 0, 0
         self.stall_every, self.stall_for, self.stalled_at = 0.0, 0.0, time.monotonic()
         self.seen = 0
+        self.deaf_from, self.deaf_heals, self.heals = None, 0, 0
         try:
             if drop:
                 topic, first, count = drop.rsplit(':', 2)
@@ -67,8 +79,13 @@ class RecorderFaults(NoFaults):
             if stall:
                 every, seconds = stall.split(':')
                 self.stall_every, self.stall_for = float(every), float(seconds)
+            if deaf:
+                after, heals = deaf.split(':')
+                self.deaf_from = time.monotonic() + float(after)
+                self.deaf_heals = int(heals)
         except ValueError:
-            raise ValueError(f'bad fault hook {DROP}={drop!r} or {STALL}={stall!r}') from None
+            raise ValueError(f'bad fault hook {DROP}={drop!r}, {STALL}={stall!r} or '
+                             f'{DEAF}={deaf!r}') from None
 
     def drop(self, topic: str) -> bool:
         """Tell whether to leave this message out."""
@@ -82,6 +99,16 @@ class RecorderFaults(NoFaults):
         if self.stall_every and time.monotonic() - self.stalled_at >= self.stall_every:
             time.sleep(self.stall_for)
             self.stalled_at = time.monotonic()
+
+    def deaf(self) -> bool:
+        """Tell whether everything received is dropped now (deaf, not yet healed)."""
+        if self.deaf_from is None or time.monotonic() < self.deaf_from:
+            return False
+        return not self.deaf_heals or self.heals < self.deaf_heals
+
+    def healed(self) -> None:
+        """Count a heal: the `heals`-th ends the deafness."""
+        self.heals += 1
 
 
 def recorder_faults(environ: Mapping[str, str] = os.environ) -> Tuple[NoFaults, str]:
@@ -98,10 +125,10 @@ def recorder_faults(environ: Mapping[str, str] = os.environ) -> Tuple[NoFaults, 
     Raises:
         ValueError: a hook that does not parse.
     """
-    drop, stall = environ.get(DROP, ''), environ.get(STALL, '')
-    if not (drop or stall):
+    hooks = [environ.get(name, '') for name in (DROP, STALL, DEAF)]
+    if not any(hooks):
         return NoFaults(), ''
     if environ.get(ENABLE) != '1':
-        return NoFaults(), (f'ignoring {DROP} and {STALL}: fault injection is for tests '
-                            f'and needs {ENABLE}=1 as well')
-    return RecorderFaults(drop, stall), ''
+        return NoFaults(), (f'ignoring {DROP}, {STALL} and {DEAF}: fault injection is for '
+                            f'tests and needs {ENABLE}=1 as well')
+    return RecorderFaults(*hooks), ''

@@ -30,7 +30,12 @@ it properly.
 
 The stamped crawler streams are followed against the gait's schedule as they are written
 (`crawler_ros.bag.completeness`): every sample missing from the bag is counted on
-/diagnostics and reported at exit, with the stamps of the first gap.
+/diagnostics and reported at exit, with the stamps of the first gap. Without a schedule
+(no gait heard) completeness is unknown, and said so: never complete.
+
+The recorder reads its peers' heartbeats (`crawler_ros.nodes.hearing`): when live peers
+send nothing it hears, it recreates its readers, and says so on /diagnostics (WARN while
+deaf, ERROR if that does not heal it).
 
 Faults for the tests (a dropped message, a stalling disk) come from nodes/faults.py, and
 only when CRAWLER_FAULTS=1 says so.
@@ -45,7 +50,8 @@ import time
 from crawler_ros.bag import BagError, BagWriter
 from crawler_ros.bag import completeness
 from crawler_ros.bag import ros as bag_ros
-from crawler_ros.nodes.diagnostics import Health, OK, WARN
+from crawler_ros.nodes import hearing
+from crawler_ros.nodes.diagnostics import ERROR, Health, OK, WARN
 from crawler_ros.nodes.drain import drain
 from crawler_ros.nodes.faults import recorder_faults
 from crawler_ros.nodes.liveness import heartbeat
@@ -65,6 +71,8 @@ HEALTH_PERIOD = 1.0
 TICK_PERIOD = 0.1
 # After a stop, how long the readers may still be drained into the bag at most.
 DRAIN_LIMIT = 10.0
+# [s] after its start a recorder without a schedule says it cannot judge its bag
+SCHEDULE_GRACE = 10.0
 
 
 # The crawler's own topics are subscribed from the start, with the QoS their publishers
@@ -160,7 +168,10 @@ class Recorder(ParameterMixin, GracefulNode, Node):
         except BagError as error:
             raise RecorderError(f'{self.get_name()}: {error}') from None
         self.bag = path.resolve()
+        self.started_at = time.monotonic()
         self.recording = {}
+        self.subscribed = {}  # topic -> (message class, QoS) of its reader, to remake it
+        self.matched = {}     # topic -> publishers its reader is matched to
         self.skipped = {}
         self.lost = 0
         self.lost_by_topic = {}
@@ -174,6 +185,8 @@ class Recorder(ParameterMixin, GracefulNode, Node):
             if warning:
                 self.get_logger().warning(warning)
         self.health = Health(self, 'bag')
+        self.hearing = hearing.Hearing(self, self._heal, muted=self.faults.deaf,
+                                       changed=self.publish_health)
         # how far the stamped crawler streams are in the bag: fast mode paces on it
         self.recorded_pub = self.create_publisher(Header, '~/recorded', LATCHED_QOS)
         self.stamped = {}
@@ -220,7 +233,9 @@ class Recorder(ParameterMixin, GracefulNode, Node):
 
     def discover(self) -> None:
         """Subscribe to the topics that appeared since the last poll."""
-        for topic, types in self.get_topic_names_and_types():
+        names_and_types = self.get_topic_names_and_types()
+        self.hearing.discover(topic for topic, _ in names_and_types)
+        for topic, types in names_and_types:
             if topic in self.latched_known:
                 self._relax(topic)
             if topic in self.recording or topic in self.skipped or not self.wanted(topic):
@@ -250,10 +265,7 @@ class Recorder(ParameterMixin, GracefulNode, Node):
         # deep on our side whatever the offer: a busy recorder must not drop samples
         qos = QoSProfile(history=qos.history, depth=max(qos.depth, 10000),
                          reliability=qos.reliability, durability=qos.durability)
-        self.recording[topic] = self.create_subscription(
-            msg_class, topic, functools.partial(self._on_message, topic), qos, raw=True,
-            event_callbacks=SubscriptionEventCallbacks(
-                message_lost=functools.partial(self._on_lost, topic)))
+        self._subscribe(topic, msg_class, qos)
         self.get_logger().info(
             f'recording {topic} [{msgtype}] {qos.reliability.name.lower()}, '
             f'{qos.durability.name.lower()}, depth {qos.depth}')
@@ -279,14 +291,37 @@ class Recorder(ParameterMixin, GracefulNode, Node):
             return
         self.destroy_subscription(self.recording.pop(topic))
         qos = choose_qos(publishers)
-        self.recording[topic] = self.create_subscription(
-            bag_ros.message_class(msgtype), topic, functools.partial(self._on_message, topic),
-            QoSProfile(history=qos.history, depth=max(qos.depth, 10000),
-                       reliability=qos.reliability, durability=DurabilityPolicy.VOLATILE),
-            raw=True, event_callbacks=SubscriptionEventCallbacks(
-                message_lost=functools.partial(self._on_lost, topic)))
+        self._subscribe(topic, bag_ros.message_class(msgtype), QoSProfile(
+            history=qos.history, depth=max(qos.depth, 10000), reliability=qos.reliability,
+            durability=DurabilityPolicy.VOLATILE))
         self.get_logger().info(f'{topic}: a publisher offers volatile durability, '
                                'recording it volatile')
+
+    def _subscribe(self, topic: str, msg_class, qos: QoSProfile) -> None:
+        """Read `topic` raw with `qos` (kept, so that a heal can make the reader again)."""
+        self.subscribed[topic] = (msg_class, qos)
+        self.matched[topic] = 0
+        self.recording[topic] = self.create_subscription(
+            msg_class, topic, functools.partial(self._on_message, topic), qos, raw=True,
+            event_callbacks=SubscriptionEventCallbacks(
+                message_lost=functools.partial(self._on_lost, topic),
+                matched=functools.partial(self._on_matched, topic)))
+
+    def _on_matched(self, topic: str, event) -> None:
+        self.matched[topic] = event.current_count
+
+    def _heal(self) -> None:
+        """
+        Recreate every reader: what a deaf one missed of a writer's history comes again.
+
+        A reader of a transient-local topic gets the writer's history anew: a reader that
+        was not deaf after all (no peer heard: every peer stuck) repeats it in the bag, which
+        the completeness check counts as repeated, not missing.
+        """
+        for topic, subscription in list(self.recording.items()):
+            self.destroy_subscription(subscription)
+            self._subscribe(topic, *self.subscribed[topic])
+        self.faults.healed()
 
     def _skip(self, topic: str, reason: str) -> None:
         self.skipped[topic] = reason
@@ -315,18 +350,18 @@ class Recorder(ParameterMixin, GracefulNode, Node):
             self.recorded_pub.publish(msg)
 
     def _write(self, topic: str, data: bytes, info) -> None:
-        if self.faults.drop(topic):
+        if self.faults.deaf() or self.faults.drop(topic):
             return
         self.faults.stall()
         clock = self.get_clock()
-        if clock.ros_time_is_active:
-            stamp = clock.now().nanoseconds
-        else:
-            stamp = info.get('received_timestamp') or time.time_ns()
+        received_ns = info.get('received_timestamp') or time.time_ns()
+        stamp = clock.now().nanoseconds if clock.ros_time_is_active else received_ns
+        # how long it waited for us counts against the flush interval
+        received = time.monotonic() - max(0, time.time_ns() - received_ns) / 1e9
         try:
             if topic in self.undeclared:
                 self._declare(topic)
-            self.writer.write(topic, stamp, data)
+            self.writer.write(topic, stamp, data, received)
         except (BagError, OSError) as error:
             self.write_errors += 1
             self.get_logger().error(f'cannot write {topic}: {error}',
@@ -359,14 +394,35 @@ class Recorder(ParameterMixin, GracefulNode, Node):
         """Count the scheduled samples of the stamped streams missing from the bag so far."""
         return sum(t.missing for t in self.tracks.values())
 
+    def complete(self) -> str:
+        """Say whether the bag holds every scheduled sample so far: true, false, unknown."""
+        if not self.timeline:
+            return 'unknown'  # no schedule: no stamp is known to be due
+        short = any(t.missing or t.unexpected for t in self.tracks.values())
+        return 'false' if short else 'true'
+
+    def _unjudged(self) -> bool:
+        """Tell whether the bag cannot be judged and should be: stamped, or long, unscheduled."""
+        if self.timeline:
+            return False
+        stamped = any(t.received or t.pending for t in self.tracks.values())
+        return stamped or time.monotonic() - self.started_at > SCHEDULE_GRACE
+
     def publish_health(self) -> None:
-        """Publish messages written, topics, drops and missing samples on /diagnostics."""
+        """Publish messages written, drops, missing samples, completeness, hearing."""
         missing = self.missing()
         drops = self.lost + self.write_errors + missing
-        level = WARN if drops or self.skipped else OK
+        unjudged = self._unjudged()
+        deaf = self.hearing.state in (hearing.HEALING, hearing.NOT_HEALED)
+        level = (ERROR if self.hearing.state == hearing.NOT_HEALED else
+                 WARN if drops or self.skipped or unjudged or deaf else OK)
         message = f'recording to {self.bag}' + (f', {drops} dropped' if drops else '')
         if missing:
             message += f' ({missing} scheduled samples missing)'
+        notes = [self.hearing.text()]
+        if unjudged:
+            notes.append(f'no schedule known (no {self.gait_topic}): completeness unknown')
+        message += ''.join(f'; {note}' for note in notes if note)
         gaps = [f'{t.name} {t.first_gap.text()}' for t in self.tracks.values() if t.first_gap]
         values = {
             'bag': str(self.bag), 'storage': self.writer.storage,
@@ -379,6 +435,8 @@ class Recorder(ParameterMixin, GracefulNode, Node):
             'first_gap': gaps[0] if gaps else '',
             'lost_topics': ' '.join(f'{k}={v}' for k, v in sorted(self.lost_by_topic.items())),
             'splits': len(self.writer.splits), 'unsplit_messages': self.writer.open_messages,
+            'matched_topics': ' '.join(sorted(t for t, n in self.matched.items() if n)),
+            'complete': self.complete(), **self.hearing.values(),
         }
         self.health.publish(level, message, values, hardware_id=str(self.bag))
 
@@ -413,14 +471,22 @@ class Recorder(ParameterMixin, GracefulNode, Node):
         self.undeclared.clear()
         verdict = completeness.conclude(self.timeline, self.tracks, through_end=False,
                                         gait_topic=self.gait_topic)
+        heard = self.hearing.verdict()
         self.writer.custom_data.update({
-            'recorder_complete': str(verdict.complete).lower(),
-            'recorder_missing': verdict.missing, 'recorder_lost': self.lost})
+            'recorder_complete': verdict.complete_text(),
+            'recorder_missing': verdict.missing, 'recorder_lost': self.lost,
+            'recorder_hearing': heard})
         path = self.writer.close()
         self._say('info', f'bag closed: {self.bag} ({self.writer.messages} messages, '
                           f'{len(self.writer.topics)} topics)')
+        if not verdict.gait:
+            self._say('warn', f'no schedule heard (no {self.gait_topic}): completeness unknown')
         for track in self.tracks.values():
             self._say('info' if not track.missing else 'error', f'recorded {track.line()}')
+        if heard != 'ok':
+            self._say('error' if heard == 'deaf' else 'warn',
+                      f'hearing: {self.hearing.text() or heard} (longest spell without a '
+                      f'heartbeat from live peers {self.hearing.deaf_seconds:.1f} s)')
         if self.lost:
             # a keep-last writer of another topic (markers: depth 10) overwrites what a
             # lagging reader has not taken yet: a gap in that topic, not in a stamped stream
