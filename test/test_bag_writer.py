@@ -275,6 +275,28 @@ def test_repair_keeps_every_flushed_chunk(tmp_path, foxglove_read):
     writer._split.file.abort()
 
 
+def test_the_flush_is_due_a_second_after_the_receipt_not_the_write(tmp_path):
+    # a recorder 0.7 s behind its readers: a message received at 0 is written at 0.7; its
+    # chunk is due at 1.0 (its receipt plus a second), not at 1.7 (its write plus a
+    # second), so a kill loses at most about a second of what reached the recorder
+    from crawler_ros.bag.writer import MIN_FLUSH_INTERVAL
+    clock = FakeClock()
+    writer = BagWriter(tmp_path / 'bag', 'mcap', clock=clock).open()
+    writer.add_topic('/crawler/setpoints', 'sensor_msgs/msg/JointState', STREAM)
+    clock.now = 0.7
+    writer.write('/crawler/setpoints', 1_000, joint_state(0), received=0.0)
+    clock.now = 0.99
+    assert not writer.tick() and writer.open_messages == 1
+    clock.now = 1.0
+    assert writer.tick() and writer.open_messages == 0
+    # a backlog of more than a second flushes at once, but a chunk per message it is not
+    writer.write('/crawler/setpoints', 2_000, joint_state(1), received=-0.5)
+    assert writer.open_messages == 1  # within MIN_FLUSH_INTERVAL of the last flush
+    clock.now = 1.0 + MIN_FLUSH_INTERVAL
+    assert writer.tick() and writer.open_messages == 0
+    writer._split.file.abort()
+
+
 @pytest.mark.parametrize('storage', STORAGES)
 def test_a_truncated_file_is_one_clear_error_and_repair_keeps_what_it_can(tmp_path, storage):
     # MCAP: files of a second of stamps, chunks of a quarter of a second; sqlite3: a file

@@ -20,10 +20,12 @@ close only, sqlite3 commits at close only and an MCAP file without its footer is
 So the file being written lives in `<bag>/.open/<name>/`, and every topic and every closed
 file goes into an append-only journal (`<bag>/.journal.jsonl`, one JSON object per line):
 
-- MCAP: the file is written in chunks, each self-contained; about once a second
-  (`flush_seconds`) the chunk in progress is ended and handed to the OS, so a kill loses
-  what came after the last flush, about the last second, and `crawler bag repair` keeps
-  every complete chunk (`crawler_ros.bag.recovery`).
+- MCAP: the file is written in chunks, each self-contained; the chunk in progress is
+  ended and handed to the OS once its oldest message was received `flush_seconds` ago
+  (the time a message waited before its write counts: a recorder behind its readers
+  flushes sooner), at most every MIN_FLUSH_INTERVAL, so a kill loses what came after the
+  last flush, about the last second, and `crawler bag repair` keeps every complete chunk
+  (`crawler_ros.bag.recovery`).
 - sqlite3: rosbags commits only at close, so the file itself is closed (and the next one
   opened at the next message) about once a second: a kill loses the open file.
 
@@ -51,6 +53,10 @@ from crawler_ros.bag.metadata import JOURNAL, JOURNAL_FORMAT, OPEN_DIR
 from rosbags.interfaces import Qos
 from rosbags.typesys import get_types_from_msg, get_typestore, Stores, TypesysError
 
+# [s] between two flushes at least: a recorder more than flush_seconds behind would
+# otherwise end a chunk per message
+MIN_FLUSH_INTERVAL = 0.1
+
 _PRIMITIVES = {'bool', 'byte', 'char', 'float32', 'float64', 'int8', 'uint8', 'int16', 'uint16',
                'int32', 'uint32', 'int64', 'uint64', 'string', 'wstring', 'time', 'duration'}
 
@@ -62,7 +68,8 @@ class _Split:
         self.file = file
         self.qos = {}
         self.unflushed = 0      # messages written since the last flush
-        self.pending_since = 0.0  # clock time of the first of them
+        self.pending_since = 0.0  # clock time at which the first of them was received
+        self.flushed_at = -1e9    # clock time of the last flush
 
 
 class BagWriter:
@@ -223,8 +230,18 @@ class BagWriter:
         self._journal({'kind': 'topic', **record.to_json()})
         self.topics[name] = record
 
-    def write(self, topic: str, timestamp_ns: int, data: bytes) -> None:
-        """Write one serialized message, stamped `timestamp_ns` (receive time)."""
+    def write(self, topic: str, timestamp_ns: int, data: bytes,
+              received: Optional[float] = None) -> None:
+        """
+        Write one serialized message.
+
+        Args:
+            topic: its topic (added).
+            timestamp_ns: its stamp in the bag (the receive time).
+            data: the CDR bytes.
+            received: when it was received, on `clock` (default now): the flush is due
+                `flush_seconds` after the earliest unflushed message was received.
+        """
         self._check_open()
         if topic not in self.topics:
             raise BagError(f'topic {topic} was not added to the bag')
@@ -237,8 +254,9 @@ class BagWriter:
         if split is None:
             split = self._open_split()
         split.file.write(topic, timestamp_ns, data)
-        if not split.unflushed:
-            split.pending_since = self.clock()
+        received = self.clock() if received is None else received
+        if not split.unflushed or received < split.pending_since:
+            split.pending_since = received
         split.unflushed += 1
         self.messages += 1
         self.bytes += len(data)
@@ -251,9 +269,12 @@ class BagWriter:
         split = self._split
         if split is None or not split.unflushed or self._closed:
             return False
-        if self.clock() - split.pending_since < self.flush_seconds:
+        now = self.clock()
+        if (now - split.pending_since < self.flush_seconds
+                or now - split.flushed_at < MIN_FLUSH_INTERVAL):
             return False
         self._busy = True
+        split.flushed_at = now
         if split.file.durable_flush:
             split.file.flush()
             split.unflushed = 0
