@@ -31,14 +31,23 @@ if TYPE_CHECKING:  # the harness imports this module's users
     from crawler_ros.harness import Listener
 
 
+# [s] at most for the robot's odometry publisher to be matched, then the run is refused
+MATCH_TIMEOUT = 30.0
+# Printed before a run with a robot: its first cycle may have no sample before it.
+UNJUDGED_FIRST = ('the robot may send no odometry at rest: its first cycle may go unjudged; '
+                  'cycles are judged from the first boundary its odometry brackets')
+
+
 def wait_for_robot(robot_odom: str, namespace: str, listener: 'Listener',
                    timeout: float = 30.0, recording: bool = False) -> str:
     """
-    Wait until the estimator reports the robot's odometry.
+    Wait until the robot's odometry publisher is matched to the estimator (and recorder).
 
-    The gait must not start before the estimator receives odometry (its best-effort
-    reader is added when it sees the publisher), or the first boundary has no sample
-    before it. The estimator's /diagnostics say so (`odometry_samples`), once a second.
+    The gait must not start before the estimator's reader is matched to the robot's
+    publisher (its best-effort reader is added when it sees one), or its first samples are
+    lost. A robot may send nothing at rest: matched is enough, samples are not waited for.
+    The estimator's /diagnostics say so (`odometry_publishers`), the recorder's too
+    (`matched_topics`), once a second.
 
     Args:
         robot_odom: the robot's odometry topic ('' without a robot: nothing to wait for).
@@ -48,30 +57,32 @@ def wait_for_robot(robot_odom: str, namespace: str, listener: 'Listener',
         recording: the recorder must read the robot's topic too.
 
     Returns:
-        '' once there, else what is missing.
+        '' once matched, else one line: what is not.
     """
     import time
     if not robot_odom:
         return ''
     listener.watch_diagnostics()
-    name = f'{namespace}/estimator: progress'
     deadline = time.monotonic() + timeout
-    samples = 0
+    publishers, recorded = 0, not recording
     while time.monotonic() < deadline:
         listener.spin(0.1)
-        counts = [int(values.get('odometry_samples') or 0)
-                  for _, status, _, _, values in listener.statuses if status == name]
-        samples = counts[-1] if counts else 0
-        # the recorder too: it subscribes to the robot's topic when it appears
-        readers = {i.node_name for i in
-                   listener.node.get_subscriptions_info_by_topic(robot_odom)}
-        if samples >= 10 and (not recording or 'recorder' in readers):
-            settle = time.monotonic() + 0.5  # the recorder's match to complete
-            while time.monotonic() < settle:
-                listener.spin(0.1)
+        estimator = _latest(listener, f'{namespace}/estimator: progress')
+        publishers = int(estimator.get('odometry_publishers') or 0)
+        if recording:
+            recorder = _latest(listener, f'{namespace}/recorder: bag')
+            recorded = robot_odom in recorder.get('matched_topics', '').split()
+        if publishers and recorded:
             return ''
-    return (f'the estimator received {samples} odometry sample(s) on {robot_odom} '
-            f'in {timeout:.0f} s')
+    if not publishers:
+        return f'no publisher of {robot_odom} matched the estimator in {timeout:.0f} s'
+    return f'the recorder did not match the publisher of {robot_odom} in {timeout:.0f} s'
+
+
+def _latest(listener: 'Listener', name: str) -> dict:
+    """Return the values of the latest status `name` on /diagnostics ({} if none yet)."""
+    found = [values for _, status, _, _, values in listener.statuses if status == name]
+    return found[-1] if found else {}
 
 
 class TwinWatch:

@@ -88,6 +88,9 @@ class RunOutcome:
         failure: why the run failed ('' if it did not).
         refusal: why it was refused (a second /clock source: exit 2), '' if it was not.
         recording: a bag was recorded (to params['recorder.output']).
+        notes: what the verb says before the table (with a robot: its first cycle may go
+            unjudged).
+        recorder_error: the recorder's ERROR on /diagnostics, '' if it said none.
     """
 
     params: dict
@@ -99,6 +102,8 @@ class RunOutcome:
     failure: str = ''
     refusal: str = ''
     recording: bool = False
+    notes: list = field(default_factory=list)
+    recorder_error: str = ''
 
 
 class Interrupted(Exception):
@@ -228,6 +233,8 @@ def run(request: RunRequest) -> RunOutcome:
     listener = harness.Listener('crawler_run')
     outcome.rows = listener.watch_progress(namespace)
     outcome.twin = robot.TwinWatch(listener, namespace) if request.robot_odom else None
+    # the recorder's health: a deaf one that cannot heal fails the run
+    listener.watch_diagnostics()
     processes = harness.Harness(outcome.work, harness.loopback_env(), listener)
     outcome.refusal = clock_taken(listener) if request.fast else ''
     if outcome.refusal:
@@ -247,8 +254,19 @@ def run(request: RunRequest) -> RunOutcome:
         for sig, handler in previous.items():
             signal.signal(sig, handler)
     outcome.refusal = simulator_refusal(processes)
-    outcome.failure = outcome.failure or next(iter(processes.failures()), '')
+    outcome.recorder_error = recorder_error(listener, namespace)
+    outcome.failure = (outcome.failure or next(iter(processes.failures()), '')
+                       or outcome.recorder_error)
     return outcome
+
+
+def recorder_error(listener: harness.Listener, namespace: str) -> str:
+    """Return the last ERROR the recorder said on /diagnostics (a deaf one), or ''."""
+    from crawler_ros.nodes.diagnostics import ERROR
+    name = f'{namespace}/recorder: bag'
+    said = [message for _, status, level, message, _ in listener.statuses
+            if status == name and level == ERROR]
+    return f'the recorder said: {said[-1]}' if said else ''
 
 
 def _drive(request: RunRequest, outcome: RunOutcome, plan: list, processes: harness.Harness,
@@ -258,11 +276,17 @@ def _drive(request: RunRequest, outcome: RunOutcome, plan: list, processes: harn
     failure = processes.start_plan(plan, odom=request.robot_odom or None,
                                    ready=lambda: robot.wait_for_robot(
                                        request.robot_odom, namespace, listener,
+                                       timeout=min(robot.MATCH_TIMEOUT,
+                                                   max(0.0, deadline - time.monotonic())),
                                        recording=request.record))
     rows = outcome.rows
+    if request.robot_odom and not failure:
+        outcome.notes.append(robot.UNJUDGED_FIRST)
+    # a robot's cycle may go unjudged (none at rest before the first): done at the last
+    done = ((lambda: cycles in rows) if request.robot_odom else
+            (lambda: all(c in rows for c in range(1, cycles + 1))))
     if not failure:
-        failure = processes.wait(lambda: all(c in rows for c in range(1, cycles + 1)),
-                                 max(0.0, deadline - time.monotonic()),
+        failure = processes.wait(done, max(0.0, deadline - time.monotonic()),
                                  f'cycles 1..{cycles} on {namespace}/progress')
     if outcome.twin is not None:
         outcome.twin.settle(listener, rows)

@@ -148,3 +148,22 @@ def read_as_foxglove(bag) -> int:
 def foxglove_read():
     """`read_as_foxglove(bag)`: the bag read whole by the `mcap` library; its count."""
     return read_as_foxglove
+
+
+def stop_process(process, timeout: float = 10.0):
+    """SIGINT, then SIGKILL after `timeout`: nothing outlives the test; its (out, err)."""
+    import signal
+    import subprocess
+    if process.poll() is None:
+        process.send_signal(signal.SIGINT)
+    try:
+        return process.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        process.kill()
+        return process.communicate()
+
+
+@pytest.fixture
+def stop():
+    """Stop a process as `stop_process` does: SIGINT, then SIGKILL; what it wrote."""
+    return stop_process

@@ -131,6 +131,8 @@ SPECS = {s.name: s for s in (
     _d('emulator.point', 0.0, 'emulated sensor: the material point measured, X / L', 0.0,
        1.0),
     _d('emulator.seed', 0, 'emulated sensor: random seed', 0, 1000000000),
+    _d('emulator.silent_at_rest', False, 'emulated sensor: no odometry before the first '
+       'command (a robot whose odometry starts only when it first moves)'),
     _d('emulator.tau_minus', 3.0, "emulated robot's substrate: tau_- [N/m]", 0.0, None),
     _d('emulator.tau_plus', 1.0, "emulated robot's substrate: tau_+ [N/m]", 0.0, None),
     _d('emulator.mu_minus', 0.0, "emulated robot's substrate: mu_- [N s/m^2]", 0.0, None),

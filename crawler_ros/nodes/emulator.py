@@ -83,6 +83,7 @@ class EmulatorSettings:
         segments: body.segments.
         length: body.length [m] (read at start: the body's rest lengths).
         zero_offset: commands.zero_offset [m]: a command plus it is a length.
+        silent_at_rest: emulator.silent_at_rest: no odometry before the first command.
     """
 
     sensor: SensorModel
@@ -91,13 +92,14 @@ class EmulatorSettings:
     segments: int
     length: float
     zero_offset: float
+    silent_at_rest: bool = False
 
     @classmethod
     def of(cls, params: dict) -> 'EmulatorSettings':
         """Read the settings from the parameters (ParamError naming a bad one)."""
         return cls(sensor_of(params), emulated_law(params), params['emulator.seed'],
                    params['body.segments'], params['body.length'],
-                   params['commands.zero_offset'])
+                   params['commands.zero_offset'], params['emulator.silent_at_rest'])
 
 
 class Emulator(ParameterMixin, GracefulNode, Node):
@@ -121,7 +123,9 @@ class Emulator(ParameterMixin, GracefulNode, Node):
         # (release time, measurement time) [ns]: late by the latency, and held until a
         # command covers the measurement time
         self.pending = []
-        self.counts = {'commands': 0, 'rejected': 0, 'late': 0, 'published': 0, 'dropped': 0}
+        self.counts = {'commands': 0, 'rejected': 0, 'late': 0, 'published': 0, 'dropped': 0,
+                       'silent': 0}
+        self.first_command_ns = None  # the stamp of the first command taken
         # a reliable reader does not match (a best-effort writer cannot serve it): no warning
         self.odom_pub = self.create_publisher(
             Odometry, 'odom', SENSOR_QOS,
@@ -193,6 +197,8 @@ class Emulator(ParameterMixin, GracefulNode, Node):
             return
         if self.body.command(stamp, lengths):
             self.counts['commands'] += 1
+            if self.first_command_ns is None:
+                self.first_command_ns = stamp
             self.last_command_at = time.monotonic()
         else:
             self.counts['late'] += 1  # not after the last command: ignored
@@ -215,6 +221,8 @@ class Emulator(ParameterMixin, GracefulNode, Node):
 
     def _flush(self):
         now = self.get_clock().now().nanoseconds
+        if self.settings.silent_at_rest:
+            self._hold_back(now)
         last = self.body.stamp_ns
         while self.pending and self.pending[0][0] <= now and (
                 self.pending[0][1] <= last or self._holds(self.pending[0][1], now)):
@@ -233,6 +241,14 @@ class Emulator(ParameterMixin, GracefulNode, Node):
             msg.pose.pose.position.x = x + float(self.rng.normal(0.0, self.sensor.noise))
             self.odom_pub.publish(msg)
             self.counts['published'] += 1
+
+    def _hold_back(self, now: int):
+        """Hold back what was measured before the first command: a robot silent at rest."""
+        start = self.first_command_ns
+        while self.pending and (start is None and self.pending[0][0] <= now
+                                or start is not None and self.pending[0][1] < start):
+            self.pending.pop(0)
+            self.counts['silent'] += 1
 
     def _publish_diagnostics(self):
         self.health.publish(OK, 'emulating', dict(self.counts, law=repr(self.body.friction)))

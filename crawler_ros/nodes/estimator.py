@@ -50,6 +50,7 @@ from crawler_ros.nodes.timers import steady_timer
 from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Odometry
 import numpy as np
+from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
 from rclpy.qos import ReliabilityPolicy
 from rclpy.time import Time
@@ -123,6 +124,7 @@ class Estimator(ParameterMixin, GracefulNode, Node):
         self.odom_reader = HistoryReader(self, Odometry, 'odom', self._on_odom, raw=True,
                                          quiet=True)
         self.best_effort = None
+        self.best_effort_matched = 0
         self._match_best_effort()
         steady_timer(self, 0.1, self._match_best_effort)
         # transient local: the twin's first samples are not lost to a late match
@@ -169,10 +171,18 @@ class Estimator(ParameterMixin, GracefulNode, Node):
         topic = self.odom_reader.readers[0].topic_name
         offers = self.get_publishers_info_by_topic(topic)
         if any(o.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT for o in offers):
-            self.best_effort = self.create_subscription(Odometry, topic, self._on_odom,
-                                                        SENSOR_QOS, raw=True)
+            self.best_effort = self.create_subscription(
+                Odometry, topic, self._on_odom, SENSOR_QOS, raw=True,
+                event_callbacks=SubscriptionEventCallbacks(matched=self._on_best_effort_matched))
             self.get_logger().info(f'best-effort odometry publisher on {topic}: reading it '
                                    'with sensor data QoS')
+
+    def _on_best_effort_matched(self, event):
+        self.best_effort_matched = event.current_count
+
+    def odometry_publishers(self) -> int:
+        """Count the odometry publishers one of our readers is matched to (QoS and all)."""
+        return max(self.odom_reader.matched + [self.best_effort_matched])
 
     def _stamp(self, header_ns: int) -> int:
         """Return the sample's time on the ROS clock: header stamp (or receive time) + offset."""
@@ -303,7 +313,8 @@ class Estimator(ParameterMixin, GracefulNode, Node):
                   'friction_source': self.friction_source, 'peers_gone': ' '.join(gone),
                   'peers_silent': ' '.join(quiet), 'obstacle': self.tracker.obstacle,
                   'best_effort_reader': self.best_effort is not None,
-                  'odometry_samples': self.odometry_samples}
+                  'odometry_samples': self.odometry_samples,
+                  'odometry_publishers': self.odometry_publishers()}
         self.health.publish(level, message, values)
 
 

@@ -33,23 +33,31 @@ class HistoryReader:
     it, so a volatile reader is added as soon as one appears. A message may then arrive
     twice: the callers ignore exact repeats. `raw`: the callback gets the CDR bytes.
     `quiet`: no rclpy warning when an incompatible (best-effort) source appears.
+    `matched`: how many publishers each reader is matched to (its matched events).
     """
 
     def __init__(self, node: Node, msg_type: type, topic: str, callback: Callable[[Any], None],
                  qos: Optional[QoSProfile] = None, raw: bool = False, quiet: bool = False):
         """Read `topic` from its history on, into `callback`."""
         self.node, self.msg_type, self.callback, self.raw = node, msg_type, callback, raw
-        self.events = SubscriptionEventCallbacks(
-            incompatible_qos=lambda event: None) if quiet else None
+        self.quiet = quiet
+        self.matched = []
         self.readers = []
         self._subscribe(topic, qos or SETPOINT_QOS)
         self.timer = steady_timer(node, 0.2, self._check)
 
     def _subscribe(self, topic: str, qos):
         index = len(self.readers)
+        self.matched.append(0)
+        events = SubscriptionEventCallbacks(
+            matched=lambda event: self._on_matched(index, event),
+            incompatible_qos=(lambda event: None) if self.quiet else None)
         self.readers.append(self.node.create_subscription(
             self.msg_type, topic, lambda msg: self._on_message(index, msg), qos,
-            raw=self.raw, event_callbacks=self.events))
+            raw=self.raw, event_callbacks=events))
+
+    def _on_matched(self, index: int, event):
+        self.matched[index] = event.current_count
 
     def _on_message(self, index: int, msg):
         self.callback(msg)

@@ -76,12 +76,19 @@ def report(outcome: 'RunOutcome', as_json: bool) -> str:
     params, twin = outcome.params, outcome.twin
     rows = [tables.cycle_row(c, r.t_start, r.t_end, r.measured, r.predicted)
             for c, r in sorted(outcome.rows.items())]
+    unjudged = [c for c in range(1, params['gait.cycles'] + 1) if c not in outcome.rows]
     if as_json:
         document = tables.json_document(params, outcome.prediction, rows)
         if twin is not None:
-            document.update(twin.document())
+            document.update(twin.document(), unjudged=unjudged)
+        if outcome.notes:
+            document['notes'] = list(outcome.notes)
         return json.dumps(document, indent=2)
     mode = 'fast (sim time)' if params['sim.fast'] else 'real time'
-    lines = [tables.format_table(rows, outcome.prediction, f'crawler run, {mode}: '
-                                 + tables.header(params, outcome.stroke))]
+    lines = [f'note: {note}' for note in outcome.notes]
+    lines.append(tables.format_table(rows, outcome.prediction, f'crawler run, {mode}: '
+                                     + tables.header(params, outcome.stroke)))
+    if twin is not None and unjudged:
+        lines.append('unjudged: cycle(s) ' + ', '.join(map(str, unjudged))
+                     + ' (no odometry sample bracketing a boundary)')
     return '\n'.join(lines + (twin.lines() if twin is not None else []))
