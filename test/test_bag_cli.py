@@ -22,6 +22,7 @@ import time
 from crawler_ros import cli
 from crawler_ros.bag import BagWriter
 from crawler_ros.bag.metadata import qos_from_dicts
+from diagnostic_msgs.msg import DiagnosticArray
 import numpy as np
 import pytest
 import rclpy
@@ -171,23 +172,35 @@ def test_play(tmp_path, monkeypatch, capsys):
     context = Context()
     rclpy.init(context=context, domain_id=domain)
     node = rclpy.create_node('listener', context=context)
-    got = {'setpoints': [], 'gait': [], 'clock': []}
-    node.create_subscription(JointState, '/crawler/setpoints', got['setpoints'].append,
+    got = {'setpoints': [], 'gait': [], 'config': [], 'progress': [], 'clock': []}
+    received = []  # monotonic receipt times of the setpoints
+
+    def on_setpoint(msg):
+        received.append(time.monotonic())
+        got['setpoints'].append(msg)
+    node.create_subscription(JointState, '/crawler/setpoints', on_setpoint,
                              QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
-    node.create_subscription(String, '/crawler/gait', got['gait'].append, QoSProfile(
-        depth=1, reliability=ReliabilityPolicy.RELIABLE,
-        durability=DurabilityPolicy.TRANSIENT_LOCAL))
+    latched = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    node.create_subscription(String, '/crawler/gait', got['gait'].append, latched)
+    node.create_subscription(String, '/crawler/config', got['config'].append, latched)
+    node.create_subscription(DiagnosticArray, '/crawler/progress', got['progress'].append,
+                             latched)
     node.create_subscription(Clock, '/clock', got['clock'].append, QoSProfile(depth=100))
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(node)
     spinner = threading.Thread(target=executor.spin, daemon=True)
     spinner.start()
     try:
+        # played once every topic's subscriber here is matched: reliable, none is lost
         started = time.monotonic()
-        assert run('bag', 'play', str(bag), '--rate', '2.0', '--wait', '1.5') == 0
+        assert run('bag', 'play', str(bag), '--rate', '2.0', '--wait', '20',
+                   '--wait-for-subscribers') == 0
         elapsed = time.monotonic() - started
+        # reliable writers acknowledged at the player's exit: delivered, maybe not taken
         end = time.monotonic() + 5.0
-        while len(got['setpoints']) < 20 and time.monotonic() < end:
+        while (len(got['setpoints']) < 20 or len(got['progress']) < 3) \
+                and time.monotonic() < end:
             time.sleep(0.05)
     finally:
         executor.shutdown()
@@ -197,8 +210,13 @@ def test_play(tmp_path, monkeypatch, capsys):
     assert 'played 25 messages' in capsys.readouterr().out
     assert [m.header.stamp.sec for m in got['setpoints']] == list(range(20))
     assert [json.loads(m.data) for m in got['gait']] == [GAIT]
+    assert [json.loads(m.data) for m in got['config']] == [CONFIG]
+    assert [m.status[0].values[0].value for m in got['progress']] == ['1', '2', '3']
     # /clock from the recorded stamps, since the bag has none
     clocks = [c.clock.sec * 10**9 + c.clock.nanosec for c in got['clock']]
     assert clocks and clocks[0] == START and clocks == sorted(clocks)
-    # 0.19 s of bag at rate 2 after a 1.5 s wait
-    assert 1.5 + 0.09 <= elapsed < 1.5 + 3.0
+    # it played once matched, not after the 20 s bound
+    assert elapsed < 20.0, elapsed
+    # the recorded timing at rate 2: 19 steps of 10 ms in 95 ms (10 ms of slack: the first
+    # receipt may be later than the last by the transport's jitter)
+    assert received[-1] - received[0] >= 0.095 - 0.010, received

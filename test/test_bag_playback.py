@@ -252,26 +252,25 @@ def test_playback_into_a_fresh_estimator(recorded, tmp_path):
         assert listener.spin_until(
             lambda: listener.node.count_publishers('/crawler/progress') > 0, 20.0), \
             'the estimator did not come up'
-        # Not /crawler/progress: only the fresh estimator's output is to be seen. In a loop
-        # until it has reported every cycle: DDS discovery of a new process can take
-        # seconds on a busy machine, and what a player that has exited sent is gone (the
-        # tracker takes the repeated odometry as duplicates).
+        # Not /crawler/progress: only the fresh estimator's output is to be seen. Played once
+        # the estimator's readers of every played topic are matched: reliable, none is lost.
         player = subprocess.Popen(
-            [CRAWLER, 'bag', 'play', str(recorded['bag']), '--rate', '4.0', '--wait', '0.5',
-             '--loop', '--topics', '/crawler/config', '/crawler/gait', '/crawler/odom',
-             '/clock'], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-            start_new_session=True)
+            [CRAWLER, 'bag', 'play', str(recorded['bag']), '--rate', '4.0', '--wait', '30',
+             '--wait-for-subscribers', '--topics', '/crawler/config', '/crawler/gait',
+             '/crawler/odom', '/clock'], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+            text=True, start_new_session=True)
+        # the player ends once its reliable writers were acknowledged (or 2 s after)
         done = listener.spin_until(
-            lambda: len(listener.statuses) >= CYCLES or player.poll() is not None, 30.0)
-        assert player.poll() is None, f'the player ended: {player.communicate(timeout=5)[0]}'
+            lambda: len(listener.statuses) >= CYCLES and player.poll() is not None, 60.0)
         assert done, f'cycles from the fresh estimator: {sorted(listener.statuses)}'
-        listener.spin_until(lambda: False, 1.0)  # a cycle published twice would show now
+        # a repeat has no event to wait for: a second more after every input was taken
+        listener.spin_until(lambda: False, 1.0)
     finally:
         played = stop(player) if player is not None else 0
         code = stop(estimator)
         log.close()
         listener.close()
-    assert played in (0, 130, -signal.SIGINT), player.communicate()[0]
+    assert played == 0, player.communicate()[0]  # it ended by itself, every message played
     assert code in (0, -signal.SIGINT), (tmp_path / 'estimator.log').read_text()
     assert sorted(listener.statuses) == sorted(recorded_statuses)
     assert set(listener.published.values()) == {1}, listener.published

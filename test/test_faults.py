@@ -33,6 +33,7 @@ import time
 from crawler_ros import harness, system as description
 from crawler_ros.bag import read_raw, repair
 from crawler_ros.core import params as schema
+from crawler_ros.nodes import hearing
 from crawler_ros.nodes.liveness import LEASE
 import pytest
 
@@ -41,9 +42,10 @@ PER_CYCLE = 0.05  # (3.15) for the default breather and dry law
 LOSS_BOUND = 1.5  # a killed recorder loses its open split: about a second, plus slack
 # the lease, a diagnostics period (1 s) and slack for a loaded machine
 NOTICE = LEASE + 4.0
-# a process that takes over a SIGKILLed one's DDS ports within about 3 s of the kill may
-# hear nothing over SHM (Fast DDS 2.14; docs/reliability.md, Faults): restart no sooner
-RESTART_AFTER = 3.5
+# a restarted recorder deaf to the running writers notices it and heals itself within
+# DEAF_AFTER + CHECK + HEAL_WAIT + CHECK (9 s, nodes/hearing.py); then it records the
+# writers' histories (10 000 samples a stream) at once: the bound, with slack for load
+RECORDS_WITHIN = hearing.DEAF_AFTER + hearing.HEAL_WAIT + 2 * hearing.CHECK + 20.0
 
 
 class System:
@@ -85,30 +87,14 @@ class System:
         failure = self.harness.wait(condition, timeout, what, ignore=NODES)
         assert not failure, f'{failure} (logs in {self.work})'
 
-    def restart(self, name, killed, heard=None, what=''):
+    def restart(self, name):
         """
-        Start `name` again, RESTART_AFTER s after its kill at the latest; return when.
+        Start `name` again at once; return when.
 
-        With heard(since), a condition on what the new process did since then: a start
-        that hears nothing in 20 s is stopped cleanly and made once more, which must hear
-        within 30 s. Fast DDS 2.14's SHM may leave a process that took over a SIGKILLed
-        one's ports deaf to the running writers (eProsima/Fast-DDS#5053;
-        docs/reliability.md, Faults): 2 of about 50 runs here.
+        Each test restarts a node once the others noticed its death (or at once, for the
+        recorder): no wait stands in for a condition. The data goes over UDP, so a
+        restart takes over no SHM port of the killed process (config/fastdds.xml).
         """
-        restarted = self._start_after(name, killed)
-        if heard is None or not self.harness.wait(lambda: heard(restarted), 20.0, what,
-                                                  ignore=NODES):
-            return restarted
-        print(f'test_faults: the restarted {name} heard nothing in 20 s; stopped and started '
-              'again', file=sys.stderr)
-        stopped = self.kill(name, signal.SIGINT)
-        self.harness.processes[name].wait(15)
-        restarted = self._start_after(name, stopped)
-        self.wait(lambda: heard(restarted), 30.0, f'{what}, started a second time')
-        return restarted
-
-    def _start_after(self, name, stopped):
-        time.sleep(max(0.0, stopped + RESTART_AFTER - time.monotonic()))
         restarted = time.monotonic()
         self.start(name)
         return restarted
@@ -192,7 +178,7 @@ def test_simulator_killed_and_restarted(system):
     system.wait(lambda: system.reported_gone('estimator', 'simulator', killed), NOTICE,
                 'the estimator reports the simulator gone')
     assert system.alive('recorder', 'estimator', 'gait_generator')
-    restarted = system.restart('simulator', killed)
+    restarted = system.restart('simulator')
     # the new simulator replays the setpoints' history from x1 = 0: the estimator sees
     # time go back, resynchronises and goes on at the next whole cycle
     system.wait(lambda: len(system.cycles_after(restarted)) >= 2, 30.0,
@@ -212,7 +198,7 @@ def test_gait_generator_killed_and_restarted(system):
                     NOTICE, 'the simulator reports the gait generator gone')
         assert system.alive('recorder', 'estimator', 'simulator')
     finally:   # the later tests need it, whatever failed here
-        restarted = system.restart('gait_generator', killed)
+        restarted = system.restart('gait_generator')
     system.wait(lambda: len(system.cycles_after(restarted)) >= 2, 30.0,
                 'cycles after the restart')
     rows = system.cycles_after(restarted)
@@ -230,7 +216,7 @@ def test_estimator_killed_and_restarted(system):
                     NOTICE, 'the gait generator reports the estimator gone')
         assert system.alive('recorder', 'simulator', 'gait_generator')
     finally:
-        restarted = system.restart('estimator', killed)
+        restarted = system.restart('estimator')
     system.wait(lambda: any(t > restarted + 1.0 for t, _ in system.progress), 30.0,
                 'cycles after the restart')
     assert_exact(system.cycles_after(restarted))
@@ -240,14 +226,20 @@ def test_recorder_killed_keeps_all_but_the_last_second(system):
     bag = system.bags[-1]
     killed_wall = time.time()
     killed = system.kill('recorder')
-    time.sleep(1.0)
+    # the others go on: each publishes its /diagnostics after the kill
+    system.wait(lambda: all(system.latest(n, killed + 1.0) for n in NODES if n != 'recorder'),
+                NOTICE, 'the other nodes report after the kill')
     assert system.alive('estimator', 'simulator', 'gait_generator')
     repair(bag)
     stamps = [stamp for _, _, stamp, _ in read_raw(bag, ['/crawler/setpoints'])]
     assert stamps, "no setpoint in the killed recorder's bag"
     assert max(stamps) / 1e9 > killed_wall - LOSS_BOUND, (max(stamps) / 1e9, killed_wall)
-    system.restart('recorder', killed, lambda since: any(
-        t > since and int(v.get('messages', 0)) > 1000
-        for t, name, _, _, v in system.statuses if name.startswith('/crawler/recorder')),
-        'the restarted recorder records')
+    restarted = system.restart('recorder')
+    # a single start: if it is deaf, the recorder heals itself (nodes/hearing.py)
+    system.wait(lambda: int((system.latest('recorder: bag', restarted) or {}).get(
+        'messages', 0)) > 1000, RECORDS_WITHIN, 'the restarted recorder records')
+    said = system.latest('recorder: bag', restarted)
+    assert said['hearing'] in (hearing.OK, hearing.HEALED), said
+    if said['hearing'] == hearing.HEALED:
+        print(f'test_faults: the restarted recorder healed itself: {said}', file=sys.stderr)
     assert system.alive(*NODES)

@@ -33,13 +33,27 @@ SLICE = 0.05
 
 
 def play(path, *, rate: float = 1.0, topics: Optional[Sequence[str]] = None,
-         loop: bool = False, wait: float = 1.0, log: Callable[[str], None] = print) -> int:
+         loop: bool = False, wait: float = 1.0, subscribed: bool = False,
+         log: Callable[[str], None] = print) -> int:
     """
     Publish the recorded messages again with their recorded timing scaled by 1/rate.
 
     /clock is published from the recorded stamps if the bag has no /clock of its own.
-    Return the number of messages published. A BagError if the bag cannot be read, a
-    topic is not in it or its type is not installed.
+
+    Args:
+        path: the bag.
+        rate: the speed factor.
+        topics: only these (default all).
+        loop: again and again, until a shutdown.
+        wait: seconds before the first message; with `subscribed`, at most.
+        subscribed: start once every played topic has a matched subscriber.
+        log: where the lines go.
+
+    Returns:
+        The number of messages published.
+
+    Raises:
+        BagError: the bag cannot be read, a topic is not in it or its type not installed.
     """
     if not rate > 0.0:
         raise BagError(f'--rate must be > 0, got {rate!r}')
@@ -68,7 +82,11 @@ def play(path, *, rate: float = 1.0, topics: Optional[Sequence[str]] = None,
         log(f'playing {info.path}: {info.message_count} messages, {len(chosen)} topics, '
             f'{info.duration_ns / 1e9:.3f} s at rate {rate!r}'
             + (', publishing /clock' if clock_pub else ''))
-        _sleep(context, wait)  # let subscribers match before the first message
+        # let subscribers match before the first message
+        unmatched = _wait_for_subscribers(context, wait, dict(
+            publishers, **({'/clock': clock_pub} if clock_pub else {})), subscribed)
+        if unmatched:
+            log(f'no subscriber after {wait:g} s on {", ".join(unmatched)}: playing anyway')
         while True:
             published += _play_once(context, path, publishers, clock_pub, rate,
                                     [t.name for t in chosen])
@@ -84,6 +102,20 @@ def play(path, *, rate: float = 1.0, topics: Optional[Sequence[str]] = None,
             node.destroy_node()
         rclpy.try_shutdown(context=context)
     return published
+
+
+def _wait_for_subscribers(context: Context, seconds: float, publishers: dict,
+                          subscribed: bool) -> list:
+    """Wait `seconds`, or until each publisher has a matched subscriber: those without."""
+    def unmatched():
+        return [t for t, p in publishers.items() if not p.get_subscription_count()]
+    if not subscribed:
+        _sleep(context, seconds)
+        return []
+    end = time.monotonic() + seconds
+    while context.ok() and unmatched() and time.monotonic() < end:
+        time.sleep(SLICE)
+    return unmatched()
 
 
 def _sleep(context: Context, seconds: float) -> None:

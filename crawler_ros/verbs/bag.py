@@ -52,7 +52,10 @@ def _add_play(sub: Subparsers) -> None:
     play.add_argument('--topics', nargs='+', metavar='T', help='only these topics')
     play.add_argument('--loop', action='store_true', help='play again and again')
     play.add_argument('--wait', type=float, default=1.0, metavar='S',
-                      help='seconds to wait for subscribers before playing (default 1.0)')
+                      help='seconds to wait for subscribers before playing (default 1.0); '
+                      'with --wait-for-subscribers, at most')
+    play.add_argument('--wait-for-subscribers', action='store_true',
+                      help='play as soon as every played topic has a matched subscriber')
 
 
 def _add_replay(sub: Subparsers) -> None:
@@ -99,7 +102,7 @@ def play_main(args: argparse.Namespace) -> int:
     """Publish the bag again; print how many messages."""
     from crawler_ros.bag.playback import play
     count = play(args.bag, rate=args.rate, topics=args.topics, loop=args.loop,
-                 wait=max(0.0, args.wait))
+                 wait=max(0.0, args.wait), subscribed=args.wait_for_subscribers)
     print(f'played {count} messages')
     return 0
 
