@@ -376,7 +376,7 @@ def test_a_deaf_recorder_notices_it_heals_and_says_so(context, tmp_path):
     said = [(s.level, s.message, {kv.key: kv.value for kv in s.values}) for s in health]
     warned = [m for level, m, v in said if level == DiagnosticStatus.WARN
               and v['hearing'] == 'healing']
-    assert warned and 'deaf: no heartbeat from 1 live peer(s)' in warned[0], said
+    assert warned and 'deaf: nothing from 1 live peer(s)' in warned[0], said
     assert said[-1][0] == DiagnosticStatus.OK and said[-1][2]['healed'] == '1', said[-1]
     assert 'healed 1 time(s) by recreating the readers' in said[-1][1]
     # what the deaf reader dropped came again from the writer's history: nothing missing
@@ -429,3 +429,30 @@ def test_without_a_schedule_completeness_is_unknown_and_said(context, tmp_path):
     assert status.level == DiagnosticStatus.WARN and values['complete'] == 'unknown'
     assert 'no schedule known (no /crawler/gait): completeness unknown' in status.message
     assert custom_data(tmp_path / 'bag')['recorder_complete'] == 'unknown'
+
+
+def test_data_from_live_peers_is_hearing_a_silence_is_not(context):
+    # a recorder busy with a backlog takes its data before the heartbeats queued behind
+    # it: 20 s of data without a heartbeat is not deafness; then 3 s of nothing is
+    from crawler_ros.nodes import hearing
+    node = rclpy.create_node('recorder', namespace='crawler', context=context)
+    now, heals = [0.0], []
+    ear = hearing.Hearing(node, lambda: heals.append(now[0]), clock=lambda: now[0])
+    ear.discover(['/crawler/simulator/_alive'])
+    ear.peers['/crawler/simulator/_alive'].live = 1  # DDS said its writer is live
+    try:
+        while now[0] < 20.0:
+            now[0] += hearing.CHECK
+            ear.heard()
+            ear.check()
+        assert not heals and ear.state == hearing.OK
+        while not heals and now[0] < 30.0:
+            now[0] += hearing.CHECK
+            ear.check()
+        assert heals and heals[0] - 20.0 <= hearing.DEAF_AFTER + hearing.CHECK, heals
+        assert ear.state == hearing.HEALING
+        now[0] += hearing.CHECK
+        ear.heard()
+        assert ear.state == hearing.HEALED and ear.healed == 1
+    finally:
+        node.destroy_node()

@@ -17,15 +17,18 @@ Whether the recorder hears its live peers: deafness noticed within a bound, heal
 
 Every crawler node sends a heartbeat (`<ns>/<node>/_alive`, liveness.py) every 0.5 s, and
 DDS reports whether each heartbeat writer's liveliness is asserted (discovery's traffic,
-not the data's). The recorder reads every heartbeat in its namespace. Once some peer is
-live and no heartbeat of any peer has come for DEAF_AFTER s, the recorder is deaf: it
-recreates its readers (`heal`). A heartbeat within HEAL_WAIT s of that heals it; else it
-tries once more, and after HEALS tries it is an ERROR for as long as it stays deaf.
+not the data's). The recorder reads every heartbeat in its namespace, and tells `heard()`
+of every message it takes from a topic it does not publish itself. Once some peer is live
+and nothing (no heartbeat, no message) has come for DEAF_AFTER s, the recorder is deaf: it
+recreates its readers (`heal`). Anything heard within HEAL_WAIT s of that heals it; else
+it tries once more, and after HEALS tries it is an ERROR for as long as it stays deaf.
+(A recorder busy with a backlog takes its data before the heartbeats queued behind it:
+the data counts, or a busy recorder would be judged deaf.)
 
 The bound, on the recorder's own clock: deafness is noticed at most DEAF_AFTER + CHECK
-(3.5 s) after the last heartbeat heard (or after the first peer became live, if none was
+(3.5 s) after the last thing heard (or after the first peer became live, if nothing was
 ever heard); a heal is judged at most HEAL_WAIT + CHECK (5.5 s) after it; an ERROR comes
-at most DEAF_AFTER + CHECK + HEALS (HEAL_WAIT + CHECK) (14.5 s) after the last heartbeat.
+at most DEAF_AFTER + CHECK + HEALS (HEAL_WAIT + CHECK) (14.5 s) after the last thing heard.
 A check that comes late (the recorder itself stopped or starved) measures no silence: the
 readers may hold what came meanwhile.
 """
@@ -126,15 +129,18 @@ class Hearing:
             peer.live = 0  # its writer left the graph
 
     def _on_heartbeat(self, topic: str, msg) -> None:
-        if self.muted():
-            return
+        if not self.muted():
+            self.heard()
+
+    def heard(self) -> None:
+        """Take note that something came from a peer (a heartbeat, or a message)."""
         self.last_heard = self.clock()
         if self.state in (HEALING, NOT_HEALED):
             self.healed += 1
             self.state = HEALED
             self.node.get_logger().warning(
                 f'healed: hearing again {self.last_heard - self.deaf_since:.1f} s after '
-                f'the last heartbeat, once the readers were recreated ({self.tries} time(s))')
+                f'the last thing heard, once the readers were recreated ({self.tries} time(s))')
             self.changed()
 
     # -- the judgement ----------------------------------------------------------------
@@ -144,7 +150,7 @@ class Hearing:
         return sum(1 for p in self.peers.values() if p.live)
 
     def silent_for(self, now: Optional[float] = None) -> float:
-        """Return how long no heartbeat came while some peer was live [s]."""
+        """Return how long nothing came while some peer was live [s]."""
         now = self.clock() if now is None else now
         return max(0.0, now - max(self.last_heard, self.quiet_from))
 
@@ -180,7 +186,7 @@ class Hearing:
         self.heal_at = now
         self.state = HEALING
         self.node.get_logger().warning(
-            f'deaf: no heartbeat from {self.live()} live peer(s) for {silent:.1f} s; '
+            f'deaf: nothing from {self.live()} live peer(s) for {silent:.1f} s; '
             f'recreating the readers ({self.tries} of {HEALS})')
         self.renew()
         self.heal()
@@ -192,10 +198,10 @@ class Hearing:
         """Return '' while hearing (and never deaf), else what happened, in one phrase."""
         silent = self.silent_for(now)
         if self.state == HEALING:
-            return (f'deaf: no heartbeat from {self.live()} live peer(s) for {silent:.1f} s; '
+            return (f'deaf: nothing from {self.live()} live peer(s) for {silent:.1f} s; '
                     f'readers recreated ({self.tries} of {HEALS})')
         if self.state == NOT_HEALED:
-            return (f'deaf: no heartbeat from {self.live()} live peer(s) for {silent:.1f} s; '
+            return (f'deaf: nothing from {self.live()} live peer(s) for {silent:.1f} s; '
                     f'readers recreated {self.tries} times without effect')
         if self.healed:
             return f'healed {self.healed} time(s) by recreating the readers'

@@ -300,6 +300,9 @@ class Recorder(ParameterMixin, GracefulNode, Node):
     def _subscribe(self, topic: str, msg_class, qos: QoSProfile) -> None:
         """Read `topic` raw with `qos` (kept, so that a heal can make the reader again)."""
         self.subscribed[topic] = (msg_class, qos)
+        # what we publish ourselves (our statuses, recorder/recorded) is no sign of hearing
+        self.own_topics = {name for name, _ in self.get_publisher_names_and_types_by_node(
+            self.get_name(), self.get_namespace())}
         self.matched[topic] = 0
         self.recording[topic] = self.create_subscription(
             msg_class, topic, functools.partial(self._on_message, topic), qos, raw=True,
@@ -330,6 +333,8 @@ class Recorder(ParameterMixin, GracefulNode, Node):
     # -- recording ----------------------------------------------------------------------
 
     def _on_message(self, topic: str, data: bytes, info) -> None:
+        if topic not in self.own_topics and not self.faults.deaf():
+            self.hearing.heard()  # from a peer: not deaf, however late its heartbeat
         self._write(topic, data, info)
         subscription = self.recording.get(topic)
         if subscription is not None:
