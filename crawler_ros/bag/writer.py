@@ -24,8 +24,8 @@ file goes into an append-only journal (`<bag>/.journal.jsonl`, one JSON object p
   ended and handed to the OS once its oldest message was received `flush_seconds` ago
   (the time a message waited before its write counts: a recorder behind its readers
   flushes sooner), at most every MIN_FLUSH_INTERVAL, so a kill loses what came after the
-  last flush, about the last second, and `crawler bag repair` keeps every complete chunk
-  (`crawler_ros.bag.recovery`).
+  last flush (about `flush_seconds`), and `crawler bag repair` keeps every complete chunk
+  (`crawler_ros.bag.recovery`). The recorder flushes MCAP after 0.5 s.
 - sqlite3: rosbags commits only at close, so the file itself is closed (and the next one
   opened at the next message) about once a second: a kill loses the open file.
 

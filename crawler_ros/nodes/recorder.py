@@ -73,6 +73,10 @@ TICK_PERIOD = 0.1
 DRAIN_LIMIT = 10.0
 # [s] after its start a recorder without a schedule says it cannot judge its bag
 SCHEDULE_GRACE = 10.0
+# [s] a received message waits at most this before it is made safe from a kill, then as
+# long as the recorder is kept from running: 1.525 s were lost at load 13 with 1 s (a
+# flush 0.5 s late). An MCAP flush ends a chunk; a sqlite3 one closes a file: a second.
+FLUSH_SECONDS = {'mcap': 0.5, 'sqlite3': 1.0}
 
 
 # The crawler's own topics are subscribed from the start, with the QoS their publishers
@@ -164,7 +168,8 @@ class Recorder(ParameterMixin, GracefulNode, Node):
         try:
             self.writer = BagWriter(path, settings.storage,
                                     max_bag_size=settings.max_bag_size,
-                                    max_bag_duration=settings.max_bag_duration).open()
+                                    max_bag_duration=settings.max_bag_duration,
+                                    flush_seconds=FLUSH_SECONDS[settings.storage]).open()
         except BagError as error:
             raise RecorderError(f'{self.get_name()}: {error}') from None
         self.bag = path.resolve()
