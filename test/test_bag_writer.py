@@ -297,6 +297,20 @@ def test_the_flush_is_due_a_second_after_the_receipt_not_the_write(tmp_path):
     writer._split.file.abort()
 
 
+def test_a_sqlite3_backlog_closes_a_file_a_second_not_one_per_flush_check(tmp_path):
+    # a recorder 5 s behind: every message was received long ago, but a sqlite3 flush
+    # closes the file, so files close flush_seconds apart at most (10 writes a second
+    # for 3 s: 3 files, not 30)
+    clock = FakeClock()
+    writer = BagWriter(tmp_path / 'bag', 'sqlite3', clock=clock).open()
+    writer.add_topic('/crawler/setpoints', 'sensor_msgs/msg/JointState', STREAM)
+    for k in range(30):
+        clock.now = 10.0 + 0.1 * k
+        writer.write('/crawler/setpoints', k * 1_000, joint_state(k), received=clock.now - 5.0)
+    assert len(writer.splits) == 3, writer.splits
+    writer.close()
+
+
 @pytest.mark.parametrize('storage', STORAGES)
 def test_a_truncated_file_is_one_clear_error_and_repair_keeps_what_it_can(tmp_path, storage):
     # MCAP: files of a second of stamps, chunks of a quarter of a second; sqlite3: a file

@@ -53,8 +53,10 @@ from crawler_ros.bag.metadata import JOURNAL, JOURNAL_FORMAT, OPEN_DIR
 from rosbags.interfaces import Qos
 from rosbags.typesys import get_types_from_msg, get_typestore, Stores, TypesysError
 
-# [s] between two flushes at least: a recorder more than flush_seconds behind would
-# otherwise end a chunk per message
+# [s] between two MCAP flushes at least: a recorder more than flush_seconds behind would
+# otherwise end a chunk per message. A sqlite3 flush closes a file: flush_seconds apart
+# at least, or a recorder behind (fast mode) closes ten files a second, falls further
+# behind and closes more (it was killed at its stop, 15 s on)
 MIN_FLUSH_INTERVAL = 0.1
 
 _PRIMITIVES = {'bool', 'byte', 'char', 'float32', 'float64', 'int8', 'uint8', 'int16', 'uint16',
@@ -69,7 +71,6 @@ class _Split:
         self.qos = {}
         self.unflushed = 0      # messages written since the last flush
         self.pending_since = 0.0  # clock time at which the first of them was received
-        self.flushed_at = -1e9    # clock time of the last flush
 
 
 class BagWriter:
@@ -110,6 +111,7 @@ class BagWriter:
         self.max_bag_size = int(max_bag_size)
         self.max_bag_duration_ns = int(round(max_bag_duration * 1e9))
         self.flush_seconds = float(flush_seconds)
+        self._flushed_at = -1e9  # clock time of the last flush
         self.typestore = typestore if typestore is not None else get_typestore(
             Stores.ROS2_JAZZY)
         self.clock = clock
@@ -270,11 +272,11 @@ class BagWriter:
         if split is None or not split.unflushed or self._closed:
             return False
         now = self.clock()
-        if (now - split.pending_since < self.flush_seconds
-                or now - split.flushed_at < MIN_FLUSH_INTERVAL):
+        least = MIN_FLUSH_INTERVAL if split.file.durable_flush else self.flush_seconds
+        if now - split.pending_since < self.flush_seconds or now - self._flushed_at < least:
             return False
         self._busy = True
-        split.flushed_at = now
+        self._flushed_at = now
         if split.file.durable_flush:
             split.file.flush()
             split.unflushed = 0

@@ -59,7 +59,25 @@ def heartbeat(node: Node) -> Timer:
         The timer that publishes it every HEARTBEAT seconds (steady clock).
     """
     publisher = node.create_publisher(Empty, ALIVE_TOPIC, ALIVE_QOS)
+    node.heartbeat_publisher = publisher
     return steady_timer(node, HEARTBEAT, lambda: publisher.publish(Empty()))
+
+
+def withdraw_heartbeat(node: Node) -> None:
+    """
+    Destroy the node's heartbeat writer: a stopping node tells its peers it goes.
+
+    Its liveliness would outlast its heartbeats by its wind-down (up to 8 s waiting for
+    acknowledgements): a recorder that hears nothing from live peers is deaf, so its
+    peers must not stay live while they stop (nodes/hearing.py).
+
+    Args:
+        node: the node (nothing happens if it has no heartbeat).
+    """
+    publisher = getattr(node, 'heartbeat_publisher', None)
+    if publisher is not None:
+        node.destroy_publisher(publisher)
+        node.heartbeat_publisher = None
 
 
 class PeerWatch:

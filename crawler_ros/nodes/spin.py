@@ -29,6 +29,7 @@ from typing import Optional
 
 from crawler_ros import dds
 from crawler_ros.nodes.collector import freeze_start_up
+from crawler_ros.nodes.liveness import withdraw_heartbeat
 import rclpy
 from rclpy.duration import Duration
 from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
@@ -107,6 +108,7 @@ def spin_until_stopped(node: Node, stop: StopRequest,
             executor.spin_once(timeout_sec=0.1)
             if settings.batch_pause:
                 time.sleep(settings.batch_pause)
+        withdraw_heartbeat(node)
         node.wind_down(executor)
     finally:
         executor.remove_node(node)
