@@ -456,3 +456,29 @@ def test_data_from_live_peers_is_hearing_a_silence_is_not(context):
         assert ear.state == hearing.HEALED and ear.healed == 1
     finally:
         node.destroy_node()
+
+
+def test_a_stopping_node_withdraws_its_heartbeat(context):
+    # its peers see it gone at once, not live and silent through its wind-down, and a
+    # wind-down that spins does not publish on the destroyed writer
+    from crawler_ros.nodes import hearing
+    from crawler_ros.nodes.liveness import heartbeat, withdraw_heartbeat
+    peer = rclpy.create_node('simulator', namespace='crawler', context=context)
+    node = rclpy.create_node('recorder', namespace='crawler', context=context)
+    heartbeat(peer)
+    ear = hearing.Hearing(node, lambda: None)
+    ear.discover(['/crawler/simulator/_alive'])
+    executor = SingleThreadedExecutor(context=context)
+    for each in (peer, node):
+        executor.add_node(each)
+    try:
+        assert spin_until(executor, lambda: ear.live() == 1, 10.0)
+        withdraw_heartbeat(peer)
+        assert spin_until(executor, lambda: ear.live() == 0, 5.0)
+        end = time.monotonic() + 1.5  # three heartbeat periods: the timer is gone too
+        while time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.05)
+    finally:
+        executor.shutdown()
+        for each in (peer, node):
+            each.destroy_node()

@@ -59,8 +59,9 @@ def heartbeat(node: Node) -> Timer:
         The timer that publishes it every HEARTBEAT seconds (steady clock).
     """
     publisher = node.create_publisher(Empty, ALIVE_TOPIC, ALIVE_QOS)
-    node.heartbeat_publisher = publisher
-    return steady_timer(node, HEARTBEAT, lambda: publisher.publish(Empty()))
+    timer = steady_timer(node, HEARTBEAT, lambda: publisher.publish(Empty()))
+    node.heartbeat_writer = (timer, publisher)
+    return timer
 
 
 def withdraw_heartbeat(node: Node) -> None:
@@ -74,10 +75,12 @@ def withdraw_heartbeat(node: Node) -> None:
     Args:
         node: the node (nothing happens if it has no heartbeat).
     """
-    publisher = getattr(node, 'heartbeat_publisher', None)
-    if publisher is not None:
+    writer = getattr(node, 'heartbeat_writer', None)
+    if writer is not None:
+        timer, publisher = writer
+        node.destroy_timer(timer)  # a wind-down that spins must not publish on it
         node.destroy_publisher(publisher)
-        node.heartbeat_publisher = None
+        node.heartbeat_writer = None
 
 
 class PeerWatch:
