@@ -40,5 +40,20 @@
                 </builtin>
             </rtps>
         </participant>
+        <!--
+          A reliable writer sends a heartbeat every 0.1 s, not Fast DDS's 3 s: a sample the
+          transport drops (UDP loopback under load) holds every later one back at the reader
+          until it is repaired, which the reader asks for on a heartbeat. With 3 s a killed
+          recorder's bag ended 1.8 s before the kill while it had odometry up to 0.19 s before
+          it: its setpoints were held back (docs/reliability.md, Faults).
+        -->
+        <publisher profile_name="crawler_ros_writers" is_default_profile="true">
+            <times>
+                <heartbeatPeriod>
+                    <sec>0</sec>
+                    <nanosec>100000000</nanosec>
+                </heartbeatPeriod>
+            </times>
+        </publisher>
     </profiles>
 </dds>
