@@ -187,18 +187,8 @@ def test_crawler_identify_takes_the_limits_from_the_bags_and_the_command_line(tm
 
 # -- the emulator process ----------------------------------------------------------------
 
-def _stop(process, timeout=10.0):
-    import signal
-    if process.poll() is None:
-        process.send_signal(signal.SIGINT)
-    try:
-        return process.communicate(timeout=timeout)
-    except subprocess.TimeoutExpired:
-        process.kill()
-        return process.communicate()
-
-
-def test_the_suggested_experiment_run_on_the_emulator_shrinks_its_interval(tmp_path, capsys):
+def test_the_suggested_experiment_run_on_the_emulator_shrinks_its_interval(tmp_path, capsys,
+                                                                          stop):
     """
     Three breathers (bags from the emulator's sensor model), then the suggestion run for real.
 
@@ -232,9 +222,9 @@ def test_the_suggested_experiment_run_on_the_emulator_shrinks_its_interval(tmp_p
         try:
             out, err = run.communicate(timeout=75)
         except subprocess.TimeoutExpired:
-            out, err = _stop(run, 30.0)
+            out, err = stop(run, 30.0)
     finally:
-        _stop(emulator)
+        stop(emulator)
     assert run.returncode == 0, out + err
     judged = [c['cycle'] for c in json.loads(out)['cycles']]
     assert judged == list(range(1, following.cycles + 1)), err
