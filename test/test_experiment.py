@@ -187,8 +187,8 @@ def test_crawler_identify_takes_the_limits_from_the_bags_and_the_command_line(tm
 
 # -- the emulator process ----------------------------------------------------------------
 
-def test_the_suggested_experiment_run_on_the_emulator_shrinks_its_interval(tmp_path, capsys,
-                                                                          stop):
+def test_the_suggested_experiment_run_on_the_emulator_shrinks_its_interval(
+        tmp_path, capsys, stop):
     """
     Three breathers (bags from the emulator's sensor model), then the suggestion run for real.
 
