@@ -439,7 +439,8 @@ def test_data_from_live_peers_is_hearing_a_silence_is_not(context):
     now, heals = [0.0], []
     ear = hearing.Hearing(node, lambda: heals.append(now[0]), clock=lambda: now[0])
     ear.discover(['/crawler/simulator/_alive'])
-    ear.peers['/crawler/simulator/_alive'].live = 1  # DDS said its writer is live
+    peer = ear.peers['/crawler/simulator/_alive']
+    peer.live = peer.matched = 1  # DDS said its writer is matched and live
     try:
         while now[0] < 20.0:
             now[0] += hearing.CHECK

@@ -44,3 +44,19 @@ def test_a_bag_short_of_setpoints_fails_the_run(tmp_path):
     info = subprocess.run([CRAWLER, 'bag', 'info', str(bag), '--json'], capture_output=True,
                           text=True, timeout=60)
     assert '"complete": false' in info.stdout and '"missing": 25' in info.stdout
+
+
+def test_a_recorder_deaf_for_good_fails_the_run(tmp_path):
+    # deaf from 1 s after its start and never healed: its ERROR comes within 14.5 s of the
+    # last thing it heard (nodes/hearing.py), inside the 20 s run; crawler run exits 1
+    scratch = tmp_path / 'tmp'
+    scratch.mkdir()
+    env = dict(os.environ, CRAWLER_RECORDER_DEAF='1:0', CRAWLER_FAULTS='1',
+               TMPDIR=str(scratch))
+    result = subprocess.run([CRAWLER, 'run', '--cycles', '2', '--set', 'gait.period=10.0',
+                             '--bag', str(tmp_path / 'bag')],
+                            capture_output=True, text=True, timeout=120, env=env)
+    assert result.returncode == 1, result.stdout + result.stderr
+    errors = [x for x in result.stderr.splitlines() if 'error' in x]
+    assert any('the recorder said:' in x and 'readers recreated 2 times without effect' in x
+               for x in errors), result.stderr

@@ -59,7 +59,8 @@ class _Peer:
     """One peer's heartbeat reader and what DDS said of its writer."""
 
     reader: object
-    live: int = 0  # its writers whose liveliness is asserted
+    live: int = 0     # its writers whose liveliness is asserted
+    matched: int = 0  # its writers matched to the reader
 
 
 class Hearing:
@@ -116,7 +117,7 @@ class Hearing:
         for topic, peer in self.peers.items():
             self.node.destroy_subscription(peer.reader)
             # the writers stay live until DDS says otherwise to the new reader
-            self.peers[topic] = _Peer(self._reader(topic), peer.live)
+            self.peers[topic] = _Peer(self._reader(topic), peer.live, peer.matched)
 
     def _on_liveliness(self, topic: str, event) -> None:
         peer = self.peers.get(topic)
@@ -125,8 +126,8 @@ class Hearing:
 
     def _on_matched(self, topic: str, event) -> None:
         peer = self.peers.get(topic)
-        if peer is not None and event.current_count == 0:
-            peer.live = 0  # its writer left the graph
+        if peer is not None:
+            peer.matched = event.current_count
 
     def _on_heartbeat(self, topic: str, msg) -> None:
         if not self.muted():
@@ -146,8 +147,10 @@ class Hearing:
     # -- the judgement ----------------------------------------------------------------
 
     def live(self) -> int:
-        """Count the peers whose heartbeat's liveliness DDS reports asserted."""
-        return sum(1 for p in self.peers.values() if p.live)
+        """Count the peers whose heartbeat is matched and its liveliness asserted."""
+        # matched too: a liveliness event taken after the writer left (a stopping peer
+        # withdraws it) must not make the peer live again
+        return sum(1 for p in self.peers.values() if p.live and p.matched)
 
     def silent_for(self, now: Optional[float] = None) -> float:
         """Return how long nothing came while some peer was live [s]."""
@@ -181,6 +184,7 @@ class Hearing:
                     self.changed()
 
     def _heal(self, now: float, silent: float) -> None:
+        self.deaf_seconds = max(self.deaf_seconds, silent)
         self.tries += 1
         self.heals += 1
         self.heal_at = now
