@@ -71,12 +71,6 @@ HEALTH_PERIOD = 1.0
 TICK_PERIOD = 0.1
 # After a stop, how long the readers may still be drained into the bag at most.
 DRAIN_LIMIT = 10.0
-# Our readers' depth: twice the writers' histories (STREAM: 10 000), so that a restarted
-# recorder holds a full history and the live samples that come while it takes it. With
-# 10 000, 1 to 182 joint states and odometry samples were missing from a restarted
-# recorder's bag in 4 of 20 test_faults runs (the simulator's histories were full; the
-# generator's, younger, never lost one).
-READER_DEPTH = 20000
 # [s] after its start a recorder without a schedule says it cannot judge its bag
 SCHEDULE_GRACE = 10.0
 # [s] a received message waits at most this before it is made safe from a kill, then as
@@ -274,7 +268,7 @@ class Recorder(ParameterMixin, GracefulNode, Node):
             self._skip(topic, str(error))
             return
         # deep on our side whatever the offer: a busy recorder must not drop samples
-        qos = QoSProfile(history=qos.history, depth=max(qos.depth, READER_DEPTH),
+        qos = QoSProfile(history=qos.history, depth=max(qos.depth, 10000),
                          reliability=qos.reliability, durability=qos.durability)
         self._subscribe(topic, msg_class, qos)
         self.get_logger().info(
@@ -303,7 +297,7 @@ class Recorder(ParameterMixin, GracefulNode, Node):
         self.destroy_subscription(self.recording.pop(topic))
         qos = choose_qos(publishers)
         self._subscribe(topic, bag_ros.message_class(msgtype), QoSProfile(
-            history=qos.history, depth=max(qos.depth, READER_DEPTH), reliability=qos.reliability,
+            history=qos.history, depth=max(qos.depth, 10000), reliability=qos.reliability,
             durability=DurabilityPolicy.VOLATILE))
         self.get_logger().info(f'{topic}: a publisher offers volatile durability, '
                                'recording it volatile')
