@@ -59,7 +59,28 @@ def heartbeat(node: Node) -> Timer:
         The timer that publishes it every HEARTBEAT seconds (steady clock).
     """
     publisher = node.create_publisher(Empty, ALIVE_TOPIC, ALIVE_QOS)
-    return steady_timer(node, HEARTBEAT, lambda: publisher.publish(Empty()))
+    timer = steady_timer(node, HEARTBEAT, lambda: publisher.publish(Empty()))
+    node.heartbeat_writer = (timer, publisher)
+    return timer
+
+
+def withdraw_heartbeat(node: Node) -> None:
+    """
+    Destroy the node's heartbeat writer: a stopping node tells its peers it goes.
+
+    Its liveliness would outlast its heartbeats by its wind-down (up to 8 s waiting for
+    acknowledgements): a recorder that hears nothing from live peers is deaf, so its
+    peers must not stay live while they stop (nodes/hearing.py).
+
+    Args:
+        node: the node (nothing happens if it has no heartbeat).
+    """
+    writer = getattr(node, 'heartbeat_writer', None)
+    if writer is not None:
+        timer, publisher = writer
+        node.destroy_timer(timer)  # a wind-down that spins must not publish on it
+        node.destroy_publisher(publisher)
+        node.heartbeat_writer = None
 
 
 class PeerWatch:
