@@ -36,7 +36,7 @@ readers may hold what came meanwhile.
 from dataclasses import dataclass
 import functools
 import time
-from typing import Callable, Optional
+from typing import Callable, Iterable, Optional
 
 from crawler_ros.nodes.liveness import ALIVE_QOS
 from crawler_ros.nodes.timers import steady_timer
@@ -98,7 +98,7 @@ class Hearing:
 
     # -- the readers -------------------------------------------------------------------
 
-    def discover(self, topics) -> None:
+    def discover(self, topics: Iterable[str]) -> None:
         """Read every heartbeat of the namespace (but our own) among `topics` (names)."""
         for topic in topics:
             if (topic.endswith(ALIVE_SUFFIX) and topic.startswith(self.prefix)
