@@ -6,7 +6,7 @@ VENV := .venv
 # Keyed on requirements.txt: the venv is (re)installed only when the pins change.
 STAMP := $(VENV)/.requirements.stamp
 
-.PHONY: setup test demo soak stress paper clean
+.PHONY: setup test demo soak stress paper mutate clean
 
 setup: $(STAMP)
 	$(VENV)/bin/colcon --log-base log build --paths . --build-base build --install-base install
@@ -51,6 +51,14 @@ soak: setup
 STRESS_ARGS ?=
 stress: setup
 	. ./env.sh && python scripts/stress.py $(STRESS_ARGS)
+
+# Not part of `make test`: the core's results perturbed by 1e-11 and 1e-6 (displacement,
+# velocity, identified coefficients), one at a time, through scripts/mutate/sitecustomize.py
+# on PYTHONPATH (this target only); which test files catch each (docs/testing.md). About an
+# hour on a quiet machine; MUTATE_ARGS='--files test/test_theory.py --kinds displacement'.
+MUTATE_ARGS ?=
+mutate: setup
+	. ./env.sh && python scripts/mutate.py $(MUTATE_ARGS)
 
 # Everything `make setup` made, the venv included.
 clean:

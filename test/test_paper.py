@@ -33,7 +33,7 @@ import pytest
 CRAWLER = os.path.join(get_package_prefix('crawler_ros'), 'lib', 'crawler_ros', 'crawler')
 PNG = b'\x89PNG\r\n\x1a\n'
 L = 1.0
-EXACT = 1e-9
+EXACT = 1e-12
 
 
 @pytest.fixture(scope='module')
