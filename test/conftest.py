@@ -24,6 +24,8 @@ import pytest
 # package would shadow the colcon install that the tests are meant to exercise.
 _SOURCE_ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path[:] = [p for p in sys.path if os.path.abspath(p or os.curdir) != _SOURCE_ROOT]
+# the tests' shared oracles (test/oracles.py), importable as `oracles`
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
 # One DDS domain per test run, kept on loopback, so parallel runs never cross-talk. Shells
 # from env.sh take domains 1..101; test runs take one of 102..231, claimed with a lock file

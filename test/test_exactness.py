@@ -44,6 +44,7 @@ def test_solver_satisfies_the_force_balance(seed):
         lengths, rates = random_body(rng, int(rng.integers(1, 200)))
         u = solve_velocity(lengths, rates, law)
         low, high = force_bounds(lengths, rates, law, u)  # F(u+), F(u-), independently
+        # the terms of F are at most scale: 0 in F to 1e-12 of it (docs/interfaces.md)
         scale = lengths.sum() * (law.tau_minus + law.tau_plus + (
             law.mu_minus + law.mu_plus) * (abs(u) + np.abs(rates).sum()))
         assert np.isfinite(u)
@@ -51,7 +52,7 @@ def test_solver_satisfies_the_force_balance(seed):
 
 
 def test_breather_velocities_of_the_paper():
-    # (3.14) with alpha = 3/4 and (3.16) with beta = 2
+    # (3.14) with alpha = 3/4 and (3.16) with beta = 2: closed forms, to rounding
     dry, newtonian = Friction(3.0, 1.0), Friction(0.0, 0.0, 4.0, 1.0)
     assert solve_velocity([1.0], [1.0], dry) == pytest.approx(-0.25, abs=1e-15)
     assert solve_velocity([1.0], [-1.0], dry) == pytest.approx(0.75, abs=1e-15)
@@ -83,6 +84,8 @@ def test_resampling_a_linear_history_finer_changes_nothing(seed):
         points[-1] = end
         split = sum(integrate_interval(points[i], points[i + 1], duration / parts, law)
                     for i in range(parts))
+        # exact to 1e-12 relative either way (docs/interfaces.md), so they agree to it; a
+        # nil step (all rigid) is compared against a thousandth of the lengths' change
         scale = max(abs(whole), 1e-3 * np.abs(end - start).sum(), 1e-300)
         assert abs(whole - split) <= 1e-12 * scale, (law, whole, split)
 
@@ -99,8 +102,10 @@ def test_rounding_noise_on_a_rigid_segment_is_no_rate():
     noisy_end[77] -= 1.0e-16
     noisy_end[79] -= 1.0e-16
     assert abs(clean - 0.9 * 0.01) > 1e-6    # the stick moves inside the interval
+    # noise below 8 ulp of the body is no rate (kernel.NOISE): the same interval, to 1e-12
     assert integrate_interval(start, noisy_end, 0.01, law) == pytest.approx(clean, rel=1e-12)
     stroke = SquareWave(1.0, 0.9, 0.35, 1.0, 100)
+    # a dry law is rate independent: the sampling does not matter but for rounding
     cycles = [run_cycles(Schedule.of(stroke, rate), law, 1)[-1] for rate in (10.0, 997.0)]
     assert cycles[0] == pytest.approx(cycles[1], rel=1e-12)
 
@@ -113,4 +118,5 @@ def test_every_cycle_is_the_same_number():
         steps = Schedule.of(stroke, 50.0).samples
         cycles = np.diff(x[::steps])
         assert np.all(np.isfinite(x))
+        # the same steps summed on a larger x1: rounding of the running sum only
         assert cycles[0] == pytest.approx(cycles[1], rel=1e-13)

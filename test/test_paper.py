@@ -33,6 +33,7 @@ import pytest
 CRAWLER = os.path.join(get_package_prefix('crawler_ros'), 'lib', 'crawler_ros', 'crawler')
 PNG = b'\x89PNG\r\n\x1a\n'
 L = 1.0
+# docs/interfaces.md: exact to 1e-12 relative; docs/paper/README.md measures at most 5.2e-14
 EXACT = 1e-12
 
 
@@ -103,7 +104,7 @@ def test_breathing(report):
     # the special cases: no motion on odd laws, |delta| for alpha = 1 and beta = inf
     for p in points:
         if p.get('alpha') == 0.5 or p.get('beta') == 1.0:
-            assert abs(p['simulated']) < 1e-12
+            assert abs(p['simulated']) <= EXACT * abs(p['delta'])
         if p.get('alpha') == 1.0 or (p['kind'] == 'newtonian' and p['beta'] is None):
             assert close(p['simulated'], abs(p['delta']), 1.0)
 
@@ -123,7 +124,7 @@ def test_composite_stride(report):
     # near the boundary: the closest strides still get the sign of (3.27)/(3.30)
     nearest = sorted(item['points'], key=lambda p: abs(p['margin']))[:10]
     for p in nearest:
-        if abs(p['margin']) > 1e-12:
+        if abs(p['margin']) > 1e-12:           # on the boundary the sign is rounding's
             assert p['negative_simulated'] == p['negative_closed'], p
     assert item['mismatches'] == 0
     # the limits: negative only for alpha < 2/3 and beta < 2
@@ -140,14 +141,14 @@ def test_fig6(report):
         friction, eps = law(p), p['epsilon']
         dmax = (th.eq_4_9(L, eps, 1.0, friction.tau_minus, friction.tau_plus, 0.0) if eps > 0
                 else th.eq_4_10(L, eps, 1.0, friction.tau_minus, friction.tau_plus, 0.0))
-        assert p['delta_max'] == pytest.approx(dmax, rel=1e-12)
+        assert p['delta_max'] == pytest.approx(dmax, rel=EXACT)   # the same formula
         assert 0.5 * dmax <= p['delta'] < dmax
         assert p['exact']
         assert close(p['simulated'], th.eq_4_7(p['delta'], eps), p['delta'])
-        assert p['closed_form'] == pytest.approx(th.eq_4_11(L, eps, p['alpha']), rel=1e-12)
+        assert p['closed_form'] == pytest.approx(th.eq_4_11(L, eps, p['alpha']), rel=EXACT)
         # the gap to (4.11) is exactly eps (delta_max - delta), a few segments wide
         gap = eps * (dmax - p['delta'])
-        assert abs(p['simulated'] - p['closed_form'] - gap) <= 1e-9
+        assert abs(p['simulated'] - p['closed_form'] - gap) <= EXACT * L
         assert (p['simulated'] < 0.0) == (eps > 0.0)
 
 
@@ -157,7 +158,8 @@ def test_fig7(report):
     for p in points:
         eps, n2 = p['epsilon'], p['segments'][1]
         want = th.eq_4_24(p['delta'], L, eps, math.sqrt(p['beta2']))
-        assert p['closed_form'] == pytest.approx(want, rel=1e-12, abs=1e-15)
+        assert p['closed_form'] == pytest.approx(want, rel=EXACT, abs=1e-15)
+        # first order in L/N (test_theory.assert_converges); Richardson removes its term
         coarse, fine = p['simulated_n']
         assert abs(fine - want) <= 5.0 * abs(eps) * L / n2, p
         assert abs(p['simulated'] - want) <= 0.25 * abs(fine - want) + 1e-6, p
@@ -166,7 +168,7 @@ def test_fig7(report):
     assert {(p['beta2'], p['epsilon']) for p in special} == {(0.25, -0.75), (0.5, -0.5),
                                                              (0.5, 1.0)}
     for p in special:
-        assert abs(p['closed_form']) < 1e-14
+        assert abs(p['closed_form']) < 1e-14      # (4.22*) with tau = 0 is 0 identically
         assert abs(p['simulated']) <= 0.25 * abs(p['simulated_n'][1]) + 1e-6
     # the sign rule: negative iff beta^2 - 1 < eps < 1/beta^2 - 1
     for p in points:
@@ -192,7 +194,9 @@ def test_table2(report):
             assert p['rest_undeformed'] == pytest.approx(1.0)
         elif regime == 'sliding':
             want = th.sliding_displacement(delta, L, eps, 1.0, friction)
+            # the continuum value: first order in L/N (test_theory.assert_converges)
             assert abs(p['simulated'] - want) <= 5.0 * abs(eps) * L / p['segments'], p
+            # sliding: no part at rest but for 1e-3 of the period (section4.SHARE)
             assert p['rest_undeformed'] + p['rest_deformed'] <= 1e-3
         else:
             assert p['closed_form'] is None
@@ -204,23 +208,24 @@ def test_convergence(report):
     for case in item['sliding']:
         friction, eps = law(case), case['epsilon']
         want = th.sliding_displacement(case['delta'], L, eps, 1.0, friction)
-        assert case['closed_form'] == pytest.approx(want, rel=1e-12)
-        assert 0.8 < case['order'] < 1.3, case
+        assert case['closed_form'] == pytest.approx(want, rel=EXACT)
+        assert 0.8 < case['order'] < 1.3, case       # first order in L/N
         errors = [abs(s - want) for s in case['simulated']]
-        assert errors == pytest.approx(case['errors'], rel=1e-9, abs=1e-15)
+        # the same differences but for the closed form's rounding
+        assert errors == pytest.approx(case['errors'], rel=0.0, abs=EXACT * case['delta'])
         assert case['richardson_errors'][-1] <= 0.1 * errors[-1]
     stick = item['stick_slip']
     for n, error in zip(stick['segments'], stick['errors']):
         if n >= 50:
-            assert error <= 1e-12
+            assert error <= EXACT * stick['delta']     # exact once the ansatz balances
         if n == 1:
             assert error > 1e-3                   # a breather, not (4.7)
     assert stick['closed_form'] == th.eq_4_7(stick['delta'], stick['epsilon'])
     breath = item['breathing']
-    assert 1.8 < breath['order'] < 2.2
-    assert max(abs(d) for d in breath['diff_over_samples']) <= 1e-12
+    assert 1.8 < breath['order'] < 2.2                # second order in the sampling step
+    assert max(abs(d) for d in breath['diff_over_samples']) <= EXACT * abs(breath['delta'])
     assert breath['closed_form'] == pytest.approx(
-        th.breathing_displacement(breath['delta'], breath['period'], law(breath)), rel=1e-12)
+        th.breathing_displacement(breath['delta'], breath['period'], law(breath)), rel=EXACT)
 
 
 def test_errata(report):
@@ -231,7 +236,9 @@ def test_errata(report):
     low, high = item['at_0_1']['printed']
     assert not low < 267.0 < high
     assert all(p['corrected_holds'] for p in item['points'])
-    assert all(p['delta_from_simulation'] == pytest.approx(p['delta_3_9'], rel=1e-9)
+    # (3.9)'s Delta from the simulated velocity: through (3.10) squared, so a relative error
+    # of the velocity grows by the ratio of the terms (README: 4.4e-16 relative measured)
+    assert all(p['delta_from_simulation'] == pytest.approx(p['delta_3_9'], rel=1e-10)
                for p in item['points'])
     # after (3.17): the Newtonian breather tends to delta as mu_-/mu_+ grows
     points = errata['limit_3_17']['points']
@@ -246,25 +253,31 @@ def test_errata(report):
         half = th.eq_4_22(p['delta'], L, p['epsilon'], 1.0, -friction.tau_plus,
                           friction.mu_plus, friction.mu_plus)
         assert p['regime'] == 'sliding'
+        # Richardson-extrapolated (first order removed): 20x nearer the full swap at least
         assert abs(p['simulated'] - full) <= 0.05 * abs(p['simulated'] - half), p
     # footnote 2: at (1 + eps) mu_- = mu_+ the simulation is (4.22*)
     special = errata['special_case']
     at_zero = special['simulated'][0]
     assert at_zero['offset'] == 0.0 and at_zero['printed'] is None
     star = th.eq_4_22_star(special['delta'], L, special['epsilon'], 1.0, 0.4, 2.0, 3.0)
-    assert at_zero['stable'] == pytest.approx(star, rel=1e-13)
+    assert at_zero['stable'] == pytest.approx(star, rel=1e-13)   # the series at k = 0
     for s in special['simulated']:
-        assert abs(s['simulated'] - s['stable']) <= 1e-3 * special['delta']
+        # first order in L/N, and Richardson at least 10x closer (test_theory.assert_converges)
+        fine = s['simulated_n'][1] - s['stable']
+        assert abs(fine) <= 5.0 * special['epsilon'] * L / s['segments'][1], s
+        assert abs(s['simulated'] - s['stable']) <= 0.1 * abs(fine) + 1e-6 * L, s
     near = special['simulated'][1]
     assert near['offset'] == 1e-9 and abs(near['printed'] - near['stable']) > 1.0
     # Table 1 printed: cancels near mu_- = mu_+, the stable form does not
     cancels = errata['table1_cancels']
-    assert cancels['worst'] <= 1e-13
+    assert cancels['worst'] <= 1e-13       # the stable form against the balance: rounding
     tightest = cancels['near_equal_mu'][-1]
     assert abs(tightest['printed'] / tightest['simulated'] - 1.0) > 1e-6
     # a Bingham breather oriented by mu goes backwards when slow, forwards when fast
     for p in errata['orientation']['points']:
         want = th.breathing_displacement(p['delta'], p['period'], law(p))
+        # the sampled stroke against the sin^2 one: second order in the step (README:
+        # 1.7e-6 at worst)
         assert abs(p['simulated'] - want) <= 1e-4 * p['delta']
         if p['period'] >= 10.0:
             assert p['simulated'] < 0.0
@@ -282,6 +295,7 @@ def test_errata(report):
             else:
                 want = th.dry_wave_beyond_stick_slip(L, eps, 1.0, friction.tau_minus,
                                                      friction.tau_plus)
+            # away from the bounds, first order in L/N: |eps| L/N <= 5e-3 at N = 100
             assert abs(p['simulated'] - want) <= 1e-3, p
     for p in errata['minor']['points']:
         assert close(p['simulated'], p['closed_form'], 1.0)

@@ -17,7 +17,11 @@ The whole system as separate processes, started from the ament index executables
 
 Each stroke family runs through `crawler run` in fast mode and in real time; the
 per-cycle displacements must equal `crawler simulate`'s (docs/interfaces.md: to 1e-12
-relative; here they are the same floating-point numbers).
+relative; here they are the same floating-point numbers). Both share the core, so a core
+error would cancel there: every cycle of the families with an exact closed form is also
+checked against it (computed here from the theory alone, no kernel) to 1e-12 relative.
+The sliding square wave on 8 segments and the peristaltic wave have none (their oracles,
+the continuum limit and the mirror, are in test_theory.py).
 """
 
 import json
@@ -25,6 +29,9 @@ import os
 import subprocess
 
 from ament_index_python.packages import get_package_prefix
+from crawler_ros.core import params as schema
+from crawler_ros.core import theory as th
+from oracles import table1_over_schedule
 import pytest
 
 CRAWLER = os.path.join(get_package_prefix('crawler_ros'), 'lib', 'crawler_ros', 'crawler')
@@ -36,7 +43,8 @@ FAMILIES = {
     'constant_length': ['gait.type=constant_length', 'body.segments=2',
                         'friction.tau_plus=0.0', 'friction.mu_plus=1.0'],
     'composite_stride': ['gait.type=composite_stride', 'body.segments=2'],
-    'square_wave_stick_slip': ['gait.type=square_wave', 'body.segments=8',
+    # 16 segments: the N-segment stick-slip ansatz balances (docs/paper-notes.md 2.4)
+    'square_wave_stick_slip': ['gait.type=square_wave', 'body.segments=16',
                                'gait.wave_width=0.125', 'gait.wave_speed=2.0'],
     'square_wave_sliding': ['gait.type=square_wave', 'body.segments=8', 'gait.wave_speed=2.0',
                             'friction.tau_minus=0.0', 'friction.tau_plus=0.0',
@@ -45,6 +53,39 @@ FAMILIES = {
                          'gait.wave_width=0.5', 'gait.wave_speed=1.0',
                          'friction.mu_minus=1.0'],
 }
+
+
+# docs/interfaces.md: a cycle is exact to 1e-12 relative
+EXACT = 1e-12
+
+
+def exact_cycle(family: str, params: dict):
+    """Return one cycle's displacement [m] by the paper alone, or None (no exact form)."""
+    stroke, friction = schema.build_stroke(params), schema.build_friction(params)
+    rate = params['gait.rate']
+    if family == 'breathing_dry':
+        return th.eq_3_15(params['gait.amplitude'], friction.alpha)             # (3.15)
+    if family == 'breathing_bingham':
+        return table1_over_schedule(stroke, friction, rate)                      # Table 1
+    if family == 'constant_length':
+        return table1_over_schedule(stroke, friction, rate, segment=0)           # sec. 3.2
+    if family == 'composite_stride':
+        return th.eq_3_26(params['gait.stride_delta'], params['gait.stride_lambda'],
+                          params['gait.stride_h'], friction.alpha)               # (3.26)
+    if family == 'square_wave_stick_slip':
+        return th.eq_4_7(params['gait.wave_width'], params['gait.wave_epsilon'])  # (4.7)
+    return None
+
+
+def assert_exact(family: str, params: dict, cycles: list):
+    """Assert every cycle equals the family's closed form to EXACT, where it has one."""
+    want = exact_cycle(family, params)
+    if want is None:
+        assert family in ('square_wave_sliding', 'peristaltic_wave')
+        return
+    assert cycles and want != 0.0
+    for cycle in cycles:
+        assert abs(cycle['displacement'] - want) <= EXACT * abs(want), (family, cycle, want)
 
 
 def crawler(*args, timeout=120):
@@ -65,11 +106,17 @@ def simulated():
 
 
 @pytest.mark.parametrize('family', sorted(FAMILIES))
+def test_simulate_meets_the_closed_form(family, simulated):
+    assert_exact(family, simulated[family]['params'], simulated[family]['cycles'])
+
+
+@pytest.mark.parametrize('family', sorted(FAMILIES))
 def test_fast_mode_matches_simulate(family, simulated, tmp_path):
     run = crawler('run', '--cycles', '2', '--fast', '--json', '--bag', str(tmp_path / 'bag'),
                   *sets(family))
     expected = [c['displacement'] for c in simulated[family]['cycles']]
     assert [c['displacement'] for c in run['cycles']] == expected
+    assert_exact(family, simulated[family]['params'], run['cycles'])
 
 
 @pytest.mark.parametrize('family', sorted(FAMILIES))
@@ -79,6 +126,7 @@ def test_real_time_matches_simulate(family, simulated, tmp_path):
     expected = [c['displacement'] for c in simulated[family]['cycles']]
     assert [c['displacement'] for c in run['cycles']] == expected
     assert run['prediction'] == simulated[family]['prediction']
+    assert_exact(family, simulated[family]['params'], run['cycles'])
 
 
 def test_run_reports_a_bad_parameter_in_one_line(tmp_path):
@@ -112,6 +160,7 @@ def test_two_crawlers_side_by_side_in_one_domain(simulated, tmp_path):
         run = json.loads(processes.output(robot))
         expected = [c['displacement'] for c in simulated[family]['cycles']]
         assert [c['displacement'] for c in run['cycles']] == expected, robot
+        assert_exact(family, simulated[family]['params'], run['cycles'])
         topics = [t.name for t in bag.summary(tmp_path / robot).topics]
         assert all(t.startswith(f'/{robot}/') for t in topics), topics
         assert {f'/{robot}/setpoints', f'/{robot}/odom', f'/{robot}/gait'} <= set(topics)

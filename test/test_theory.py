@@ -35,9 +35,10 @@ from crawler_ros.core.balance import force_bounds, solve_velocity
 from crawler_ros.core.friction import Friction
 from crawler_ros.core.schedule import cycle_displacements, sampled_run, Schedule
 from crawler_ros.core.strokes import (Breathing, composite_stride, ConstantLength,
-                                      PeristalticWave, Polygon, SquareWave, Stroke)
+                                      PeristalticWave, Polygon, SquareWave)
 from hypothesis import given, HealthCheck, settings, strategies as st
 import numpy as np
+from oracles import assert_mirrored, table1_over_schedule
 import pytest
 
 # docs/interfaces.md: the integration is exact to 1e-12 relative (closed form, or Gauss-Legendre
@@ -84,22 +85,6 @@ def table1_over_samples(stroke, friction, rate, segment=None) -> float:
     total = lengths.sum(axis=1) if segment is None else lengths[:, segment]
     dt = np.diff(times)
     return float(np.sum(th.table1_velocity(np.diff(total) / dt, friction) * dt))
-
-
-def table1_over_schedule(stroke, friction, rate, segment=None) -> float:
-    """
-    Table 1 over the history the simulator integrates: the schedule's lengths, ns durations.
-
-    Exact for a breather (its segments scale together, (3.2)) and, with segment=0, for a
-    constant-length crawler (sec. 3.2: its first segment). It shares no code with the
-    kernel (theory.table1_velocity is the closed form), so it is the kernel's oracle.
-    """
-    start, end, durations = Schedule.of(stroke, rate).intervals
-    if segment is None:
-        change = end.sum(axis=1) - start.sum(axis=1)
-    else:
-        change = end[:, segment] - start[:, segment]
-    return math.fsum(th.table1_velocity(change / durations, friction) * durations)
 
 
 # ----------------------------------------------------------------------------------------
@@ -938,23 +923,6 @@ def test_predict_shapes():
 # ----------------------------------------------------------------------------------------
 
 
-class Reversed(Stroke):
-    """A stroke with its segments in the opposite order: x -> -x, the wave travels back."""
-
-    def __init__(self, stroke):
-        self.inner, self.kind = stroke, stroke.kind
-        self.period, self.n_segments = stroke.period, stroke.n_segments
-
-    def _lengths(self, t):
-        return self.inner.lengths(t)[..., ::-1]
-
-    def _rates(self, t):
-        return self.inner.rates(t)[..., ::-1]
-
-    def kinks(self):
-        return self.inner.kinks()
-
-
 @pytest.mark.parametrize('friction', LAWS, ids=law_id)
 @pytest.mark.parametrize('eps', [0.3, -0.4])
 def test_a_one_segment_peristaltic_wave_is_a_breather(friction, eps):
@@ -980,14 +948,7 @@ def test_a_one_segment_peristaltic_wave_is_a_breather(friction, eps):
 def test_a_peristaltic_wave_mirrored_is_the_mirrored_motion(friction, n, eps):
     # x -> -x: the law mirrored (minus and plus swap), the segments reversed (the wave
     # runs towards -x); the mirrored left end is -x2 = -(x1 + l - l(0)) at every setpoint
-    stroke = PeristalticWave(L, eps, 0.5, 1.0, n)
-    _, lengths, x = sampled_run(stroke, friction, 40.0)
-    _, mirrored_lengths, x_mirror = sampled_run(Reversed(stroke), friction.mirrored(), 40.0)
-    assert np.array_equal(mirrored_lengths, lengths[:, ::-1])
-    right_end = x + lengths.sum(axis=1) - lengths[0].sum()
-    path = np.abs(np.diff(lengths, axis=0)).sum()         # |x1| <= the path's length
-    assert np.allclose(x_mirror, -right_end, rtol=0.0, atol=EXACT * path)
-    assert abs(x[-1]) > 1e-6 * path                        # it moves: the check is not 0 = 0
+    assert_mirrored(PeristalticWave(L, eps, 0.5, 1.0, n), friction, 40.0, EXACT)
 
 
 # ----------------------------------------------------------------------------------------
