@@ -36,6 +36,7 @@ from crawler_ros.bag.metadata import qos_from_dicts
 from crawler_ros.core import params as schema
 from crawler_ros.core.estimation import CycleTracker
 from crawler_ros.core.schedule import NS, run_cycles, Schedule
+from crawler_ros.core.theory import predict
 import numpy as np
 import pytest
 from rosbags.typesys import get_typestore, Stores
@@ -163,6 +164,9 @@ def test_progress_agrees_with_the_odometry(recorded):
     for msg in streams['/crawler/progress']:
         statuses.update(progress_of(msg))
     n = schedule.samples
+    params = schema.resolve({'gait.cycles': CYCLES})
+    paper = predict(schema.build_stroke(params), schema.build_friction(params))
+    assert sorted(statuses) == list(range(1, CYCLES + 1))
     for cycle, values in statuses.items():
         (t0, x0), (t1, x1) = odom[(cycle - 1) * n], odom[cycle * n]
         assert values['measured'] == repr(x1 - x0)
@@ -170,7 +174,11 @@ def test_progress_agrees_with_the_odometry(recorded):
         assert values['header.stamp'] == str(t1)
         measured, predicted = float(values['measured']), float(values['predicted'])
         assert values['abs_error'] == repr(abs(measured - predicted))
-        assert values['regime'] and values['equation']
+        # the default breather on the dry law (3, 1): (3.15), (2 alpha - 1)|delta| = 0.05 m,
+        # from the paper alone; the cycle meets it to 1e-12 (docs/interfaces.md)
+        assert (values['regime'], values['equation']) == (paper.regime, '(3.15)')
+        assert predicted == pytest.approx(0.05, rel=1e-12)
+        assert measured == pytest.approx(predicted, rel=1e-12)
 
 
 def test_replay_is_identical(recorded, capsys):

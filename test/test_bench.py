@@ -45,10 +45,11 @@ def test_quick_bench_has_the_figures():
     for key, row in figures['cycles'].items():
         assert {'ms', 'batch_ms', 'intervals', 'displacement', 'predicted', 'rel_error',
                 'equation', 'batch_vs_simulate'} <= set(row), key
-        assert row['batch_vs_simulate'] <= 1e-12, key
-    # the exact families are exact, the N = 1000 square wave within 0.1 % of the continuum
+        assert row['batch_vs_simulate'] <= 1e-12, key    # the same kernel: equal to rounding
+    # the exact families are exact (docs/interfaces.md: 1e-12), the N = 1000 square wave
+    # within 0.1 % of the continuum (first order in L/N: |eps| L/N = 5e-4 here)
     for key in ('breathing_1', 'constant_length', 'composite_stride'):
-        assert figures['cycles'][key]['rel_error'] <= 1e-9, key
+        assert figures['cycles'][key]['rel_error'] <= 1e-12, key
     assert figures['cycles']['square_wave_1000']['rel_error'] <= 1e-3
     assert set(figures['batch']['segment_steps_per_s']) == {'1', '100', '10000'}
     assert figures['system'] == {'skipped': 'quick'}

@@ -47,6 +47,7 @@ def test_cycles_are_reported_once_in_order_even_with_odometry_first():
     results += feed(tracker, schedule, x, indices=range(5, len(x)))
     results += feed(tracker, schedule, x)  # duplicates: nothing new
     assert [r['cycle'] for r in results] == [1, 2, 3]
+    # the boundaries are samples: x is taken there, (3.15) exactly (docs/interfaces.md: 1e-12)
     assert all(r['measured'] == pytest.approx(0.05, rel=1e-12) for r in results)
     assert all(r['equation'] == '(3.15)' for r in results)
 
@@ -64,7 +65,7 @@ def test_a_restarted_simulator_does_not_close_a_cycle_across_the_restart():
     assert [r['cycle'] for r in first] == [1]
     assert tracker.resyncs == 1
     assert [r['cycle'] for r in replay] == [2, 3, 4]
-    assert all(r['measured'] == pytest.approx(0.05, rel=1e-12) for r in first + replay)
+    assert all(r['measured'] == pytest.approx(0.05, rel=1e-12) for r in first + replay)  # (3.15)
 
 
 def test_a_new_epoch_closes_the_old_cycle_and_opens_its_own():
@@ -82,7 +83,8 @@ def test_a_new_epoch_closes_the_old_cycle_and_opens_its_own():
     results += feed(tracker, new_schedule, x_new, start_ns=switch)
     assert [r['cycle'] for r in results] == [1, 2, 3, 4]
     assert [round(r['measured'], 12) for r in results] == [0.05, 0.05, 0.1, 0.1]
-    assert [r['predicted'] for r in results] == pytest.approx([0.05, 0.05, 0.1, 0.1])
+    # (3.15) at delta = 0.1, 0.2: the closed form, to rounding
+    assert [r['predicted'] for r in results] == pytest.approx([0.05, 0.05, 0.1, 0.1], rel=1e-12)
 
 
 def test_a_restarted_generator_numbers_its_cycles_on():
@@ -134,7 +136,7 @@ def test_jittered_noisy_odometry_closes_every_cycle_within_its_uncertainty():
     assert sum(abs(e) <= 2.0 * u for e, u in zip(errors, bounds)) >= 0.8 * len(errors)
     summary = tracker.summary(0.01)
     assert summary['n'] == 3 and summary['agrees']
-    assert summary['mean'] == pytest.approx(exact, abs=5e-4)
+    assert summary['mean'] == pytest.approx(exact, abs=5e-4)   # within the worst error above
 
 
 def test_any_material_point_gives_the_same_displacement_per_cycle():

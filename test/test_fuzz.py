@@ -121,7 +121,14 @@ def force_ends(lengths, rates, friction, u):
 
 
 def force_tolerance(lengths, rates, friction, u):
-    """Return (force tolerance, velocity reach): 1e-9 of the largest force terms."""
+    """
+    Return (force tolerance, velocity reach): 1e-9 of the largest force terms.
+
+    Not the 1e-12 of the exactness claims (test_exactness, test_theory: ordinary inputs):
+    these bodies mix rates over sixteen decades and laws over eighteen, and u + V_k is
+    rounded at the largest velocity, so F at the root is known to that rounding times
+    the largest drag, about 1e-9 of the largest term at the spreads drawn here.
+    """
     reach = abs(u) + float(np.abs(point_velocities(rates, 0.0)).max())
     scale = math.fsum(lengths) * (friction.tau_minus + friction.tau_plus + (
         friction.mu_minus + friction.mu_plus) * reach)
@@ -186,7 +193,8 @@ def test_both_brackets_balance_the_body_at_a_time_within_its_interval(friction, 
             offsets = -point_velocities(rates, 0.0)
             assert not np.any((offsets > low) & (offsets < high)), (low, high)
         found.append(u)
-    # the same velocity, or two where F is within rounding of 0 between them
+    # the same velocity (to the rounding of force_tolerance, in velocity), or two where F is
+    # within rounding of 0 between them
     tol, reach = force_tolerance(now, rates, friction, max(found, key=abs))
     low, high = min(found), max(found)
     assert high - low <= 1e-9 * reach or all(
@@ -276,7 +284,7 @@ def test_wide_rate_spreads_keep_the_balance(lengths, rates, friction):
 def test_a_newtonian_breather_on_a_very_directional_law_keeps_its_beta():
     # (3.16): u = -ldot / (1 + beta), beta = sqrt(mu_- / mu_+) = 1e-9; returns -1.0
     u = solve_velocity([1.0], [1.0], Friction(0.0, 0.0, 1e-9, 1e9))
-    assert u == pytest.approx(-1.0 / (1.0 + 1e-9), rel=1e-12, abs=0.0)
+    assert u == pytest.approx(-1.0 / (1.0 + 1e-9), rel=1e-12, abs=0.0)   # exact: a closed form
 
 
 @pytest.mark.parametrize('call', [
@@ -327,6 +335,7 @@ def assert_bounded_step(step, start, end):
     """
     assert math.isfinite(step), step
     change = math.fsum(np.abs(np.asarray(end) - np.asarray(start)))
+    # no point moves more than the lengths change, but for rounding
     assert abs(step) <= change * (1.0 + 1e-12), (step, change)
 
 
@@ -386,6 +395,7 @@ MODERATE_LAWS = st.tuples(MODERATE, MODERATE, MODERATE, MODERATE).filter(any).ma
 def test_interval_symmetries(friction, interval, factor):
     start, end, duration = interval
     step = integrate_interval(start, end, duration, friction)
+    # |step| <= the lengths' change; the laws span six decades (MODERATE, above): 1e-9 of it
     tol = 1e-9 * math.fsum(np.abs(end - start))
     # mirrored and reversed: the new left end is the old right end, x -> -x
     mirrored = integrate_interval(start[::-1], end[::-1], duration, friction.mirrored())
@@ -523,13 +533,27 @@ OVERRIDE = st.sampled_from(NAMES).flatmap(lambda n: st.tuples(st.just(n), typed_
 
 
 def assert_param_error(call):
-    """Call; return its result, or None if it raised a ParamError with a one-line message."""
+    """
+    Call; return its result, or None if it raised a ParamError with a one-line message.
+
+    For inputs that may be valid or not; an input known to be bad goes through
+    assert_rejected, where returning is a failure.
+    """
     try:
         return call()
     except schema.ParamError as error:
         text = str(error)
         assert text.strip() and '\n' not in text, repr(text)
         return None
+
+
+def assert_rejected(call):
+    """Assert that call raises a ParamError with a one-line message naming what is wrong."""
+    with pytest.raises(schema.ParamError) as error:
+        call()
+    text = str(error.value)
+    assert text.strip() and '\n' not in text, repr(text)
+    return text
 
 
 def nest(flat):
@@ -651,27 +675,33 @@ TAGGED = b'/**: {ros__parameters: {gait: {period: !!%s x}}}'
 
 
 @pytest.mark.filterwarnings('ignore::RuntimeWarning')  # numpy on the absurd inputs
-@pytest.mark.parametrize('call', [
-    pytest.param(lambda: load_text(b'\xff'), id='file-not-utf8'),
-    pytest.param(lambda: load_text(TAGGED % b'float'), id='file-tag-float'),
-    pytest.param(lambda: load_text(TAGGED % b'bool'), id='file-tag-bool'),
-    pytest.param(lambda: load_text(TAGGED % b'timestamp'), id='file-tag-timestamp'),
-    pytest.param(lambda: load_text(b'[' * 1000), id='file-deep'),
-    pytest.param(lambda: load_text(b'"a\\nb": {ros__parameters: 1}'), id='file-newline-key'),
-    pytest.param(lambda: schema.parse_assignment('gait.period=!!float x'), id='set-tag'),
-    pytest.param(lambda: schema.parse_assignment('gait.period=1' + '0' * 400), id='set-big-int'),
+@pytest.mark.parametrize('call, words', [
+    pytest.param(lambda: load_text(b'\xff'), 'not UTF-8', id='file-not-utf8'),
+    pytest.param(lambda: load_text(TAGGED % b'float'), 'YAML cannot build',
+                 id='file-tag-float'),
+    pytest.param(lambda: load_text(TAGGED % b'bool'), 'YAML cannot build', id='file-tag-bool'),
+    pytest.param(lambda: load_text(TAGGED % b'timestamp'), 'YAML cannot build',
+                 id='file-tag-timestamp'),
+    pytest.param(lambda: load_text(b'[' * 1000), 'nested too deeply', id='file-deep'),
+    pytest.param(lambda: load_text(b'"a\\nb": {ros__parameters: 1}'), 'not a mapping',
+                 id='file-newline-key'),
+    pytest.param(lambda: schema.parse_assignment('gait.period=!!float x'), 'gait.period',
+                 id='set-tag'),
+    pytest.param(lambda: schema.parse_assignment('gait.period=1' + '0' * 400), 'gait.period',
+                 id='set-big-int'),
     pytest.param(lambda: schema.parse_assignment('gait.vertices=[1' + '0' * 400 + ', 1.0]'),
-                 id='set-big-int-list'),
-    pytest.param(lambda: schema.parse_assignment('gait.period=' + '[' * 1000), id='set-deep'),
+                 'gait.vertices', id='set-big-int-list'),
+    pytest.param(lambda: schema.parse_assignment('gait.period=' + '[' * 1000), 'gait.period',
+                 id='set-deep'),
     pytest.param(lambda: assert_usable(schema.resolve({'body.length': 1e308,
                                                        'gait.amplitude': 1e308})),
-                 id='resolve-overflow'),
+                 'breathing stroke', id='resolve-overflow'),
     pytest.param(lambda: assert_usable(schema.resolve({'gait.type': 'square_wave',
                                                        'gait.wave_speed': 5e-324})),
-                 id='resolve-infinite-period'),
+                 'period inf', id='resolve-infinite-period'),
 ])
-def test_params_errors_found_by_fuzzing_are_param_errors(call):
-    assert_param_error(call)
+def test_params_errors_found_by_fuzzing_are_param_errors(call, words):
+    assert words in assert_rejected(call)
 
 
 # ----------------------------------------------------------------------------------------
@@ -842,18 +872,35 @@ def test_the_simulator_integrates_what_a_reference_model_accepts(simulator, fric
     assert simulator.x1 == x1  # bit for bit: the same steps, summed in the same order
 
 
+def assert_dropped_as(simulator, before, kind, state):
+    """Assert the last setpoint was dropped as `kind`, and the body state is still `state`."""
+    counts = counted(simulator, before)
+    assert counts[kind] == 1 and sum(counts[k] for k in DROPS) == 1, counts
+    assert counts['received'] == counts['integrated'] + 1, counts
+    assert (simulator.x1, simulator.stamp_ns, simulator.lengths.tolist()) == state
+
+
 def test_a_setpoint_with_a_negative_stamp_is_dropped(simulator):
+    use_law(simulator, Friction(1.0, 0.5))
     before = restart(simulator)
+    simulator._on_setpoint(joint_state(NS, [1.0] * SEGMENTS))
+    simulator._on_setpoint(joint_state(2 * NS, [1.2] * SEGMENTS))
+    state = (simulator.x1, simulator.stamp_ns, simulator.lengths.tolist())
+    assert state[0] != 0.0          # the body moved: a drop that moved it again would show
     msg = joint_state(0, [1.0] * SEGMENTS)
     msg.header.stamp.sec = -1
     simulator._on_setpoint(msg)
-    assert counted(simulator, before)['received'] == 1
+    assert_dropped_as(simulator, before, 'out_of_order', state)
 
 
 @pytest.mark.filterwarnings('ignore::RuntimeWarning')  # numpy on the absurd inputs
 def test_a_setpoint_of_overflowing_lengths_is_dropped(simulator):
+    use_law(simulator, Friction(1.0, 0.5))
     before = restart(simulator)
     simulator._on_setpoint(joint_state(0, [1.0] * SEGMENTS))
-    simulator._on_setpoint(joint_state(NS, [1.0, 1e308, 1e308]))
-    assert counted(simulator, before)['received'] == 2
-    assert math.isfinite(simulator.x1) and math.isfinite(simulator.velocity)
+    simulator._on_setpoint(joint_state(NS, [1.0, 1.3, 1.0]))
+    state = (simulator.x1, simulator.stamp_ns, simulator.lengths.tolist())
+    assert state[0] != 0.0
+    simulator._on_setpoint(joint_state(2 * NS, [1.0, 1e308, 1e308]))
+    assert_dropped_as(simulator, before, 'nonfinite', state)
+    assert math.isfinite(simulator.velocity)

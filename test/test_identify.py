@@ -58,16 +58,38 @@ def test_the_95_percent_intervals_cover_the_true_law_in_90_percent_of_runs(model
     assert all(count >= 0.9 * RUNS for count in inside.values()), inside
 
 
+@pytest.mark.parametrize('model', sorted(CASES))
+def test_exact_cycles_give_the_law_exactly(model):
+    # docs/real-robot.md: cycles without noise (the closed form, or the core where there is
+    # none) are fitted to the normalised law to 1e-12 relative (measured 5e-15); a fit off
+    # by 1e-11 fails here, where the noisy runs above cannot tell
+    law, strokes = CASES[model]
+    predictor, cycles = Predictor(), []
+    for stroke in strokes:
+        params = dict(schema.DEFAULTS, **stroke)
+        predictor.stroke(params)
+        exact = predictor.displacements([stroke_key(params)], law)[0]
+        cycles += [{'params': params, 'measured': exact, 'uncertainty': SIGMA}] * CYCLES
+    result = fit(cycles, model, predictor, design=False)
+    truth = normalised(law)
+    assert set(result.law) == {k for k, v in truth.items() if v > 0.0 or model == 'bingham'}
+    for name, entry in result.law.items():
+        assert entry['value'] == pytest.approx(truth[name], rel=1e-12), name
+        assert entry['low'] <= truth[name] <= entry['high'], name
+    assert result.residual_rms <= 1e-12 * max(abs(c['measured']) for c in cycles)
+
+
 def test_the_fit_recovers_the_ratio_not_the_scale():
     law, strokes = CASES['dry']
     predictor = Predictor()
     cycles = noisy_run(law.scaled(7.0), strokes, 1, predictor)
     result = fit(cycles, 'dry', predictor)
+    # noise 2e-4 m on 0.05 m cycles, 3 of them: alpha within 0.01 (5 sd of the fit)
     assert result.law['tau_minus']['value'] == pytest.approx(0.75, abs=0.01)
     assert result.law['tau_minus']['value'] + result.law['tau_plus']['value'] == 1.0
     assert result.next_experiment['coefficient'] == 'tau_minus'
     # the larger stroke carries more information on alpha (3.15)
-    assert result.next_experiment['gait.amplitude'] == pytest.approx(0.2)
+    assert result.next_experiment['gait.amplitude'] == 0.2       # 0.1 doubled
     assert result.next_experiment['sd_after'] < result.next_experiment['sd_now']
 
 

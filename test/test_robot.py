@@ -93,7 +93,9 @@ def test_best_effort_jittered_noisy_odometry_with_a_clock_offset_closes_each_cyc
     for row in rows:
         error, u = abs(float(row['measured']) - 0.05), float(row['uncertainty'])
         assert 0.0 < u < 5e-4 and error < 3.0 * u + 1e-4
-        assert float(row['t_start']) == pytest.approx(2000.0 + (int(row['cycle']) - 1))
+        # the boundary stamps are whole ns (the schedule), written in seconds: rounding only
+        assert float(row['t_start']) == pytest.approx(2000.0 + (int(row['cycle']) - 1),
+                                                      rel=1e-12)
     assert spin_until(lambda: len(inbox['summary']) >= 3)
     summary = {kv.key: kv.value for kv in inbox['summary'][-1].status[0].values}
     assert inbox['summary'][-1].status[0].name == 'crawler/summary'
@@ -178,8 +180,10 @@ def test_the_estimator_on_the_emulated_robot_is_within_the_noise(ros):
 def test_a_substrate_other_than_the_configured_one_is_reported(ros):
     # alpha = 2/3 on the robot: (3.15) gives 0.033 m, the configured alpha = 3/4 0.05 m
     rows, levels, summary, identified = robot_run(ros, {'tau_minus': 2.0, 'tau_plus': 1.0})
+    # sensor noise 1e-4 m per sample, interpolated at both boundaries: 1e-3 is 5 sd and more
     assert all(float(r['measured']) == pytest.approx(0.1 / 3.0, abs=1e-3) for r in rows)
     assert set(levels) == {b'\x01'} and summary['agrees'] == 'False'
+    # alpha = (1 + measured/delta)/2: the 1e-3 above over delta = 0.1, halved: 0.005, doubled
     assert float(rows[-1]['identified_alpha']) == pytest.approx(2.0 / 3.0, abs=0.01)
     # live identification (crawler/identified): the robot's substrate, not the configured one
     assert identified['model'] == 'dry' and identified['cycles'] == '2'
@@ -214,12 +218,14 @@ def test_the_stroke_goes_out_as_ros2_control_commands(ros):
         Parameter('commands.joints', value='slider'),
         Parameter('commands.zero_offset', value=0.9)]))
     assert spin_until(lambda: len(trajectories) >= 2 and len(forward) >= 21)
-    assert forward[0].data.tolist() == pytest.approx([0.1])  # L = 1.0 at the zero 0.9
-    assert max(m.data[0] for m in forward) == pytest.approx(0.2)  # L + delta - 0.9
+    # the lengths less the zero, in floats: to rounding
+    assert forward[0].data.tolist() == pytest.approx([0.1], rel=1e-12)  # L = 1.0, zero 0.9
+    assert max(m.data[0] for m in forward) == pytest.approx(0.2, rel=1e-12)  # L + delta - 0.9
     first = trajectories[0]
     assert first.joint_names == ['slider'] and len(first.points) == 10
     assert first.points[-1].time_from_start.nanosec == 200_000_000
-    assert first.points[4].positions[0] == pytest.approx(0.1 + 0.1 * np.sin(np.pi / 2) ** 2)
+    assert first.points[4].positions[0] == pytest.approx(0.1 + 0.1 * np.sin(np.pi / 2) ** 2,
+                                                         rel=1e-12)
 
 
 @pytest.mark.parametrize('limit, value, named', [
@@ -256,8 +262,9 @@ def test_the_emulator_moves_on_forward_commands_and_refuses_bad_ones(ros):
         pub.publish(Float64MultiArray(data=bad))
     assert spin_until(lambda: emulator.counts['rejected'] == 3)
     assert emulator.counts['commands'] == 11
-    # a dry law extended by delta = 0.1 m: x1 goes back by (1 - alpha) delta (3.15)
-    assert spin_until(lambda: odom[-1].pose.pose.position.x == pytest.approx(-0.025, abs=1e-9))
+    # a dry law extended by delta = 0.1 m: x1 goes back by (1 - alpha) delta (3.15), exactly
+    # (commands 0.01 apart in floats: the lengths reach 1.1 to rounding, 1e-15)
+    assert spin_until(lambda: odom[-1].pose.pose.position.x == pytest.approx(-0.025, abs=1e-12))
     assert all(np.isfinite(m.pose.pose.position.x) for m in odom)
 
 
