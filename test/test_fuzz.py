@@ -671,6 +671,18 @@ def test_resolved_overrides_build_a_usable_stroke_and_friction(overrides):
         assert_usable(params)
 
 
+@pytest.mark.parametrize('name', NAMES)
+def test_the_default_of_every_parameter_passes_the_fuzzed_paths(name):
+    # the fuzzers above accept or reject: a parser that rejected everything would pass them
+    value = schema.DEFAULTS[name]
+    assert schema.parse_assignment(name + '=' + render(value, 'yaml')) == (name, value)
+    text = yaml.safe_dump({'/**': {'ros__parameters': nest({name: value})}})
+    assert load_text(text.encode()) == {name: value}
+    params = schema.resolve({name: value})
+    assert params[name] == value
+    assert_usable(params)
+
+
 TAGGED = b'/**: {ros__parameters: {gait: {period: !!%s x}}}'
 
 
