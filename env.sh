@@ -55,8 +55,9 @@ export RMW_IMPLEMENTATION=rmw_fastrtps_cpp
 # docs/reliability.md, Discovery). Fast DDS 2.14 reads the FASTRTPS_ name, 3.x the FASTDDS_ one.
 export FASTRTPS_DEFAULT_PROFILES_FILE="$_crawler_repo/config/fastdds.xml"
 export FASTDDS_DEFAULT_PROFILES_FILE="$_crawler_repo/config/fastdds.xml"
+# 1..49: test runs claim 50..101 (crawler_ros/harness.py, docs/testing.md "Domains").
 if [ -z "${ROS_DOMAIN_ID:-}" ]; then
-    ROS_DOMAIN_ID=$(( ($(id -u) + $$) % 101 + 1 ))
+    ROS_DOMAIN_ID=$(( ($(id -u) + $$) % 49 + 1 ))
     export ROS_DOMAIN_ID
 fi
 

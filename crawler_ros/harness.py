@@ -34,8 +34,12 @@ from crawler_ros.core import params as schema
 import yaml
 
 
-# Test runs and scripts take a ROS domain of 102..231 (shells from env.sh take 1..101).
-DOMAINS = range(102, 232)
+# Test runs and scripts take a ROS domain of 50..101, shells from env.sh one of 1..49
+# (docs/testing.md, "Domains"). Fast DDS's ports are 7400 + 250 d + 10 (+1) + 2 i for
+# participant i; Linux's ephemeral ports start at 32768, so d <= 101 keeps ids up to 53
+# clear of them (ROS advises 0..101), and a taken port cannot collide with a test's.
+DOMAINS = range(50, 102)
+SHELL_DOMAINS = range(1, 50)
 
 
 def claim_domain(seed: int, avoid=()):

@@ -48,10 +48,10 @@ HOG = 'import time\nend = time.monotonic() + {seconds}\nwhile time.monotonic() <
 
 
 def claim_domain(avoid=()):
-    """Claim a ROS domain of 102..231 with a lock file held while we run (as the tests do)."""
+    """Claim a ROS domain of 50..101 with a lock file held while we run (as the tests do)."""
     claimed = harness.claim_domain(os.getpid() * 7, avoid)
     if claimed is None:
-        raise SystemExit('stress: no free ROS domain in 102..231')
+        raise SystemExit('stress: no free ROS domain in 50..101')
     return claimed
 
 

@@ -28,8 +28,8 @@ sys.path[:] = [p for p in sys.path if os.path.abspath(p or os.curdir) != _SOURCE
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
 # One DDS domain per test run, kept on loopback, so parallel runs never cross-talk. Shells
-# from env.sh take domains 1..101; test runs take one of 102..231, claimed with a lock file
-# held for the whole run, so two runs on this machine never share one.
+# from env.sh take domains 1..49; test runs take one of 50..101 (harness.DOMAINS), claimed
+# with a lock file held for the whole run, so two runs on this machine never share one.
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 
 
@@ -46,12 +46,26 @@ def _claim_domain():
     from crawler_ros.harness import claim_domain
     claimed = claim_domain(os.getpid())
     if claimed is None:
-        raise RuntimeError('no free ROS domain in 102..231 for this test run')
+        raise RuntimeError('no free ROS domain in 50..101 for this test run')
     return claimed
 
 
 _DOMAIN, _DOMAIN_LOCK = _claim_domain()
 os.environ['ROS_DOMAIN_ID'] = str(_DOMAIN)
+
+
+@pytest.fixture
+def another_domain():
+    """Claim a second domain of harness.DOMAINS for one test (its lock held meanwhile)."""
+    from crawler_ros.harness import claim_domain
+    claimed = claim_domain(os.getpid() + 26, avoid={_DOMAIN})
+    if claimed is None:
+        raise RuntimeError('no second free ROS domain in 50..101 for this test')
+    domain, lock = claimed
+    try:
+        yield domain
+    finally:
+        lock.close()
 
 
 @pytest.fixture

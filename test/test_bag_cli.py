@@ -169,8 +169,9 @@ def test_errors_are_one_line_and_exit_2(tmp_path, capsys):
         run('bag', 'play', str(tmp_path / 'ok'), '--rate', '0')
 
 
-def test_play(tmp_path, monkeypatch, capsys):
-    domain = 150 + (os.getpid() * 7 + 40) % 51
+def test_play(tmp_path, monkeypatch, capsys, another_domain):
+    # a domain of its own (claimed), where the played /clock reaches nobody else
+    domain = another_domain
     monkeypatch.setenv('ROS_DOMAIN_ID', str(domain))
     monkeypatch.setenv('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     bag = make_bag(tmp_path / 'bag')

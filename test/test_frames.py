@@ -12,11 +12,20 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""REP 105's odom -> base_link: the core's transform, the parameters, the simulator's hook."""
+"""
+REP 105's odom -> base_link: the core's transform, the parameters, the simulator's hook.
+
+tf2_msgs has no PyPI wheel, so the /tf path runs against a stand-in tf2_msgs.msg (as
+test_launch runs the launch file against stand-in launch modules): TFMessage is a plain
+holder of its transforms, the TransformStamped in it the real geometry_msgs one, and the
+node's publisher on /tf a recorder. Where tf2_msgs is importable the real one is used.
+"""
 
 import importlib.util
 import math
+import sys
 import time
+import types
 
 from builtin_interfaces.msg import Time
 
@@ -131,16 +140,86 @@ def test_without_tf2_msgs_the_simulator_says_so_once_and_goes_on():
     assert node.published == []
 
 
-@pytest.mark.skipif(not TF2_MSGS, reason='tf2_msgs is not importable (no PyPI wheel)')
-def test_with_tf2_msgs_the_transform_goes_to_tf_at_most_every_period():
+class StandInTFMessage:
+    """tf2_msgs/msg/TFMessage as OdomTf builds it: geometry_msgs/TransformStamped[] transforms."""
+
+    def __init__(self, transforms=()):
+        self.transforms = list(transforms)
+
+
+@pytest.fixture
+def tf2_msgs(monkeypatch):
+    """Return TFMessage: tf2_msgs's where it is importable, else the stand-in, importable."""
+    if TF2_MSGS:
+        from tf2_msgs.msg import TFMessage
+        return TFMessage
+    package, module = types.ModuleType('tf2_msgs'), types.ModuleType('tf2_msgs.msg')
+    module.TFMessage, package.msg = StandInTFMessage, module
+    monkeypatch.setitem(sys.modules, 'tf2_msgs', package)
+    monkeypatch.setitem(sys.modules, 'tf2_msgs.msg', module)
+    return StandInTFMessage
+
+
+def test_with_tf2_msgs_the_transform_goes_to_tf_at_most_every_period(tf2_msgs):
     node = FakeNode()
     tf = OdomTf(node, 'r1/odom', 'r1/base_link')
     for k in range(10):
         tf.publish(0.5 * k, k * TF_PERIOD_NS // 2)  # twice per period
     assert node.warnings == [] and len(node.published) == 5
+    assert all(isinstance(m, tf2_msgs) and len(m.transforms) == 1 for m in node.published)
     last = node.published[-1].transforms[0]
     assert (last.header.frame_id, last.child_frame_id) == ('r1/odom', 'r1/base_link')
     assert last.transform.translation.x == 4.0 and last.transform.rotation.w == 1.0
+    assert (last.header.stamp.sec, last.header.stamp.nanosec) == (0, 8 * TF_PERIOD_NS // 2)
+
+
+def test_the_simulator_puts_x1_on_tf(tf2_msgs, monkeypatch):
+    """The simulator's own /tf path: each setpoint's x1 at its stamp, at most every period."""
+    published = []
+
+    class Recorder:
+        def publish(self, msg):
+            published.append(msg)
+
+        def destroy(self):
+            pass
+    create_publisher = rclpy.node.Node.create_publisher
+
+    def create(node, msg_type, topic, *args, **kwargs):
+        if msg_type is tf2_msgs and not TF2_MSGS:     # no type support for the stand-in
+            assert topic == '/tf'
+            return Recorder()
+        return create_publisher(node, msg_type, topic, *args, **kwargs)
+    monkeypatch.setattr(rclpy.node.Node, 'create_publisher', create)
+    context = rclpy.context.Context()
+    rclpy.init(context=context)
+    try:
+        sim = Simulator(context=context, parameter_overrides=[
+            Parameter('frames.tf_frame_prefix', value='r1')])
+        assert sim.tf is not None and sim.tf.publisher is not None
+        step_ns = TF_PERIOD_NS // 4
+        positions = []
+        for k in range(12):                       # a breather: 1.0 -> 1.11 m and back
+            length = 1.0 + 0.01 * min(k, 11 - k)
+            sim._on_setpoint(JointState(position=[length], header=Header(
+                stamp=Time(sec=0, nanosec=k * step_ns))))
+            positions.append((k * step_ns, sim.x1))
+        if TF2_MSGS:
+            return                                # published on the real /tf
+        assert sim.counts['integrated'] == 12 and positions[-1][1] != 0.0
+        # one transform per TF_PERIOD_NS of stamp time: setpoints 0, 4, 8
+        expected = positions[::4]
+        assert len(published) == len(expected)
+        for msg, (stamp, x1) in zip(published, expected):
+            (tf,) = msg.transforms
+            assert (tf.header.frame_id, tf.child_frame_id) == ('r1/odom', 'r1/base_link')
+            assert tf.header.stamp.sec * frames.NS + tf.header.stamp.nanosec == stamp
+            assert tf.transform.translation.x == x1
+            assert (tf.transform.translation.y, tf.transform.translation.z) == (0.0, 0.0)
+            assert tf.transform.rotation.w == 1.0
+        sim.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=context)
 
 
 def test_simulator_uses_the_frame_parameters():
@@ -171,6 +250,7 @@ def test_simulator_uses_the_frame_parameters():
         assert {(m.header.frame_id, m.child_frame_id) for m in inbox['odom']} == {
             ('r1/odom', 'r1/tail')}
         assert inbox['markers'][0].markers[0].header.frame_id == 'r1/odom'
+        # without tf2_msgs (and no stand-in) the simulator goes on without /tf
         assert sim.tf is not None and (sim.tf.publisher is not None) == TF2_MSGS
     finally:
         executor.shutdown()
