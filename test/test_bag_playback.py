@@ -177,8 +177,8 @@ def test_progress_agrees_with_the_odometry(recorded):
         # the default breather on the dry law (3, 1): (3.15), (2 alpha - 1)|delta| = 0.05 m,
         # from the paper alone; the cycle meets it to 1e-12 (docs/interfaces.md)
         assert (values['regime'], values['equation']) == (paper.regime, '(3.15)')
-        assert predicted == pytest.approx(0.05, rel=1e-12)
-        assert measured == pytest.approx(predicted, rel=1e-12)
+        assert predicted == pytest.approx(0.05, rel=1e-12, abs=0.0)
+        assert measured == pytest.approx(predicted, rel=1e-12, abs=0.0)
 
 
 def test_replay_is_identical(recorded, capsys):

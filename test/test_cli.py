@@ -37,7 +37,7 @@ def test_simulate_json_has_the_contract_keys():
     assert set(out['prediction']) == {'displacement', 'regime', 'equation', 'admissible'}
     assert [set(c) for c in out['cycles']] == [
         {'cycle', 't_start', 't_end', 'displacement', 'predicted', 'rel_error'}] * 2
-    assert out['cycles'][1]['displacement'] == pytest.approx(0.05, rel=1e-12)  # (3.15)
+    assert out['cycles'][1]['displacement'] == pytest.approx(0.05, rel=1e-12, abs=0.0)  # (3.15)
 
 
 @pytest.mark.parametrize('args, words', [

@@ -77,13 +77,15 @@ def test_each_preset_moves_as_the_paper_says(preset):
         return
     assert paper.admissible
     if oracle == 'exact':
-        assert measured == pytest.approx(paper.displacement, rel=EXACT)
+        assert measured == pytest.approx(paper.displacement, rel=EXACT, abs=0.0)
     elif oracle == 'table1':
         assert paper.equation == 'Table 1 integrated'
-        assert measured == pytest.approx(table1_over_schedule(stroke, friction, rate), rel=EXACT)
+        oracle = table1_over_schedule(stroke, friction, rate)
+        assert measured == pytest.approx(oracle, rel=EXACT, abs=0.0)
         # the sampled stroke against the sin^2 one, O(step^2) (2.8e-6 at 200 setpoints/s):
         # the estimator, which judges it so, must not warn
-        assert measured == pytest.approx(paper.displacement, rel=params['estimator.tolerance'])
+        assert measured == pytest.approx(paper.displacement, abs=0.0,
+                                         rel=params['estimator.tolerance'])
     else:
         assert (paper.regime, oracle) == ('sliding', 'continuum')
         # first order in L/N (test_theory.assert_converges): within 5 |eps| L/N

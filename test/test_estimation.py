@@ -48,7 +48,7 @@ def test_cycles_are_reported_once_in_order_even_with_odometry_first():
     results += feed(tracker, schedule, x)  # duplicates: nothing new
     assert [r['cycle'] for r in results] == [1, 2, 3]
     # the boundaries are samples: x is taken there, (3.15) exactly (docs/interfaces.md: 1e-12)
-    assert all(r['measured'] == pytest.approx(0.05, rel=1e-12) for r in results)
+    assert all(r['measured'] == pytest.approx(0.05, rel=1e-12, abs=0.0) for r in results)
     assert all(r['equation'] == '(3.15)' for r in results)
 
 
@@ -65,7 +65,8 @@ def test_a_restarted_simulator_does_not_close_a_cycle_across_the_restart():
     assert [r['cycle'] for r in first] == [1]
     assert tracker.resyncs == 1
     assert [r['cycle'] for r in replay] == [2, 3, 4]
-    assert all(r['measured'] == pytest.approx(0.05, rel=1e-12) for r in first + replay)  # (3.15)
+    # (3.15), exactly
+    assert all(r['measured'] == pytest.approx(0.05, rel=1e-12, abs=0.0) for r in first + replay)
 
 
 def test_a_new_epoch_closes_the_old_cycle_and_opens_its_own():
@@ -84,7 +85,8 @@ def test_a_new_epoch_closes_the_old_cycle_and_opens_its_own():
     assert [r['cycle'] for r in results] == [1, 2, 3, 4]
     assert [round(r['measured'], 12) for r in results] == [0.05, 0.05, 0.1, 0.1]
     # (3.15) at delta = 0.1, 0.2: the closed form, to rounding
-    assert [r['predicted'] for r in results] == pytest.approx([0.05, 0.05, 0.1, 0.1], rel=1e-12)
+    assert [r['predicted'] for r in results] == pytest.approx([0.05, 0.05, 0.1, 0.1], rel=1e-12,
+                                                              abs=0.0)
 
 
 def test_a_restarted_generator_numbers_its_cycles_on():

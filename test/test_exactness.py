@@ -103,11 +103,12 @@ def test_rounding_noise_on_a_rigid_segment_is_no_rate():
     noisy_end[79] -= 1.0e-16
     assert abs(clean - 0.9 * 0.01) > 1e-6    # the stick moves inside the interval
     # noise below 8 ulp of the body is no rate (kernel.NOISE): the same interval, to 1e-12
-    assert integrate_interval(start, noisy_end, 0.01, law) == pytest.approx(clean, rel=1e-12)
+    noisy = integrate_interval(start, noisy_end, 0.01, law)
+    assert noisy == pytest.approx(clean, rel=1e-12, abs=0.0)
     stroke = SquareWave(1.0, 0.9, 0.35, 1.0, 100)
     # a dry law is rate independent: the sampling does not matter but for rounding
     cycles = [run_cycles(Schedule.of(stroke, rate), law, 1)[-1] for rate in (10.0, 997.0)]
-    assert cycles[0] == pytest.approx(cycles[1], rel=1e-12)
+    assert cycles[0] == pytest.approx(cycles[1], rel=1e-12, abs=0.0)
 
 
 def test_every_cycle_is_the_same_number():
@@ -119,4 +120,4 @@ def test_every_cycle_is_the_same_number():
         cycles = np.diff(x[::steps])
         assert np.all(np.isfinite(x))
         # the same steps summed on a larger x1: rounding of the running sum only
-        assert cycles[0] == pytest.approx(cycles[1], rel=1e-13)
+        assert cycles[0] == pytest.approx(cycles[1], rel=1e-13, abs=0.0)

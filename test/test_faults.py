@@ -159,7 +159,7 @@ def system(tmp_path_factory):
 def assert_exact(rows):
     for row in rows:
         # exact (docs/interfaces.md: 1e-12); a cycle is a difference of x1 <= 10 m (4e-14)
-        assert float(row['measured']) == pytest.approx(PER_CYCLE, rel=1e-12), row
+        assert float(row['measured']) == pytest.approx(PER_CYCLE, rel=1e-12, abs=0.0), row
 
 
 def test_sigstop_of_the_simulator_loses_no_setpoint(system):

@@ -74,7 +74,7 @@ def test_exact_cycles_give_the_law_exactly(model):
     truth = normalised(law)
     assert set(result.law) == {k for k, v in truth.items() if v > 0.0 or model == 'bingham'}
     for name, entry in result.law.items():
-        assert entry['value'] == pytest.approx(truth[name], rel=1e-12), name
+        assert entry['value'] == pytest.approx(truth[name], rel=1e-12, abs=0.0), name
         assert entry['low'] <= truth[name] <= entry['high'], name
     assert result.residual_rms <= 1e-12 * max(abs(c['measured']) for c in cycles)
 

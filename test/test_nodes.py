@@ -180,8 +180,8 @@ def test_fast_mode_pipeline_and_change_at_cycle_boundary(ros):
     measured = [float(r['measured']) for r in rows]
     # (3.15) with alpha = 0.75: 0.5 |delta|, before and after the change at the boundary,
     # exact (docs/interfaces.md: 1e-12; x1 <= 10 m rounds a cycle by 4e-14 at most)
-    assert measured[:switch] == pytest.approx([0.05] * switch, rel=1e-12)
-    assert measured[switch:] == pytest.approx([0.10] * (100 - switch), rel=1e-12)
+    assert measured[:switch] == pytest.approx([0.05] * switch, rel=1e-12, abs=0.0)
+    assert measured[switch:] == pytest.approx([0.10] * (100 - switch), rel=1e-12, abs=0.0)
     assert all(r['equation'] == '(3.15)' for r in rows)
     # every setpoint, the closing one too (this probe takes one per spin: let it catch up)
     assert spin_until(lambda: len(inbox['setpoints']) >= 100 * 50 + 1, timeout=60.0)
@@ -212,7 +212,7 @@ def test_estimator_identifies_alpha_from_a_dry_breather(ros):
     status = inbox['progress'][0].status[0]
     values = {kv.key: kv.value for kv in status.values}
     # (3.15) inverted and the closed form: exact but for rounding (values are repr'd)
-    assert float(values['identified_alpha']) == pytest.approx(0.75, rel=1e-12)
-    assert float(values['configured_alpha']) == pytest.approx(0.8, rel=1e-12)
+    assert float(values['identified_alpha']) == pytest.approx(0.75, rel=1e-12, abs=0.0)
+    assert float(values['configured_alpha']) == pytest.approx(0.8, rel=1e-12, abs=0.0)
     assert status.level == b'\x01'  # 0.1 against 0.12 predicted: a WARN
-    assert float(values['predicted']) == pytest.approx(0.6 * 0.2, rel=1e-12)
+    assert float(values['predicted']) == pytest.approx(0.6 * 0.2, rel=1e-12, abs=0.0)

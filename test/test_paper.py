@@ -141,11 +141,12 @@ def test_fig6(report):
         friction, eps = law(p), p['epsilon']
         dmax = (th.eq_4_9(L, eps, 1.0, friction.tau_minus, friction.tau_plus, 0.0) if eps > 0
                 else th.eq_4_10(L, eps, 1.0, friction.tau_minus, friction.tau_plus, 0.0))
-        assert p['delta_max'] == pytest.approx(dmax, rel=EXACT)   # the same formula
+        assert p['delta_max'] == pytest.approx(dmax, rel=EXACT, abs=0.0)   # the same formula
         assert 0.5 * dmax <= p['delta'] < dmax
         assert p['exact']
         assert close(p['simulated'], th.eq_4_7(p['delta'], eps), p['delta'])
-        assert p['closed_form'] == pytest.approx(th.eq_4_11(L, eps, p['alpha']), rel=EXACT)
+        assert p['closed_form'] == pytest.approx(th.eq_4_11(L, eps, p['alpha']), rel=EXACT,
+                                                 abs=0.0)
         # the gap to (4.11) is exactly eps (delta_max - delta), a few segments wide
         gap = eps * (dmax - p['delta'])
         assert abs(p['simulated'] - p['closed_form'] - gap) <= EXACT * L
@@ -191,7 +192,7 @@ def test_table2(report):
         assert p['simulated_regime'] == regime, p
         if regime == 'stick-slip':
             assert close(p['simulated'], th.eq_4_7(delta, eps), delta), p
-            assert p['rest_undeformed'] == pytest.approx(1.0)
+            assert p['rest_undeformed'] == pytest.approx(1.0, abs=1e-9)   # all the period
         elif regime == 'sliding':
             want = th.sliding_displacement(delta, L, eps, 1.0, friction)
             # the continuum value: first order in L/N (test_theory.assert_converges)
@@ -208,7 +209,7 @@ def test_convergence(report):
     for case in item['sliding']:
         friction, eps = law(case), case['epsilon']
         want = th.sliding_displacement(case['delta'], L, eps, 1.0, friction)
-        assert case['closed_form'] == pytest.approx(want, rel=EXACT)
+        assert case['closed_form'] == pytest.approx(want, rel=EXACT, abs=0.0)
         assert 0.8 < case['order'] < 1.3, case       # first order in L/N
         errors = [abs(s - want) for s in case['simulated']]
         # the same differences but for the closed form's rounding
@@ -225,20 +226,21 @@ def test_convergence(report):
     assert 1.8 < breath['order'] < 2.2                # second order in the sampling step
     assert max(abs(d) for d in breath['diff_over_samples']) <= EXACT * abs(breath['delta'])
     assert breath['closed_form'] == pytest.approx(
-        th.breathing_displacement(breath['delta'], breath['period'], law(breath)), rel=EXACT)
+        th.breathing_displacement(breath['delta'], breath['period'], law(breath)), rel=EXACT,
+        abs=0.0)
 
 
 def test_errata(report):
     errata = report[1]['items']['errata']
     # (3.12): the printed bounds fail at ldot = 0.1, the corrected ones hold everywhere
     item = errata['eq_3_12']
-    assert item['at_0_1']['delta'] == pytest.approx(267.0)
+    assert item['at_0_1']['delta'] == pytest.approx(267.0, rel=1e-12, abs=0.0)
     low, high = item['at_0_1']['printed']
     assert not low < 267.0 < high
     assert all(p['corrected_holds'] for p in item['points'])
     # (3.9)'s Delta from the simulated velocity: through (3.10) squared, so a relative error
     # of the velocity grows by the ratio of the terms (README: 4.4e-16 relative measured)
-    assert all(p['delta_from_simulation'] == pytest.approx(p['delta_3_9'], rel=1e-10)
+    assert all(p['delta_from_simulation'] == pytest.approx(p['delta_3_9'], rel=1e-10, abs=0.0)
                for p in item['points'])
     # after (3.17): the Newtonian breather tends to delta as mu_-/mu_+ grows
     points = errata['limit_3_17']['points']
@@ -260,7 +262,7 @@ def test_errata(report):
     at_zero = special['simulated'][0]
     assert at_zero['offset'] == 0.0 and at_zero['printed'] is None
     star = th.eq_4_22_star(special['delta'], L, special['epsilon'], 1.0, 0.4, 2.0, 3.0)
-    assert at_zero['stable'] == pytest.approx(star, rel=1e-13)   # the series at k = 0
+    assert at_zero['stable'] == pytest.approx(star, rel=1e-13, abs=0.0)   # the series at k = 0
     for s in special['simulated']:
         # first order in L/N, and Richardson at least 10x closer (test_theory.assert_converges)
         fine = s['simulated_n'][1] - s['stable']

@@ -95,7 +95,7 @@ def test_best_effort_jittered_noisy_odometry_with_a_clock_offset_closes_each_cyc
         assert 0.0 < u < 5e-4 and error < 3.0 * u + 1e-4
         # the boundary stamps are whole ns (the schedule), written in seconds: rounding only
         assert float(row['t_start']) == pytest.approx(2000.0 + (int(row['cycle']) - 1),
-                                                      rel=1e-12)
+                                                      rel=1e-12, abs=0.0)
     assert spin_until(lambda: len(inbox['summary']) >= 3)
     summary = {kv.key: kv.value for kv in inbox['summary'][-1].status[0].values}
     assert inbox['summary'][-1].status[0].name == 'crawler/summary'
@@ -219,13 +219,14 @@ def test_the_stroke_goes_out_as_ros2_control_commands(ros):
         Parameter('commands.zero_offset', value=0.9)]))
     assert spin_until(lambda: len(trajectories) >= 2 and len(forward) >= 21)
     # the lengths less the zero, in floats: to rounding
-    assert forward[0].data.tolist() == pytest.approx([0.1], rel=1e-12)  # L = 1.0, zero 0.9
-    assert max(m.data[0] for m in forward) == pytest.approx(0.2, rel=1e-12)  # L + delta - 0.9
+    # L = 1.0 at the zero 0.9; L + delta - 0.9
+    assert forward[0].data.tolist() == pytest.approx([0.1], rel=1e-12, abs=0.0)
+    assert max(m.data[0] for m in forward) == pytest.approx(0.2, rel=1e-12, abs=0.0)
     first = trajectories[0]
     assert first.joint_names == ['slider'] and len(first.points) == 10
     assert first.points[-1].time_from_start.nanosec == 200_000_000
     assert first.points[4].positions[0] == pytest.approx(0.1 + 0.1 * np.sin(np.pi / 2) ** 2,
-                                                         rel=1e-12)
+                                                         rel=1e-12, abs=0.0)
 
 
 @pytest.mark.parametrize('limit, value, named', [

@@ -552,7 +552,7 @@ def test_eq_4_11_is_the_largest_stick_slip(alpha, eps):
     if alpha < 1.0:
         assert (abs(larger) < abs(value)) == (eps > 0.0)
     # (4.11) at eps = -1 + e is L (1 - e) alpha / (alpha + e (1 - alpha)): L - O(e / alpha)
-    assert th.eq_4_11(L, -1.0 + 1e-12, alpha) == pytest.approx(L, rel=1e-11)
+    assert th.eq_4_11(L, -1.0 + 1e-12, alpha) == pytest.approx(L, rel=1e-11, abs=0.0)
 
 
 @pytest.mark.parametrize('friction, eps', [(Friction(1.0, 1.0), 0.5), (Friction(1.0, 0.6), -0.4),
@@ -664,10 +664,13 @@ def test_sliding_bingham(friction, eps, delta):
 def test_sliding_converges_at_first_order(friction, eps, delta):
     ns = [25, 50, 100, 200]
     want = th.predict(SquareWave(L, eps, delta, 1.0, 200), friction).displacement
-    errors = np.abs(continuum(friction, eps, delta, 1.0, ns) - want)
+    sims = continuum(friction, eps, delta, 1.0, ns)
+    errors = np.abs(sims - want)
     order = -np.polyfit(np.log(ns), np.log(errors), 1)[0]
     assert 0.8 < order < 1.3, (errors, order)              # first order in L/N
     assert errors[-1] <= 0.01 * max(abs(want), delta)       # within 1% at N = 200
+    # Richardson removes the first-order term: at least 70x closer on these four (the notes)
+    assert abs(2.0 * sims[-1] - sims[-2] - want) * 70.0 <= errors[-1]
     # docs/paper-notes.md 4: the table of errors and orders
     quoted = CONVERGENCE[(friction.law, eps)]
     for error, text in zip(errors, quoted[:4]):
@@ -834,7 +837,7 @@ def test_fig7_claims(beta2):
             assert abs(th.eq_4_24(delta, L, special, beta)) < 1e-14
     # -> delta as eps -> -1 (delta + O(1 + eps), here 1e-9 with a log factor); grows without
     # bound as eps -> +inf
-    assert th.eq_4_24(delta, L, -1.0 + 1e-9, beta) == pytest.approx(delta, rel=1e-6)
+    assert th.eq_4_24(delta, L, -1.0 + 1e-9, beta) == pytest.approx(delta, rel=1e-6, abs=0.0)
     assert th.eq_4_24(delta, L, 1e3, beta) > 100.0 * delta
     if beta2 == 4.0:    # docs/paper-notes.md 2.2: the caption's "maximum" is not one
         assert_quoted(th.eq_4_24(0.25, L, 0.5, beta), '0.2304')
