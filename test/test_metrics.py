@@ -57,22 +57,23 @@ def test_dry_breather_dissipation_and_peak_force():
     metrics = evaluate([stroke], Friction(tm, tp), 200.0)
     harmonic = tm * tp / (tm + tp)
     expected = harmonic * ((length + delta) ** 2 - length ** 2) / 2.0
-    assert metrics.dissipation[0] == pytest.approx(expected, rel=EXACT)
+    assert metrics.dissipation[0] == pytest.approx(expected, rel=EXACT, abs=0.0)
     # N is largest at s_bar: tau_- s_bar = tau_- (1 - alpha) l, at l = L + delta
-    assert metrics.peak_force[0] == pytest.approx(harmonic * (length + delta), rel=EXACT)
+    assert metrics.peak_force[0] == pytest.approx(harmonic * (length + delta), rel=EXACT, abs=0.0)
     alpha = tm / (tm + tp)
-    assert metrics.displacement[0] == pytest.approx((2 * alpha - 1) * delta, rel=EXACT)
+    assert metrics.displacement[0] == pytest.approx((2 * alpha - 1) * delta, rel=EXACT, abs=0.0)
     assert metrics.efficiency[0] == pytest.approx((2 * alpha - 1) * delta / expected,
-                                                  rel=EXACT)
+                                                  rel=EXACT, abs=0.0)
     assert metrics.stick_fraction[0] == 0.0   # only the point s_bar is at rest
-    assert metrics.travel[0] == pytest.approx(2 * delta, rel=EXACT)
-    assert metrics.speed[0] == pytest.approx(metrics.displacement[0] / stroke.period)
+    assert metrics.travel[0] == pytest.approx(2 * delta, rel=EXACT, abs=0.0)
+    assert metrics.speed[0] == pytest.approx(metrics.displacement[0] / stroke.period,
+                                             rel=EXACT, abs=0.0)
 
 
 def test_dry_dissipation_is_rate_independent():
     slow, fast = Breathing(1.0, 0.2, 4.0), Breathing(1.0, 0.2, 0.25)
     metrics = evaluate([slow, fast], Friction(2.0, 1.0), 400.0)
-    assert metrics.dissipation[0] == pytest.approx(metrics.dissipation[1], rel=EXACT)
+    assert metrics.dissipation[0] == pytest.approx(metrics.dissipation[1], rel=EXACT, abs=0.0)
 
 
 @pytest.mark.parametrize('law', [(0.0, 0.0, 4.0, 1.0), (0.0, 0.0, 1.0, 3.0),
@@ -89,7 +90,7 @@ def test_constant_rate_breather_dissipation(law, delta):
     mean_length = length + delta / 2.0
     expected = (breather_power_per_length(rate, friction)
                 + breather_power_per_length(-rate, friction)) * mean_length * period / 2
-    assert metrics.dissipation[0] == pytest.approx(expected, rel=EXACT)
+    assert metrics.dissipation[0] == pytest.approx(expected, rel=EXACT, abs=0.0)
     displacement = (theory.table1_velocity(rate, friction)
                     + theory.table1_velocity(-rate, friction)) * period / 2
     assert metrics.displacement[0] == pytest.approx(displacement, rel=EXACT, abs=1e-15)
@@ -103,7 +104,7 @@ def test_newtonian_dissipation_closed_form():
     expected = mp * beta ** 2 * rate ** 2 / (3 * (beta + 1) ** 2) * (length + delta / 2) * period
     stroke = Polygon(((length,), (length + delta,)), period)
     metrics = evaluate([stroke], Friction(0.0, 0.0, mm, mp), 100.0)
-    assert metrics.dissipation[0] == pytest.approx(expected, rel=EXACT)
+    assert metrics.dissipation[0] == pytest.approx(expected, rel=EXACT, abs=0.0)
 
 
 def test_energy_equals_the_actuators_work_on_a_long_body():
@@ -127,7 +128,7 @@ def test_energy_equals_the_actuators_work_on_a_long_body():
             work += weight * durations[k] * _actuator_power(lengths, rates, float(u[0]),
                                                             friction)
     metrics = module.evaluate([stroke], friction, 20.0)
-    assert metrics.dissipation[0] == pytest.approx(work, rel=1e-11)  # both exact sums
+    assert metrics.dissipation[0] == pytest.approx(work, rel=1e-11, abs=0.0)  # both exact sums
     assert metrics.dissipation[0] > 0.0
 
 
@@ -180,7 +181,7 @@ def test_stick_slip_square_wave_sticks_where_the_wave_is_not():
     continuum = float(np.trapezoid(fraction, t)) / stroke.period
     # segments partly covered by a wave edge deform and do not stick: O(1/N) below it
     assert continuum - 2.0 / 40 < metrics.stick_fraction[0] <= continuum + 1e-6
-    assert metrics.displacement[0] == pytest.approx(-eps * width, rel=1e-9)
+    assert metrics.displacement[0] == pytest.approx(-eps * width, rel=1e-9, abs=0.0)
 
 
 def test_no_nan_and_shapes_for_a_mixed_batch():
