@@ -17,9 +17,10 @@ Mutation check: which test files catch a core whose results are off by 1e-11 or 
 
 For each mutation (scripts/mutate/sitecustomize.py: displacement, velocity, identified,
 cycle_identified) and each relative scale, every test file runs with the perturbed core
-(`pytest FILE -x`: it stops at its first failure). A file that fails is run once more
-without the mutation: if it fails then too, the failure is not the mutation's (said, not
-counted). The table says which files caught each mutation and with which test; the
+(`pytest FILE -x`: it stops at its first failure). A file that fails is run again with
+the mutation, and once without it: it has caught the mutation only if it fails both times
+with it and passes without it (a multi-process test that fails once under load is said to
+be flaky, not counted). The table says which files caught each mutation and with which test; the
 processes the mutation reached are counted from CRAWLER_MUTATION_LOG. Exit 1 if a file of
 REQUIRED did not catch its mutation (docs/testing.md says why those must).
 
@@ -110,13 +111,16 @@ def main(argv=None) -> int:
                 for path in files:
                     outcome = run_file(path, mutation, log.name, args.timeout)
                     if not outcome['passed']:
+                        if run_file(path, mutation, log.name, args.timeout)['passed']:
+                            outcome['flaky'] = True
                         if path not in unmutated:
                             unmutated[path] = run_file(path, '', os.devnull, args.timeout)
                         if not unmutated[path]['passed']:
                             outcome['unmutated_fails'] = unmutated[path]['failed']
                     caught[path] = outcome
                     verdict = ('passes' if outcome['passed'] else 'fails unmutated too'
-                               if 'unmutated_fails' in outcome else 'CAUGHT')
+                               if 'unmutated_fails' in outcome else 'flaky'
+                               if 'flaky' in outcome else 'CAUGHT')
                     print(f'{mutation:28} {path:36} {verdict:20} {outcome["seconds"]:7.1f} s '
                           f'{" ".join(outcome["failed"])}', file=sys.stderr, flush=True)
                 processes = reached(log.name)
@@ -124,8 +128,7 @@ def main(argv=None) -> int:
                             'files': caught, 'reached': processes})
             for name in REQUIRED[kind]:
                 path = os.path.join('test', name)
-                if path in caught and (caught[path]['passed']
-                                       or 'unmutated_fails' in caught[path]):
+                if path in caught and not is_caught(caught[path]):
                     failures.append(f'{mutation}: {path} did not catch it')
     print(table(results, files))
     for line in failures:
@@ -137,16 +140,20 @@ def main(argv=None) -> int:
     return 1 if failures else 0
 
 
+def is_caught(outcome: dict) -> bool:
+    """Tell whether a file caught its mutation: failed twice with it, passed without it."""
+    return not (outcome['passed'] or 'unmutated_fails' in outcome or 'flaky' in outcome)
+
+
 def table(results, files) -> str:
-    """Markdown: a row per test file, a column per mutation (x = caught)."""
+    """Markdown: a row per test file, a column per mutation (x: caught; ?: flaky or failing)."""
     head = '| test file | ' + ' | '.join(r['mutation'] for r in results) + ' |'
     rows = [head, '|' + '---|' * (len(results) + 1)]
     for path in files:
         cells = []
         for r in results:
             outcome = r['files'][path]
-            cells.append('x' if not outcome['passed'] and 'unmutated_fails' not in outcome
-                         else '?' if not outcome['passed'] else '')
+            cells.append('x' if is_caught(outcome) else '?' if not outcome['passed'] else '')
         rows.append(f'| {os.path.basename(path)} | ' + ' | '.join(cells) + ' |')
     rows.append('| processes reached | ' + ' | '.join(
         ', '.join(f'{k} {v}' for k, v in r['reached'].items()) or '-' for r in results) + ' |')
