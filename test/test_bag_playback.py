@@ -36,7 +36,7 @@ from crawler_ros.bag.metadata import qos_from_dicts
 from crawler_ros.core import params as schema
 from crawler_ros.core.estimation import CycleTracker
 from crawler_ros.core.schedule import NS, run_cycles, Schedule
-from crawler_ros.core.theory import predict
+from crawler_ros.core.theory import eq_3_14, predict
 import numpy as np
 import pytest
 from rosbags.typesys import get_typestore, Stores
@@ -153,6 +153,23 @@ def test_odometry_equals_the_core_bit_for_bit(recorded):
     positions = [m.position.tolist() for m in recorded['streams']['/crawler/joint_states']]
     lengths = [schedule.sample(k)[0].tolist() for k in range(len(positions))]
     assert positions == lengths
+
+
+def test_odometry_velocity_is_the_papers(recorded):
+    """The simulator's velocity: the balance at each setpoint, (3.14) for the dry breather."""
+    require_complete(recorded)
+    params, schedule, _ = expected_run()
+    alpha = schema.build_friction(params).alpha
+    odom = recorded['streams']['/crawler/odom']
+    stamps = [stamp_ns(m.header.stamp) for m in odom]
+    lengths = [schedule.sample(k)[0].sum() for k in range(len(odom))]
+    assert odom[0].twist.twist.linear.x == 0.0              # nothing integrated yet
+    for k in range(1, len(odom)):
+        rate = (lengths[k] - lengths[k - 1]) / ((stamps[k] - stamps[k - 1]) / NS)
+        want = eq_3_14(rate, alpha)
+        # a closed form against the balance at the interval's end: to 1e-12 of the rate
+        assert abs(odom[k].twist.twist.linear.x - want) <= 1e-12 * abs(rate), (k, rate)
+    assert max(abs(m.twist.twist.linear.x) for m in odom) > 0.0
 
 
 def test_progress_agrees_with_the_odometry(recorded):
