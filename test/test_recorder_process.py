@@ -28,9 +28,11 @@ import time
 
 from crawler_ros.bag import read_messages, repair
 from crawler_ros.bag.writer import JOURNAL
+from diagnostic_msgs.msg import DiagnosticArray
 import pytest
 import rclpy
 from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosbags.rosbag2 import Reader
 from sensor_msgs.msg import JointState
@@ -65,6 +67,24 @@ class Talker:
                 durability=DurabilityPolicy.TRANSIENT_LOCAL))
         self.gait.publish(String(data='{"type": "breathing"}'))
         self.sent = []
+        # the recorder's acknowledgement: its bag status counts the messages it has written
+        self.written = -1
+        self.node.create_subscription(DiagnosticArray, '/diagnostics', self._on_health, 10)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+
+    def _on_health(self, msg):
+        for status in msg.status:
+            if status.name.endswith('recorder: bag'):
+                values = {kv.key: kv.value for kv in status.values}
+                self.written = max(self.written, int(values['messages']))
+
+    def wait_until_written(self, count: int, timeout: float = 20.0):
+        """Spin until the recorder says it has written `count` messages (its 1 s status)."""
+        end = time.monotonic() + timeout
+        while self.written < count:
+            assert time.monotonic() < end, f'the recorder wrote {self.written} of {count}'
+            self.executor.spin_once(timeout_sec=0.05)
 
     def wait_for_recorder(self, timeout: float = 20.0):
         end = time.monotonic() + timeout
@@ -83,6 +103,7 @@ class Talker:
             time.sleep(max(0.0, start + (seq + 1) / RATE - time.monotonic()))
 
     def close(self):
+        self.executor.shutdown()
         self.node.destroy_node()
         rclpy.try_shutdown(context=self.context)
 
@@ -155,7 +176,8 @@ def test_sigint_and_sigterm_close_the_bag(tmp_path, storage, sig):
         talker = Talker(domain)
         talker.wait_for_recorder()
         talker.publish_for(1.5)
-        time.sleep(0.5)  # delivered, not necessarily in a closed split
+        # every message written (the stream and the gait), not necessarily in a closed split
+        talker.wait_until_written(len(talker.sent) + 1)
         process.send_signal(sig)
         code = process.wait(timeout=15)
     finally:
@@ -168,4 +190,7 @@ def test_sigint_and_sigterm_close_the_bag(tmp_path, storage, sig):
     assert (bag / 'metadata.yaml').is_file()
     assert not (bag / JOURNAL).exists()
     assert recorded_numbers(bag) == list(range(len(talker.sent)))
+    # the acknowledgement counted these two streams, and nothing else was recorded
+    assert {topic for topic, _, _, _ in read_messages(bag)} == {'/crawler/setpoints',
+                                                                '/crawler/gait'}
     assert repair(bag).was_whole
