@@ -49,6 +49,8 @@ NOT_IMPORTED = {
 }
 RUNTIME = sorted((ROOT / OWN).rglob('*.py')) + sorted((ROOT / 'launch').glob('*.py'))
 TESTS = sorted((ROOT / 'test').glob('*.py')) + sorted((ROOT / 'scripts').glob('*.py'))
+# the tests' own modules (test/oracles.py), importable from test/ (conftest.py)
+LOCAL = {path.stem for path in (ROOT / 'test').glob('*.py')}
 
 
 def depends() -> dict:
@@ -69,7 +71,7 @@ def top_level_imports(path: Path) -> set:
             names.update(alias.name.split('.')[0] for alias in node.names)
         elif isinstance(node, ast.ImportFrom) and not node.level:
             names.add(node.module.split('.')[0])
-    return names - set(sys.stdlib_module_names) - {OWN}
+    return names - set(sys.stdlib_module_names) - {OWN} - LOCAL
 
 
 def key_of(module: str) -> str:
