@@ -22,6 +22,7 @@ from crawler_ros.core import params as schema
 from crawler_ros.core.friction import Friction
 from crawler_ros.core.schedule import NS, Schedule
 from crawler_ros.core.sensor import measured_run, SensorModel
+from crawler_ros.nodes import cdr
 from crawler_ros.nodes.common import PROGRESS_QOS
 from crawler_ros.nodes.estimator import Estimator
 from diagnostic_msgs.msg import DiagnosticArray
@@ -123,6 +124,18 @@ def test_odometry_without_a_gait_is_a_warning_with_its_reason(ros):
                    if 'estimator' in s.name)
 
 
+def bag_stamps(recorder, topic: str) -> list:
+    """Return a list that fills with the header stamps of `topic` as the recorder writes it."""
+    stamps, write = [], recorder.writer.write
+
+    def writing(name, timestamp_ns, data):
+        write(name, timestamp_ns, data)
+        if name == topic:
+            stamps.append(cdr.odometry_stamp_x(data)[0])
+    recorder.writer.write = writing
+    return stamps
+
+
 def robot_run(ros, emulated, cycles=2, bag=None):
     """Gait generator (real time), emulator and estimator on /robot/odom; the progress."""
     from crawler_ros.nodes.emulator import Emulator
@@ -147,14 +160,19 @@ def robot_run(ros, emulated, cycles=2, bag=None):
     # a robot streams before the gait starts: the first boundary is bracketed
     assert spin_until(lambda: estimator.best_effort is not None
                       and len(estimator.measured) > 10)
-    if recorder:  # the bag must hold the samples the estimator's first window holds
+    if recorder:
         assert spin_until(lambda: '/robot/odom' in recorder.recording)
-        spin_until(lambda: False, timeout=0.3)
+        written = bag_stamps(recorder, '/robot/odom')
+        # the bag must hold the samples the estimator's first window holds: some before the
+        # gait's first boundary (a window takes 4 a side)
+        assert spin_until(lambda: len(written) >= 8)
     add(GaitGenerator(context=context, parameter_overrides=gait))
     assert spin_until(lambda: len(inbox['progress']) >= cycles, timeout=20.0)
     if recorder:
         assert spin_until(lambda: recorder.writer.counts.get('/crawler/progress', 0) >= cycles)
-        spin_until(lambda: False, timeout=0.3)
+        # and every sample the live estimator had when it closed the last cycle
+        last = estimator.last_stamp_ns + int(round(emulated.get('clock_offset', 0.0) * NS))
+        assert spin_until(lambda: written and written[-1] >= last)
         recorder.close()
     rows = [{kv.key: kv.value for kv in m.status[0].values} for m in inbox['progress']]
     assert spin_until(lambda: len(inbox['summary']) >= cycles)
