@@ -46,8 +46,9 @@ SKIP = ('test_flake8.py', 'test_pep257.py', 'test_copyright.py')
 # The oracle tests: a closed form, or a bound that the core must meet to 1e-12 relative
 # (docs/testing.md), so a perturbation of 1e-11 must fail them. At 1e-6 too.
 REQUIRED = {
-    'displacement': ('test_theory.py', 'test_paper.py', 'test_config.py', 'test_system.py'),
-    'velocity': ('test_theory.py', 'test_exactness.py', 'test_batch.py'),
+    'displacement': ('test_theory.py', 'test_paper.py', 'test_config.py', 'test_system.py',
+                     'test_nodes.py', 'test_bag_playback.py'),
+    'velocity': ('test_theory.py', 'test_exactness.py', 'test_batch.py', 'test_bag_playback.py'),
     'identified': ('test_identify.py',),
     'cycle_identified': ('test_nodes.py',),
 }
