@@ -178,6 +178,7 @@ def test_the_simulator_puts_x1_on_tf(tf2_msgs, monkeypatch):
     published = []
 
     class Recorder:
+
         def publish(self, msg):
             published.append(msg)
 
