@@ -38,7 +38,7 @@ from .contract import Coefficient, Comparison, IdentifiedLaw, ModelScore, ModelT
 from .contract import NextExperiment
 from .experiment import next_experiment, separation
 from .identify import default_model, fit_of, MODELS, NAMES, normalised, periods, Predictor
-from .identify import solve, stroke_key, t975, unidentifiable
+from .identify import solve, stroke_key, t975, uncertainties, unidentifiable
 from .sensor import SeenOdometry
 
 Z975 = 1.959963984540054
@@ -85,7 +85,7 @@ class Scores:
         self.solutions, self.coefficients, self.scores = {}, {}, {}
         keys = [stroke_key(o['params']) for o in observations]
         n = len(observations)
-        u = np.array([o.get('uncertainty', -1.0) for o in observations], dtype=float)
+        u = uncertainties(observations)
         self.stated = bool(np.any(u > 0.0))
         for model in MODELS:
             reason = self._inadmissible(model, keys, n)
