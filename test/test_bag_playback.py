@@ -434,8 +434,10 @@ def test_identify_and_replay_take_the_same_cycles_from_a_bag_whose_config_change
     # the live estimator followed the change: cycles 3 and 4 have the new prediction
     alpha_before, alpha_after = 3.0 / 4.0, 5.0 / 6.0
     amplitude = schema.DEFAULTS['gait.amplitude']
+    # (3.15) before and after the change: closed forms, to rounding
     assert [float(live[c]['predicted']) for c in (1, 2, 3, 4)] == pytest.approx(
-        [(2 * alpha_before - 1) * amplitude] * 2 + [(2 * alpha_after - 1) * amplitude] * 2)
+        [(2 * alpha_before - 1) * amplitude] * 2 + [(2 * alpha_after - 1) * amplitude] * 2,
+        rel=1e-12, abs=0.0)
     outcome = reestimate(bag)
     assert outcome.identical, outcome.differences    # the replay followed it too
     found, configured, _ = bag_observations(bag)
