@@ -6,7 +6,7 @@ VENV := .venv
 # Keyed on requirements.txt: the venv is (re)installed only when the pins change.
 STAMP := $(VENV)/.requirements.stamp
 
-.PHONY: setup test demo soak stress paper mutate clean
+.PHONY: setup test demo soak stress paper mutate sweep-bench design-check clean
 
 setup: $(STAMP)
 	$(VENV)/bin/colcon --log-base log build --paths . --build-base build --install-base install
@@ -36,6 +36,12 @@ test: setup
 demo: setup
 	. ./env.sh && crawler run --params config/crawler.yaml --cycles 5
 
+# Not part of `make test`: the designer against the paper's families on all 20 seeded problems
+# (make test runs the first 4), and the table of docs/design.md.
+design-check: setup
+	. ./env.sh && CRAWLER_DESIGN_CASES=20 python -m pytest test/test_design.py -q -k never_worse
+	. ./env.sh && python scripts/design_table.py
+
 # Not part of `make test`: re-make docs/paper/ (the paper by simulation, a few minutes).
 paper: setup
 	. ./env.sh && crawler paper --out docs/paper --json
@@ -59,6 +65,13 @@ stress: setup
 MUTATE_ARGS ?=
 mutate: setup
 	. ./env.sh && python scripts/mutate.py $(MUTATE_ARGS)
+
+# Not part of `make test`: the 10^6-point map at N = 10 (sweeps/map_1e6.yaml) on a LocalCluster
+# of one worker per core; the last line gives the time in all (docs/benchmarks.md, Sweeps).
+SWEEP_OUT ?= /tmp/crawler-sweep-map-1e6.zarr
+sweep-bench: setup
+	rm -rf $(SWEEP_OUT)
+	. ./env.sh && crawler sweep sweeps/map_1e6.yaml --out $(SWEEP_OUT)
 
 # Everything `make setup` made, the venv included.
 clean:
