@@ -18,7 +18,8 @@
 The references never go through the designer: the paper's closed forms (Table 1 as
 printed, (3.26)) maximised with scipy, and the kernel on strokes built by hand. Designs
 reach them to 1e-3 relative; the designed params file reproduces its prediction in
-`crawler simulate` to 1e-9.
+`crawler simulate` to 1e-12. What is exact (the kernel on a loop's legs, rate independence,
+the dissipation over the schedule) is held to 1e-12 relative with abs=0.
 """
 
 import json
@@ -30,14 +31,19 @@ from crawler_ros.core import params as schema
 from crawler_ros.core import theory
 from crawler_ros.core.batch import step
 from crawler_ros.core.friction import Friction
-from crawler_ros.core.schedule import batch_cycle_displacements
+from crawler_ros.core.schedule import batch_cycle_displacements, Schedule
 from crawler_ros.core.strokes import Loop
 from crawler_ros.design import Body, design, LawSet, Limits
 import numpy as np
 import pytest
 from scipy import optimize
 
+# A design is a search result, not a closed form: CMA-ES in a bounded cube stops at its
+# tolerances, and the families floor the amplitude (1 % of the box) and the speed fraction
+# (1e-3), so the optimum is promised to 1e-3 relative (docs/design.md), and tested there.
 RELATIVE = 1e-3
+# exact results: rounding only (docs/testing.md, 'Exact means 1e-12')
+EXACT = 1e-12
 
 
 def loop_params(vertices, durations, segments):
@@ -63,7 +69,7 @@ def test_a_loop_is_integrated_exactly_on_its_legs():
     by_legs = step(start, end, durations, law.law).sum()
     # crawler simulate's path: setpoints at 200/s and the kinks, linear between
     simulated = batch_cycle_displacements([stroke], law, 200.0)[0]
-    assert by_legs == pytest.approx(simulated, rel=1e-12)
+    assert by_legs == pytest.approx(simulated, rel=EXACT, abs=0.0)    # measured 9e-16
 
 
 def test_a_loop_through_set_and_simulate(capsys):
@@ -102,7 +108,8 @@ def test_the_displacement_of_a_path_does_not_depend_on_its_timing(law):
         one = Loop(vertices, rng.uniform(0.1, 1.0, 5))
         other = Loop(vertices, rng.uniform(0.01, 3.0, 5))
         moved = [step(*s.legs(), law.law).sum() for s in (one, other)]
-        assert moved[0] == pytest.approx(moved[1], rel=1e-10, abs=1e-15)
+        # (3.14), (3.16) hold at any rate: exact (measured 1.3e-15; |moved| >= 0.09 m)
+        assert moved[0] == pytest.approx(moved[1], rel=EXACT, abs=0.0)
 
 
 def speed_design(law, rate, segments=1, family='loop', low=0.5, high=1.5):
@@ -165,24 +172,34 @@ def best_bingham_speed(law, top):
 def test_one_segment_bingham_speed_optimum(law, top, interior):
     expected, rates = best_bingham_speed(law, top)
     assert (rates.max() < 0.5 * top) == interior
-    # a_c = 1 - a_e (docs/design.md): one rate for both halves
+    # a_c = 1 - a_e (docs/design.md): one rate for both halves, to L-BFGS-B's stopping
+    # tolerance (an optimum's location: the speed is flat there to second order)
     assert rates[0] == pytest.approx(rates[1], rel=1e-3)
     found = speed_design(law, top, low=0.5, high=1.5)
     assert found.value == pytest.approx(expected, rel=RELATIVE)
     start, end, durations = found.stroke.legs()
+    # the value is within RELATIVE, so the rates that give it within about sqrt(RELATIVE)
     assert np.abs(end - start).max(axis=1) / durations == pytest.approx(rates, rel=2e-2)
 
 
 def test_a_c_plus_a_e_is_one_and_a_e_is_monotone():
     rng = np.random.default_rng(3)
     rates = np.geomspace(1e-3, 1e3, 60)
+    eps = np.finfo(float).eps
     for _ in range(50):
         law = Friction(*rng.uniform(0.0, 3.0, 4))
+        tm, tp, mm, mp = law.law
         a_e = np.array([backslide(r, law) for r in rates])
         a_c = np.array([advance(r, law) for r in rates])
-        assert a_e + a_c == pytest.approx(np.ones_like(rates), abs=1e-9)
+        # Lemma 1 is exact; Table 1 as printed subtracts two numbers near (tau_- + tau_+)/r
+        # and divides by mu_- - mu_+: a rounding error of eps (tau_- + tau_+)/(r |mu_- - mu_+|)
+        # in a (2e-11 at r = 1e-3 on these laws); measured at most 5.9 times it
+        cancellation = (tm + tp) / (rates * abs(mm - mp))
+        assert (np.abs(a_e + a_c - 1.0) <= 16.0 * eps * (1.0 + cancellation)).all()
         steps = np.diff(a_e)
-        assert (steps >= -1e-12).all() or (steps <= 1e-12).all()
+        # monotone, but for rounding steps of the same size
+        slack = 16.0 * eps * (1.0 + cancellation[1:])
+        assert (steps >= -slack).all() or (steps <= slack).all()
 
 
 def displacement_design(law, rate, max_period=60.0):
@@ -225,8 +242,17 @@ def test_one_segment_dissipation_closed_form(law):
         return (tm * a * a + tp * (1 - a) ** 2) / 2 + rate * (mm * a ** 3 + mp * (1 - a) ** 3) / 3
     stroke = Loop([[l_0], [l_1]], [(l_1 - l_0) / r_e, (l_1 - l_0) / r_c])
     found = metrics.evaluate([stroke], law, 200.0)
+    # over the schedule's own intervals (whole ns): each at its rate r_k, (l_b^2 - l_a^2)/2
+    # psi(r_k) [J]; exact (measured 2e-16)
+    start, end, durations = Schedule.of(stroke, 200.0).intervals
+    start, end = start[:, 0], end[:, 0]
+    over_schedule = math.fsum(abs(b * b - a * a) / 2 * psi(abs(b - a) / t)
+                              for a, b, t in zip(start, end, durations) if b != a)
+    assert found.dissipation[0] == pytest.approx(over_schedule, rel=EXACT, abs=0.0)
+    # the continuous-time legs: the leg of 0.3/0.7 s ends on a rounded ns, which moves
+    # the Bingham rates (the dry law is rate independent: exact); measured 7e-10
     expected = (l_1 * l_1 - l_0 * l_0) / 2 * (psi(r_e) + psi(r_c))
-    assert found.dissipation[0] == pytest.approx(expected, rel=1e-8)
+    assert found.dissipation[0] == pytest.approx(expected, rel=1e-8, abs=0.0)
 
 
 def test_one_segment_efficiency_supremum_at_zero_amplitude_is_not_reached():
@@ -241,7 +267,7 @@ def test_one_segment_efficiency_supremum_at_zero_amplitude_is_not_reached():
                    baseline=False)
     assert found.value == pytest.approx(efficiency(low, floor), rel=RELATIVE)
     assert found.value < efficiency(low, 0.0)
-    assert found.predicted['efficiency'] == pytest.approx(found.value, rel=1e-12)
+    assert found.predicted['efficiency'] == pytest.approx(found.value, rel=EXACT, abs=0.0)
     assert any('zero amplitude' in note for note in found.notes)
 
 
@@ -325,7 +351,8 @@ def test_the_designed_yaml_reproduces_its_speed_in_simulate(tmp_path, capsys, fa
     simulated = json.loads(capsys.readouterr().out)
     for row in simulated['cycles']:
         speed = row['displacement'] / (row['t_end'] - row['t_start'])
-        assert speed == pytest.approx(document['predicted']['speed'], rel=1e-9)
+        # the same kernel on the same schedule (measured 6e-16)
+        assert speed == pytest.approx(document['predicted']['speed'], rel=EXACT, abs=0.0)
 
 
 def test_robust_design_reports_its_spread(tmp_path, capsys):
@@ -393,7 +420,6 @@ def test_bad_input_exits_2_and_writes_nothing(tmp_path, capsys, case):
 def grid_of_paper_families(body, law, limits, points=5):
     """Return the best speed of the paper's families on a grid of their cubes (no search)."""
     from crawler_ros.core import hardware
-    from crawler_ros.core.schedule import Schedule
     from crawler_ros.design import families as fam
     import itertools
     best = -math.inf

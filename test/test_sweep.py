@@ -18,7 +18,7 @@
 Every bad input gets exit 2, one line on stderr that names the field, and nothing
 written. The store's values are checked against the core (schedule.Schedule through
 batch.step for displacements, theory.predict for the closed form), not against the
-evaluator itself.
+evaluator itself, and the default dry breather's displacements against (3.15) to 1e-12.
 """
 
 import json
@@ -29,7 +29,7 @@ from crawler_ros.core import metrics
 from crawler_ros.core import params as schema
 from crawler_ros.core.friction import Friction
 from crawler_ros.core.schedule import cycle_displacements, Schedule
-from crawler_ros.core.theory import predict
+from crawler_ros.core.theory import eq_3_15, predict
 from crawler_ros.sweep import grid
 from crawler_ros.sweep import spec as specs
 from crawler_ros.sweep.evaluate import block_of, chunk_points, evaluate_chunk
@@ -41,6 +41,8 @@ import zarr
 BASE = {'axes': {'friction.tau_minus': {'linspace': [1.0, 5.0, 5]},
                  'gait.amplitude': {'logspace': [-3, -1, 4]}},
         'outputs': ['displacement', 'speed', 'predicted']}
+# exact results: rounding only (docs/testing.md, 'Exact means 1e-12')
+EXACT = 1e-12
 
 
 def write(tmp_path, document, name='spec.yaml') -> str:
@@ -158,6 +160,11 @@ def test_the_store_holds_the_core_values(tmp_path, capsys):
             schedule = Schedule.of(stroke, params['gait.rate'])
             expected = cycle_displacements(schedule, law, 1)[0]
             assert root['displacement'][i, j] == expected
+            # and the paper's: a dry breather moves (3.15) a cycle, to 1e-12 of its stroke
+            # (at tau_- = tau_+ it stands still: 0 to rounding)
+            alpha = tau / (tau + params['friction.tau_plus'])
+            assert expected == pytest.approx(eq_3_15(delta, alpha), rel=EXACT,
+                                             abs=EXACT * abs(delta))
             assert root['speed'][i, j] == expected / stroke.period
             closed = predict(stroke, law)
             assert root['predicted'][i, j] == closed.displacement
