@@ -30,6 +30,8 @@ import pytest
 
 DRY = Friction(3.0, 1.0)  # alpha = 3/4
 BINGHAM = Friction(3.0, 1.0, 6.0, 2.0)
+# exact results: rounding only (docs/testing.md, 'Exact means 1e-12')
+EXACT = 1e-12
 
 
 def emulated(law, strokes_params, cycles=3, seed=0):
@@ -67,8 +69,8 @@ def test_one_breather_dry_and_newtonian_fit_equally_and_no_stroke_tells_them_apa
     assert comparison.verdict.startswith('dry and newtonian fit equally (within the noise')
     assert '\n' not in comparison.verdict
     scores = {s.model: s for s in comparison.models}
-    # (3.15) = (3.17): the two fits have the same residuals
-    assert scores['dry'].chi2 == pytest.approx(scores['newtonian'].chi2, rel=1e-6)
+    # (3.15) = (3.17): the two fits have the same residuals (measured 1.8e-16)
+    assert scores['dry'].chi2 == pytest.approx(scores['newtonian'].chi2, rel=EXACT, abs=0.0)
     assert not scores['bingham'].admitted and 'one rate' in scores['bingham'].reason
     assert not comparison.separation.possible
     assert 'no stroke can' in comparison.separation.reason
@@ -123,7 +125,7 @@ def test_one_segment_strokes_never_tell_dry_from_newtonian():
             dry, viscous = batch_cycle_displacements([polygon] * 2,
                                                      [Friction(alpha, 1.0 - alpha), newtonian],
                                                      200.0)
-            assert dry == pytest.approx(viscous, abs=1e-12)
+            assert dry == pytest.approx(viscous, rel=EXACT, abs=0.0)   # |dry| >= 0.044 m
 
 
 def test_one_segment_alone_moved_on_two_segments_is_the_hand_derived_closed_form():
@@ -134,7 +136,7 @@ def test_one_segment_alone_moved_on_two_segments_is_the_hand_derived_closed_form
     expected = delta - (1.0 - alpha) * (delta + half * math.log((half + delta) / half))
     polygon = strokes.Polygon([[half, half], [half + delta, half]], 1.0)
     simulated = batch_cycle_displacements([polygon], [Friction(alpha, 1.0 - alpha)], 2000.0)
-    assert simulated[0] == pytest.approx(expected, abs=1e-9)
+    assert simulated[0] == pytest.approx(expected, rel=EXACT, abs=0.0)   # measured 3e-16
 
 
 def test_two_segments_name_the_stroke_that_tells_dry_from_newtonian():
@@ -153,8 +155,9 @@ def test_two_segments_name_the_stroke_that_tells_dry_from_newtonian():
     stroke = schema.build_stroke(dict(schema.DEFAULTS, **separation.params))
     dry, viscous = batch_cycle_displacements(
         [stroke] * 2, [Friction(tau, 1.0 - tau), Friction(0.0, 0.0, beta * beta, 1.0)], 200.0)
-    assert separation.predicted['dry'] == pytest.approx(dry, abs=1e-5)
-    assert separation.predicted['newtonian'] == pytest.approx(viscous, abs=1e-5)
+    # the same kernel on the same stroke (measured 5e-15)
+    assert separation.predicted['dry'] == pytest.approx(dry, rel=EXACT, abs=0.0)
+    assert separation.predicted['newtonian'] == pytest.approx(viscous, rel=EXACT, abs=0.0)
     # enough cycles to see the difference: 95 % power at the 5 % level
     assert separation.cycles * (dry - viscous) ** 2 >= 12.9 * separation.uncertainty ** 2
 

@@ -93,7 +93,7 @@ def test_constant_rate_breather_dissipation(law, delta):
     assert metrics.dissipation[0] == pytest.approx(expected, rel=EXACT, abs=0.0)
     displacement = (theory.table1_velocity(rate, friction)
                     + theory.table1_velocity(-rate, friction)) * period / 2
-    assert metrics.displacement[0] == pytest.approx(displacement, rel=EXACT, abs=1e-15)
+    assert metrics.displacement[0] == pytest.approx(displacement, rel=EXACT, abs=0.0)
 
 
 def test_newtonian_dissipation_closed_form():
@@ -181,7 +181,8 @@ def test_stick_slip_square_wave_sticks_where_the_wave_is_not():
     continuum = float(np.trapezoid(fraction, t)) / stroke.period
     # segments partly covered by a wave edge deform and do not stick: O(1/N) below it
     assert continuum - 2.0 / 40 < metrics.stick_fraction[0] <= continuum + 1e-6
-    assert metrics.displacement[0] == pytest.approx(-eps * width, rel=1e-9, abs=0.0)
+    # (4.7): exact where the N-segment ansatz balances, as here (measured 5e-14)
+    assert metrics.displacement[0] == pytest.approx(-eps * width, rel=EXACT, abs=0.0)
 
 
 def test_no_nan_and_shapes_for_a_mixed_batch():
