@@ -104,7 +104,9 @@ def test_simulator_takes_a_burst_and_reports_a_jump(ros):
     for k in range(burst):
         pub.publish(setpoint(k * 1000, [1.0 + 0.05 * (k % 2)]))
     pub.publish(setpoint(burst * 1000, [2.5]))  # a 138 % step
-    assert spin_until(lambda: len(inbox['odom']) == burst + 1, timeout=30.0)
+    # a wait, not a claim (the count is): 3001 messages through one in-process executor
+    # took over 30 s at a load of 10-12 on 2 cores
+    assert spin_until(lambda: len(inbox['odom']) == burst + 1, timeout=120.0)
     assert sim.counts['integrated'] == burst + 1 and sim.counts['jumps'] == 1
     assert all(math.isfinite(m.pose.pose.position.x) for m in inbox['odom'])
     assert 'changed by 138%' in sim.last_reason
@@ -170,7 +172,9 @@ def test_fast_mode_pipeline_and_change_at_cycle_boundary(ros):
     gen = add(GaitGenerator(context=context, parameter_overrides=fast))
     assert spin_until(lambda: len(inbox['progress']) >= 1)
     assert gen.set_parameters([Parameter('gait.amplitude', value=0.2)])[0].successful
-    assert spin_until(lambda: len(inbox['progress']) >= 100, timeout=60.0)
+    # waits, not claims (the counts are): 100 cycles of 50 setpoints, some 20 000 callbacks
+    # on one in-process executor, took over 60 s at a load of 8-12 on 2 cores
+    assert spin_until(lambda: len(inbox['progress']) >= 100, timeout=240.0)
     rows = [{kv.key: kv.value for kv in m.status[0].values} for m in inbox['progress']]
     assert [int(r['cycle']) for r in rows] == list(range(1, 101))
     announced = [json.loads(m.data) for m in inbox['gait']]
@@ -184,7 +188,7 @@ def test_fast_mode_pipeline_and_change_at_cycle_boundary(ros):
     assert measured[switch:] == pytest.approx([0.10] * (100 - switch), rel=1e-12, abs=0.0)
     assert all(r['equation'] == '(3.15)' for r in rows)
     # every setpoint, the closing one too (this probe takes one per spin: let it catch up)
-    assert spin_until(lambda: len(inbox['setpoints']) >= 100 * 50 + 1, timeout=60.0)
+    assert spin_until(lambda: len(inbox['setpoints']) >= 100 * 50 + 1, timeout=240.0)
     assert len(inbox['setpoints']) == 100 * 50 + 1
 
 

@@ -40,8 +40,10 @@ EXACT = 1e-12
 @pytest.fixture(scope='module')
 def report(tmp_path_factory):
     out = tmp_path_factory.mktemp('paper')
+    # a hang guard, not a claim: --quick takes 15 s of CPU, but 220 s on the wall at a load
+    # of 14 on 2 cores (it ran out of 140 s there)
     result = subprocess.run([CRAWLER, 'paper', '--quick', '--json', '--out', str(out)],
-                            cwd=out, capture_output=True, text=True, timeout=140)
+                            cwd=out, capture_output=True, text=True, timeout=900)
     assert result.returncode == 0, result.stderr
     with open(out / 'paper.json', encoding='utf-8') as stream:
         document = json.load(stream)
