@@ -47,8 +47,10 @@ SKIP = ('test_flake8.py', 'test_pep257.py', 'test_copyright.py')
 # (docs/testing.md), so a perturbation of 1e-11 must fail them. At 1e-6 too.
 REQUIRED = {
     'displacement': ('test_theory.py', 'test_paper.py', 'test_config.py', 'test_system.py',
-                     'test_nodes.py', 'test_bag_playback.py'),
-    'velocity': ('test_theory.py', 'test_exactness.py', 'test_batch.py', 'test_bag_playback.py'),
+                     'test_nodes.py', 'test_bag_playback.py', 'test_metrics.py',
+                     'test_comparison.py', 'test_sweep.py'),
+    'velocity': ('test_theory.py', 'test_exactness.py', 'test_batch.py', 'test_bag_playback.py',
+                 'test_metrics.py'),
     'identified': ('test_identify.py',),
     'cycle_identified': ('test_nodes.py',),
 }
@@ -127,6 +129,11 @@ def main(argv=None) -> int:
                 processes = reached(log.name)
             results.append({'mutation': mutation, 'kind': kind, 'scale': scale,
                             'files': caught, 'reached': processes})
+            if not processes:
+                # the hook found nothing to wrap (a renamed function): any 'catch' is an
+                # import error, not the tests noticing a wrong number
+                failures.append(f'{mutation}: no process applied it (is the patched name '
+                                f'still in the core? scripts/mutate/sitecustomize.py)')
             for name in REQUIRED[kind]:
                 path = os.path.join('test', name)
                 if path in caught and not is_caught(caught[path]):

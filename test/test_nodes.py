@@ -170,10 +170,11 @@ def test_fast_mode_pipeline_and_change_at_cycle_boundary(ros):
     add(Estimator(context=context))
     node, inbox = probe(context, add)
     gen = add(GaitGenerator(context=context, parameter_overrides=fast))
-    assert spin_until(lambda: len(inbox['progress']) >= 1)
+    # waits, not claims (the counts are): the first cycle took over 10 s at a load of 13
+    assert spin_until(lambda: len(inbox['progress']) >= 1, timeout=60.0)
     assert gen.set_parameters([Parameter('gait.amplitude', value=0.2)])[0].successful
-    # waits, not claims (the counts are): 100 cycles of 50 setpoints, some 20 000 callbacks
-    # on one in-process executor, took over 60 s at a load of 8-12 on 2 cores
+    # 100 cycles of 50 setpoints, some 20 000 callbacks on one in-process executor, took
+    # over 60 s at a load of 8-12 on 2 cores
     assert spin_until(lambda: len(inbox['progress']) >= 100, timeout=240.0)
     rows = [{kv.key: kv.value for kv in m.status[0].values} for m in inbox['progress']]
     assert [int(r['cycle']) for r in rows] == list(range(1, 101))

@@ -160,11 +160,11 @@ def test_the_store_holds_the_core_values(tmp_path, capsys):
             schedule = Schedule.of(stroke, params['gait.rate'])
             expected = cycle_displacements(schedule, law, 1)[0]
             assert root['displacement'][i, j] == expected
-            # and the paper's: a dry breather moves (3.15) a cycle, to 1e-12 of its stroke
-            # (at tau_- = tau_+ it stands still: 0 to rounding)
+            # and the paper's: a dry breather moves (3.15) a cycle, to 1e-12 relative (at
+            # tau_- = tau_+ it stands still: 0 to 1e-12 of its stroke)
             alpha = tau / (tau + params['friction.tau_plus'])
-            assert expected == pytest.approx(eq_3_15(delta, alpha), rel=EXACT,
-                                             abs=EXACT * abs(delta))
+            still = EXACT * abs(delta) if alpha == 0.5 else 0.0
+            assert expected == pytest.approx(eq_3_15(delta, alpha), rel=EXACT, abs=still)
             assert root['speed'][i, j] == expected / stroke.period
             closed = predict(stroke, law)
             assert root['predicted'][i, j] == closed.displacement

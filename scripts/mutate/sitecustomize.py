@@ -28,7 +28,7 @@ returns by (1 + SCALE), once each module is imported:
   solve: solve_velocity, batch.velocities, the simulator's odometry velocity);
 - identified: identify.fit's coefficients and their intervals (`crawler identify`,
   the estimator's /crawler/identified);
-- cycle_identified: estimation.identify's alpha and beta of one cycle ((3.15), (3.17)
+- cycle_identified: estimation.breather_ratios' alpha and beta of one cycle ((3.15), (3.17)
   inverted; the estimator's progress rows).
 
 CRAWLER_MUTATION_LOG names a file to which each process appends one line per module it
@@ -112,15 +112,15 @@ def _identify(identify) -> None:
 def _estimation(estimation) -> None:
     if KIND != 'cycle_identified':
         return
-    identify = estimation.identify
+    ratios = estimation.breather_ratios
 
     def mutated(*args, **kwargs):
-        result = identify(*args, **kwargs)
+        result = ratios(*args, **kwargs)
         for key in ('identified_alpha', 'identified_beta'):
             if key in result:
                 result[key] *= FACTOR
         return result
-    estimation.identify = mutated
+    estimation.breather_ratios = mutated
     _log('estimation')
 
 
