@@ -6,7 +6,7 @@ VENV := .venv
 # Keyed on requirements.txt: the venv is (re)installed only when the pins change.
 STAMP := $(VENV)/.requirements.stamp
 
-.PHONY: setup test demo soak stress paper sweep-bench table2 design-check clean
+.PHONY: setup test demo soak stress paper mutate sweep-bench table2 design-check clean
 
 setup: $(STAMP)
 	$(VENV)/bin/colcon --log-base log build --paths . --build-base build --install-base install
@@ -57,6 +57,14 @@ soak: setup
 STRESS_ARGS ?=
 stress: setup
 	. ./env.sh && python scripts/stress.py $(STRESS_ARGS)
+
+# Not part of `make test`: the core's results perturbed by 1e-11 and 1e-6 (displacement,
+# velocity, identified coefficients), one at a time, through scripts/mutate/sitecustomize.py
+# on PYTHONPATH (this target only); which test files catch each (docs/testing.md). About an
+# hour on a quiet machine; MUTATE_ARGS='--files test/test_theory.py --kinds displacement'.
+MUTATE_ARGS ?=
+mutate: setup
+	. ./env.sh && python scripts/mutate.py $(MUTATE_ARGS)
 
 # Not part of `make test`: the 10^6-point map at N = 10 (sweeps/map_1e6.yaml) on a LocalCluster
 # of one worker per core; the last line gives the time in all (docs/benchmarks.md, Sweeps).
