@@ -16,7 +16,10 @@
 
 import argparse
 import importlib
+import os
+import signal
 import sys
+import threading
 
 from crawler_ros import dds
 from crawler_ros.core.params import ParamError
@@ -43,11 +46,17 @@ def main(argv=None) -> int:
         argv: the arguments (default: the process's).
 
     Returns:
-        The verb's exit code; 2 for bad input (one line on stderr naming it), 130 on ^C.
+        The verb's exit code; 2 for bad input (one line on stderr naming it), 130 on ^C,
+        141 when stdout's reader has gone.
     """
     from crawler_ros.bag.errors import BagError
     from crawler_ros.harness import InstallError
     args = build_parser().parse_args(argv)
+    # A shell starts a background job with SIGINT ignored, and Python keeps that: `crawler bag
+    # play &` could not be stopped by the SIGINT that stops `ros2 bag play` (rclcpp installs
+    # its handler whatever it inherits). rclpy's handlers chain to this one.
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGINT, signal.default_int_handler)
     dds.use_profile()  # every verb's DDS participants (bag play, run, bench): the profile
     try:
         return args.func(args)
@@ -57,6 +66,11 @@ def main(argv=None) -> int:
         return 2
     except KeyboardInterrupt:
         return 130
+    except BrokenPipeError:
+        # `crawler bag info BAG | head`: the reader left; say nothing more (Python's advice:
+        # stdout to devnull, so that the interpreter's final flush does not raise again)
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141  # 128 + SIGPIPE, as a shell reports a process a closed pipe killed
 
 
 if __name__ == '__main__':
