@@ -20,6 +20,7 @@ import os
 import signal
 import sys
 import threading
+from typing import Optional, Sequence
 
 from crawler_ros import dds
 from crawler_ros.core.params import ParamError
@@ -38,7 +39,7 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def main(argv=None) -> int:
+def main(argv: Optional[Sequence[str]] = None) -> int:
     """
     Run one verb.
 
