@@ -37,6 +37,7 @@ from crawler_ros.core import params as schema
 from crawler_ros.core.contract import GaitDescription
 from crawler_ros.core.estimation import CycleTracker
 from crawler_ros.core.schedule import NS, run_cycles, Schedule
+from crawler_ros.core.theory import eq_3_14, predict
 import numpy as np
 import pytest
 from rosbags.typesys import get_typestore, Stores
@@ -155,6 +156,23 @@ def test_odometry_equals_the_core_bit_for_bit(recorded):
     assert positions == lengths
 
 
+def test_odometry_velocity_is_the_papers(recorded):
+    """The simulator's velocity: the balance at each setpoint, (3.14) for the dry breather."""
+    require_complete(recorded)
+    params, schedule, _ = expected_run()
+    alpha = schema.build_friction(params).alpha
+    odom = recorded['streams']['/crawler/odom']
+    stamps = [stamp_ns(m.header.stamp) for m in odom]
+    lengths = [schedule.sample(k)[0].sum() for k in range(len(odom))]
+    assert odom[0].twist.twist.linear.x == 0.0              # nothing integrated yet
+    for k in range(1, len(odom)):
+        rate = (lengths[k] - lengths[k - 1]) / ((stamps[k] - stamps[k - 1]) / NS)
+        want = eq_3_14(rate, alpha)
+        # a closed form against the balance at the interval's end: to 1e-12 of the rate
+        assert abs(odom[k].twist.twist.linear.x - want) <= 1e-12 * abs(rate), (k, rate)
+    assert max(abs(m.twist.twist.linear.x) for m in odom) > 0.0
+
+
 def test_progress_agrees_with_the_odometry(recorded):
     require_complete(recorded)
     _, schedule, _ = expected_run()
@@ -164,6 +182,9 @@ def test_progress_agrees_with_the_odometry(recorded):
     for msg in streams['/crawler/progress']:
         statuses.update(progress_of(msg))
     n = schedule.samples
+    params = schema.resolve({'gait.cycles': CYCLES})
+    paper = predict(schema.build_stroke(params), schema.build_friction(params))
+    assert sorted(statuses) == list(range(1, CYCLES + 1))
     for cycle, values in statuses.items():
         (t0, x0), (t1, x1) = odom[(cycle - 1) * n], odom[cycle * n]
         assert values['measured'] == repr(x1 - x0)
@@ -171,7 +192,11 @@ def test_progress_agrees_with_the_odometry(recorded):
         assert values['header.stamp'] == str(t1)
         measured, predicted = float(values['measured']), float(values['predicted'])
         assert values['abs_error'] == repr(abs(measured - predicted))
-        assert values['regime'] and values['equation']
+        # the default breather on the dry law (3, 1): (3.15), (2 alpha - 1)|delta| = 0.05 m,
+        # from the paper alone; the cycle meets it to 1e-12 (docs/interfaces.md)
+        assert (values['regime'], values['equation']) == (paper.regime, '(3.15)')
+        assert predicted == pytest.approx(0.05, rel=1e-12, abs=0.0)
+        assert measured == pytest.approx(predicted, rel=1e-12, abs=0.0)
 
 
 def test_replay_is_identical(recorded, capsys):
@@ -252,26 +277,25 @@ def test_playback_into_a_fresh_estimator(recorded, tmp_path):
         assert listener.spin_until(
             lambda: listener.node.count_publishers('/crawler/progress') > 0, 20.0), \
             'the estimator did not come up'
-        # Not /crawler/progress: only the fresh estimator's output is to be seen. In a loop
-        # until it has reported every cycle: DDS discovery of a new process can take
-        # seconds on a busy machine, and what a player that has exited sent is gone (the
-        # tracker takes the repeated odometry as duplicates).
+        # Not /crawler/progress: only the fresh estimator's output is to be seen. Played once
+        # the estimator's readers of every played topic are matched: reliable, none is lost.
         player = subprocess.Popen(
-            [CRAWLER, 'bag', 'play', str(recorded['bag']), '--rate', '4.0', '--wait', '0.5',
-             '--loop', '--topics', '/crawler/config', '/crawler/gait', '/crawler/odom',
-             '/clock'], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-            start_new_session=True)
+            [CRAWLER, 'bag', 'play', str(recorded['bag']), '--rate', '4.0', '--wait', '30',
+             '--wait-for-subscribers', '--topics', '/crawler/config', '/crawler/gait',
+             '/crawler/odom', '/clock'], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+            text=True, start_new_session=True)
+        # the player ends once its reliable writers were acknowledged (or 2 s after)
         done = listener.spin_until(
-            lambda: len(listener.statuses) >= CYCLES or player.poll() is not None, 30.0)
-        assert player.poll() is None, f'the player ended: {player.communicate(timeout=5)[0]}'
+            lambda: len(listener.statuses) >= CYCLES and player.poll() is not None, 60.0)
         assert done, f'cycles from the fresh estimator: {sorted(listener.statuses)}'
-        listener.spin_until(lambda: False, 1.0)  # a cycle published twice would show now
+        # a repeat has no event to wait for: a second more after every input was taken
+        listener.spin_until(lambda: False, 1.0)
     finally:
         played = stop(player) if player is not None else 0
         code = stop(estimator)
         log.close()
         listener.close()
-    assert played in (0, 130, -signal.SIGINT), player.communicate()[0]
+    assert played == 0, player.communicate()[0]  # it ended by itself, every message played
     assert code in (0, -signal.SIGINT), (tmp_path / 'estimator.log').read_text()
     assert sorted(listener.statuses) == sorted(recorded_statuses)
     assert set(listener.published.values()) == {1}, listener.published
@@ -409,8 +433,10 @@ def test_identify_and_replay_take_the_same_cycles_from_a_bag_whose_config_change
     # the live estimator followed the change: cycles 3 and 4 have the new prediction
     alpha_before, alpha_after = 3.0 / 4.0, 5.0 / 6.0
     amplitude = schema.DEFAULTS['gait.amplitude']
+    # (3.15) before and after the change: closed forms, to rounding
     assert [float(live[c]['predicted']) for c in (1, 2, 3, 4)] == pytest.approx(
-        [(2 * alpha_before - 1) * amplitude] * 2 + [(2 * alpha_after - 1) * amplitude] * 2)
+        [(2 * alpha_before - 1) * amplitude] * 2 + [(2 * alpha_after - 1) * amplitude] * 2,
+        rel=1e-12, abs=0.0)
     outcome = reestimate(bag)
     assert outcome.identical, outcome.differences    # the replay followed it too
     found, configured, _ = bag_observations(bag)

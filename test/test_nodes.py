@@ -104,7 +104,9 @@ def test_simulator_takes_a_burst_and_reports_a_jump(ros):
     for k in range(burst):
         pub.publish(setpoint(k * 1000, [1.0 + 0.05 * (k % 2)]))
     pub.publish(setpoint(burst * 1000, [2.5]))  # a 138 % step
-    assert spin_until(lambda: len(inbox['odom']) == burst + 1, timeout=30.0)
+    # a wait, not a claim (the count is): 3001 messages through one in-process executor
+    # took over 30 s at a load of 10-12 on 2 cores
+    assert spin_until(lambda: len(inbox['odom']) == burst + 1, timeout=120.0)
     assert sim.counts['integrated'] == burst + 1 and sim.counts['jumps'] == 1
     assert all(math.isfinite(m.pose.pose.position.x) for m in inbox['odom'])
     assert 'changed by 138%' in sim.last_reason
@@ -168,9 +170,12 @@ def test_fast_mode_pipeline_and_change_at_cycle_boundary(ros):
     add(Estimator(context=context))
     node, inbox = probe(context, add)
     gen = add(GaitGenerator(context=context, parameter_overrides=fast))
-    assert spin_until(lambda: len(inbox['progress']) >= 1)
+    # waits, not claims (the counts are): the first cycle took over 10 s at a load of 13
+    assert spin_until(lambda: len(inbox['progress']) >= 1, timeout=60.0)
     assert gen.set_parameters([Parameter('gait.amplitude', value=0.2)])[0].successful
-    assert spin_until(lambda: len(inbox['progress']) >= 100, timeout=60.0)
+    # 100 cycles of 50 setpoints, some 20 000 callbacks on one in-process executor, took
+    # over 60 s at a load of 8-12 on 2 cores
+    assert spin_until(lambda: len(inbox['progress']) >= 100, timeout=240.0)
     rows = [{kv.key: kv.value for kv in m.status[0].values} for m in inbox['progress']]
     assert [int(r['cycle']) for r in rows] == list(range(1, 101))
     announced = [json.loads(m.data) for m in inbox['gait']]
@@ -178,12 +183,13 @@ def test_fast_mode_pipeline_and_change_at_cycle_boundary(ros):
     switch = announced[1]['first_cycle']  # cycles done when the new stroke starts
     assert 1 <= switch < 100
     measured = [float(r['measured']) for r in rows]
-    # (3.15) with alpha = 0.75: 0.5 |delta|, before and after the change at the boundary
-    assert measured[:switch] == pytest.approx([0.05] * switch, rel=1e-9)
-    assert measured[switch:] == pytest.approx([0.10] * (100 - switch), rel=1e-9)
+    # (3.15) with alpha = 0.75: 0.5 |delta|, before and after the change at the boundary,
+    # exact (docs/interfaces.md: 1e-12; x1 <= 10 m rounds a cycle by 4e-14 at most)
+    assert measured[:switch] == pytest.approx([0.05] * switch, rel=1e-12, abs=0.0)
+    assert measured[switch:] == pytest.approx([0.10] * (100 - switch), rel=1e-12, abs=0.0)
     assert all(r['equation'] == '(3.15)' for r in rows)
     # every setpoint, the closing one too (this probe takes one per spin: let it catch up)
-    assert spin_until(lambda: len(inbox['setpoints']) >= 100 * 50 + 1, timeout=60.0)
+    assert spin_until(lambda: len(inbox['setpoints']) >= 100 * 50 + 1, timeout=240.0)
     assert len(inbox['setpoints']) == 100 * 50 + 1
 
 
@@ -210,7 +216,8 @@ def test_estimator_identifies_alpha_from_a_dry_breather(ros):
     assert spin_until(lambda: inbox['progress'])
     status = inbox['progress'][0].status[0]
     values = {kv.key: kv.value for kv in status.values}
-    assert float(values['identified_alpha']) == pytest.approx(0.75)
-    assert float(values['configured_alpha']) == pytest.approx(0.8)
+    # (3.15) inverted and the closed form: exact but for rounding (values are repr'd)
+    assert float(values['identified_alpha']) == pytest.approx(0.75, rel=1e-12, abs=0.0)
+    assert float(values['configured_alpha']) == pytest.approx(0.8, rel=1e-12, abs=0.0)
     assert status.level == b'\x01'  # 0.1 against 0.12 predicted: a WARN
-    assert float(values['predicted']) == pytest.approx(0.6 * 0.2)
+    assert float(values['predicted']) == pytest.approx(0.6 * 0.2, rel=1e-12, abs=0.0)

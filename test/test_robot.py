@@ -22,6 +22,7 @@ from crawler_ros.core import params as schema
 from crawler_ros.core.friction import Friction
 from crawler_ros.core.schedule import NS, Schedule
 from crawler_ros.core.sensor import measured_run, SensorModel
+from crawler_ros.nodes import cdr
 from crawler_ros.nodes.estimator import Estimator
 from crawler_ros.nodes.qos import PROGRESS_QOS
 from diagnostic_msgs.msg import DiagnosticArray
@@ -93,7 +94,9 @@ def test_best_effort_jittered_noisy_odometry_with_a_clock_offset_closes_each_cyc
     for row in rows:
         error, u = abs(float(row['measured']) - 0.05), float(row['uncertainty'])
         assert 0.0 < u < 5e-4 and error < 3.0 * u + 1e-4
-        assert float(row['t_start']) == pytest.approx(2000.0 + (int(row['cycle']) - 1))
+        # the boundary stamps are whole ns (the schedule), written in seconds: rounding only
+        assert float(row['t_start']) == pytest.approx(2000.0 + (int(row['cycle']) - 1),
+                                                      rel=1e-12, abs=0.0)
     assert spin_until(lambda: len(inbox['summary']) >= 3)
     summary = {kv.key: kv.value for kv in inbox['summary'][-1].status[0].values}
     assert inbox['summary'][-1].status[0].name == 'crawler/summary'
@@ -121,6 +124,18 @@ def test_odometry_without_a_gait_is_a_warning_with_its_reason(ros):
                    if 'estimator' in s.name)
 
 
+def bag_stamps(recorder, topic: str) -> list:
+    """Return a list that fills with the header stamps of `topic` as the recorder writes it."""
+    stamps, write = [], recorder.writer.write
+
+    def writing(name, timestamp_ns, data):
+        write(name, timestamp_ns, data)
+        if name == topic:
+            stamps.append(cdr.odometry_stamp_x(data)[0])
+    recorder.writer.write = writing
+    return stamps
+
+
 def robot_run(ros, emulated, cycles=2, bag=None):
     """Gait generator (real time), emulator and estimator on /robot/odom; the progress."""
     from crawler_ros.nodes.emulator import Emulator
@@ -145,14 +160,19 @@ def robot_run(ros, emulated, cycles=2, bag=None):
     # a robot streams before the gait starts: the first boundary is bracketed
     assert spin_until(lambda: estimator.best_effort is not None
                       and len(estimator.measured) > 10)
-    if recorder:  # the bag must hold the samples the estimator's first window holds
+    if recorder:
         assert spin_until(lambda: '/robot/odom' in recorder.recording)
-        spin_until(lambda: False, timeout=0.3)
+        written = bag_stamps(recorder, '/robot/odom')
+        # the bag must hold the samples the estimator's first window holds: some before the
+        # gait's first boundary (a window takes 4 a side)
+        assert spin_until(lambda: len(written) >= 8)
     add(GaitGenerator(context=context, parameter_overrides=gait))
     assert spin_until(lambda: len(inbox['progress']) >= cycles, timeout=20.0)
     if recorder:
         assert spin_until(lambda: recorder.writer.counts.get('/crawler/progress', 0) >= cycles)
-        spin_until(lambda: False, timeout=0.3)
+        # and every sample the live estimator had when it closed the last cycle
+        last = estimator.last_stamp_ns + int(round(emulated.get('clock_offset', 0.0) * NS))
+        assert spin_until(lambda: written and written[-1] >= last)
         recorder.close()
     rows = [{kv.key: kv.value for kv in m.status[0].values} for m in inbox['progress']]
     assert spin_until(lambda: len(inbox['summary']) >= cycles)
@@ -178,8 +198,10 @@ def test_the_estimator_on_the_emulated_robot_is_within_the_noise(ros):
 def test_a_substrate_other_than_the_configured_one_is_reported(ros):
     # alpha = 2/3 on the robot: (3.15) gives 0.033 m, the configured alpha = 3/4 0.05 m
     rows, levels, summary, identified = robot_run(ros, {'tau_minus': 2.0, 'tau_plus': 1.0})
+    # sensor noise 1e-4 m per sample, interpolated at both boundaries: 1e-3 is 5 sd and more
     assert all(float(r['measured']) == pytest.approx(0.1 / 3.0, abs=1e-3) for r in rows)
     assert set(levels) == {b'\x01'} and summary['agrees'] == 'False'
+    # alpha = (1 + measured/delta)/2: the 1e-3 above over delta = 0.1, halved: 0.005, doubled
     assert float(rows[-1]['identified_alpha']) == pytest.approx(2.0 / 3.0, abs=0.01)
     # live identification (crawler/identified): the robot's substrate, not the configured one
     assert identified['model'] == 'dry' and identified['cycles'] == '2'
@@ -216,12 +238,15 @@ def test_the_stroke_goes_out_as_ros2_control_commands(ros):
         Parameter('commands.joints', value='slider'),
         Parameter('commands.zero_offset', value=0.9)]))
     assert spin_until(lambda: len(trajectories) >= 2 and len(forward) >= 21)
-    assert forward[0].data.tolist() == pytest.approx([0.1])  # L = 1.0 at the zero 0.9
-    assert max(m.data[0] for m in forward) == pytest.approx(0.2)  # L + delta - 0.9
+    # the lengths less the zero, in floats: to rounding
+    # L = 1.0 at the zero 0.9; L + delta - 0.9
+    assert forward[0].data.tolist() == pytest.approx([0.1], rel=1e-12, abs=0.0)
+    assert max(m.data[0] for m in forward) == pytest.approx(0.2, rel=1e-12, abs=0.0)
     first = trajectories[0]
     assert first.joint_names == ['slider'] and len(first.points) == 10
     assert first.points[-1].time_from_start.nanosec == 200_000_000
-    assert first.points[4].positions[0] == pytest.approx(0.1 + 0.1 * np.sin(np.pi / 2) ** 2)
+    assert first.points[4].positions[0] == pytest.approx(0.1 + 0.1 * np.sin(np.pi / 2) ** 2,
+                                                         rel=1e-12, abs=0.0)
 
 
 @pytest.mark.parametrize('limit, value, named', [
@@ -258,8 +283,9 @@ def test_the_emulator_moves_on_forward_commands_and_refuses_bad_ones(ros):
         pub.publish(Float64MultiArray(data=bad))
     assert spin_until(lambda: emulator.counts['rejected'] == 3)
     assert emulator.counts['commands'] == 11
-    # a dry law extended by delta = 0.1 m: x1 goes back by (1 - alpha) delta (3.15)
-    assert spin_until(lambda: odom[-1].pose.pose.position.x == pytest.approx(-0.025, abs=1e-9))
+    # a dry law extended by delta = 0.1 m: x1 goes back by (1 - alpha) delta (3.15), exactly
+    # (commands 0.01 apart in floats: the lengths reach 1.1 to rounding, 1e-15)
+    assert spin_until(lambda: odom[-1].pose.pose.position.x == pytest.approx(-0.025, abs=1e-12))
     assert all(np.isfinite(m.pose.pose.position.x) for m in odom)
 
 
