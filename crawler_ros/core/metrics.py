@@ -42,6 +42,7 @@ from typing import Sequence
 import numpy as np
 
 from .batch import law_array, Laws, velocities
+from .friction import Friction
 from .schedule import batch_cycle_displacements, Schedule
 from .strokes import Stroke
 
@@ -104,6 +105,25 @@ def evaluate(strokes: Sequence[Stroke], frictions: Laws, rate: float,
     efficiency = np.where(moved, displacement / np.where(moved, dissipation, 1.0), 0.0)
     return CycleMetrics(displacement, period, displacement / period, dissipation,
                         efficiency, travel, resting / period, peak)
+
+
+def peak_force(lengths: np.ndarray, rates: np.ndarray, friction: Friction) -> float:
+    """
+    Return the largest internal force |N| [N] over a path's shapes.
+
+    Args:
+        lengths: the shapes (K, N) [m].
+        rates: each shape's length rates (K, N) [m/s].
+        friction: one Friction.
+
+    Returns:
+        max |N(s)| over the body and the K shapes, as `evaluate` takes it at each shape.
+    """
+    lengths = np.atleast_2d(np.asarray(lengths, dtype=float))
+    rates = np.atleast_2d(np.asarray(rates, dtype=float))
+    laws = law_array(friction, len(lengths))
+    _, _, force = _state(lengths, rates, velocities(lengths, rates, laws), laws)
+    return float(np.max(force))
 
 
 def _integrals(pending, laws, nodes: int, figures) -> None:

@@ -27,12 +27,11 @@ from typing import Optional, Sequence, Tuple
 from crawler_ros.core import metrics
 from crawler_ros.core.arrays import FloatArray
 from crawler_ros.core.batch import step
+from crawler_ros.core.params import OBJECTIVES
 from crawler_ros.core.schedule import Schedule
 from crawler_ros.core.strokes import Stroke
 import numpy as np
 import numpy.typing as npt
-
-OBJECTIVES = ('speed', 'displacement', 'efficiency')
 
 
 @dataclass(frozen=True)
