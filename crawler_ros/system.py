@@ -27,7 +27,7 @@ exits with a one-line error; `crawler run --fast` checks before it starts anythi
 
 from dataclasses import dataclass, field
 import re
-from typing import Optional
+from typing import Iterable, Optional, Tuple, Union
 
 from crawler_ros.core.params import DEFAULTS, load_file, OBJECTIVES, ParamError
 
@@ -91,7 +91,7 @@ def namespace(text: str) -> str:
     return '/' + '/'.join(tokens)
 
 
-def flag(value) -> bool:
+def flag(value: Union[bool, str]) -> bool:
     """Read a launch-style boolean ('true'/'false', any case) or a bool."""
     if isinstance(value, bool):
         return value
@@ -103,7 +103,7 @@ def flag(value) -> bool:
     raise ParamError(f'not a boolean: {value!r} (true or false)')
 
 
-def uses_sim_time(spec: NodeSpec, fast: bool, use_sim_time=None) -> bool:
+def uses_sim_time(spec: NodeSpec, fast: bool, use_sim_time: Optional[bool] = None) -> bool:
     """Fast mode: every node but the clock's source. Else as asked (default: wall time)."""
     if fast:
         return not spec.clock_source
@@ -123,10 +123,12 @@ class Process:
 
     @property
     def executable(self) -> str:
+        """Return the node's executable, as `ros2 run crawler_ros` names it."""
         return self.spec.executable
 
     @property
     def remappings(self) -> list:
+        """Return the (from, to) remaps: the node's, then this plan's."""
         return [tuple(pair) for pair in self.spec.remaps + self.extra_remaps]
 
     def ros_arguments(self) -> list:
@@ -144,10 +146,11 @@ def _yaml(value) -> str:
     return ('true' if value else 'false') if isinstance(value, bool) else str(value)
 
 
-def plan(params_file: str, namespace_: str = DEFAULT_NAMESPACE, fast=False, record=True,
-         use_sim_time=None, log_level: str = 'info', robot_odom: str = '',
-         robot_commands: str = '', params: Optional[dict] = None, adapt=False,
-         objective: str = 'speed') -> list:
+def plan(params_file: str, namespace_: str = DEFAULT_NAMESPACE,
+         fast: Union[bool, str] = False, record: Union[bool, str] = True,
+         use_sim_time: Union[bool, str, None] = None, log_level: str = 'info',
+         robot_odom: str = '', robot_commands: str = '', params: Optional[dict] = None,
+         adapt: Union[bool, str] = False, objective: str = 'speed') -> list:
     """
     Return the processes of one crawler, in start order (stage 0, then stage 1).
 
@@ -220,7 +223,8 @@ def plan(params_file: str, namespace_: str = DEFAULT_NAMESPACE, fast=False, reco
 
 
 def robot_links(executable: str, robot_odom: str, robot_commands: str,
-                commands_output: str, recorder_topics: str = '', record: bool = False):
+                commands_output: str, recorder_topics: str = '',
+                record: bool = False) -> Tuple[tuple, dict]:
     """
     Return (remaps, overrides) of one node with a robot in the loop; ((), {}) without one.
 
@@ -252,7 +256,7 @@ def robot_links(executable: str, robot_odom: str, robot_commands: str,
     return (), {}
 
 
-def stages(processes) -> list:
+def stages(processes: Iterable[Process]) -> list:
     """Group a plan by start stage: [[stage 0 processes], [stage 1 processes]]."""
     found = sorted({p.spec.stage for p in processes})
     return [[p for p in processes if p.spec.stage == s] for s in found]

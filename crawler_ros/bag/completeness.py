@@ -25,8 +25,9 @@ missing, with the stamps of the first gap. No rclpy: bags are checked offline.
 
 import bisect
 from dataclasses import dataclass
+from pathlib import Path
 import struct
-from typing import Optional
+from typing import Iterable, Optional, TextIO, Union
 
 from crawler_ros.core.contract import ContractError, GaitDescription
 
@@ -64,10 +65,12 @@ class _Segment:
         return cycle * len(self.offsets) + bisect.bisect_right(self.offsets, rest)
 
     def stamp(self, index: int) -> int:
+        """Return the stamp [ns] of this segment's sample number `index` (from 0)."""
         cycle, sample = divmod(index, len(self.offsets))
         return self.start + cycle * self.period + self.offsets[sample]
 
     def on_schedule(self, t: int) -> bool:
+        """Whether `t` [ns] is one of this segment's scheduled stamps."""
         if t < self.start or (self.stop is not None and t >= self.stop):
             return False
         rest = (t - self.start) % self.period
@@ -172,6 +175,7 @@ class Gap:
     last_ns: int
 
     def text(self) -> str:
+        """Describe the gap: its count, first and last stamp in s and ns."""
         return (f'{self.count} from {self.first_ns / 1e9:.9f} s to {self.last_ns / 1e9:.9f} s'
                 f' (stamps {self.first_ns}..{self.last_ns} ns)')
 
@@ -230,12 +234,14 @@ class StreamTrack:
             self._gap(end_ns + 1)
 
     def feed_pending(self) -> None:
+        """Take the stamps held while no gait was known, in order, once one is."""
         if self.pending and self.timeline:
             pending, self.pending = sorted(self.pending), []
             for held in pending:
                 self._take(held)
 
     def expected(self) -> int:
+        """Return the count of scheduled stamps so far: received plus missing."""
         return self.received + self.missing
 
     def line(self) -> str:
@@ -250,6 +256,7 @@ class StreamTrack:
         return text
 
     def to_dict(self) -> dict:
+        """Return this stream's counts and first gap [ns] as a JSON object."""
         gap = self.first_gap
         return {'received': self.received, 'expected': self.expected(),
                 'missing': self.missing, 'repeated': self.repeated,
@@ -280,6 +287,7 @@ class Completeness:
 
     @property
     def missing(self) -> int:
+        """Count the scheduled stamps missing over every stream."""
         return sum(t.missing for t in self.streams.values())
 
     def lines(self) -> list:
@@ -289,12 +297,14 @@ class Completeness:
         return [t.line() for t in self.streams.values() if t.missing or t.unexpected]
 
     def to_dict(self) -> dict:
+        """Return the verdict and every stream's counts as a JSON object."""
         return {'complete': self.complete, 'missing': self.missing, 'end_ns': self.end_ns,
                 'gait': self.gait,
                 'streams': {name: t.to_dict() for name, t in self.streams.items()}}
 
 
-def tracks(timeline: Timeline, topics=STAMPED_TOPICS) -> dict:
+def tracks(timeline: Timeline, topics: Iterable[str] = STAMPED_TOPICS) -> dict:
+    """Return one StreamTrack per topic, all on `timeline`, by topic name."""
     return {name: StreamTrack(name, timeline) for name in topics}
 
 
@@ -321,7 +331,7 @@ def conclude(timeline: Timeline, streams: dict, through_end: bool,
     return Completeness(streams, end, bool(timeline), gait_topic)
 
 
-def check(path, through_end: bool = False) -> Completeness:
+def check(path: Union[str, Path], through_end: bool = False) -> Completeness:
     """Check the stamped streams of a bag against its gait descriptions (BagError if unread)."""
     from crawler_ros.bag.names import CrawlerTopics
     from crawler_ros.bag.reader import read_raw, summary
@@ -360,7 +370,7 @@ def cdr_string(data: bytes) -> str:
     return data[8:8 + max(length - 1, 0)].decode('utf-8', errors='replace')
 
 
-def check_run(bag, finished: bool, out) -> bool:
+def check_run(bag: Union[str, Path], finished: bool, out: TextIO) -> bool:
     """
     `crawler run`'s check of its bag: one line per short stream on `out`; True if complete.
 

@@ -21,6 +21,8 @@ checked no further than JSON; completeness comes from bag/completeness.py.
 
 import datetime
 import json
+from pathlib import Path
+from typing import Union
 
 from crawler_ros.bag.errors import BagError
 from crawler_ros.core.contract import (ContractError, GaitDescription, raw_json,
@@ -30,7 +32,7 @@ STRING = 'std_msgs/msg/String'
 DIAGNOSTIC_ARRAY = 'diagnostic_msgs/msg/DiagnosticArray'
 
 
-def bag_info(path) -> dict:
+def bag_info(path: Union[str, Path]) -> dict:
     """Summarize a bag as a JSON-able dict, with the crawler's gait, parameters, cycles."""
     from crawler_ros.bag.names import CrawlerTopics
     from crawler_ros.bag.reader import expect_type, read_messages, summary
@@ -98,7 +100,8 @@ def _config_text(config) -> str:
         return json.dumps(config)
     flat = {}
 
-    def walk(prefix, value):
+    def walk(prefix: str, value: object) -> None:
+        """Flatten `value` into `flat`, nested keys joined with dots under `prefix`."""
         if isinstance(value, dict):
             for k, v in value.items():
                 walk(f'{prefix}.{k}' if prefix else k, v)

@@ -14,8 +14,9 @@
 
 """Play a bag back onto the graph: raw bytes, recorded timing, recorded QoS (rclpy)."""
 
+from pathlib import Path
 import time
-from typing import Callable, Optional, Sequence
+from typing import Callable, List, Optional, Sequence, Union
 
 from crawler_ros.bag import ros as bag_ros
 from crawler_ros.bag.errors import BagError
@@ -32,7 +33,7 @@ CLOCK_STEP_NS = 10_000_000
 SLICE = 0.05
 
 
-def play(path, *, rate: float = 1.0, topics: Optional[Sequence[str]] = None,
+def play(path: Union[str, Path], *, rate: float = 1.0, topics: Optional[Sequence[str]] = None,
          loop: bool = False, wait: float = 1.0, subscribed: bool = False,
          log: Callable[[str], None] = print) -> int:
     """
@@ -107,7 +108,8 @@ def play(path, *, rate: float = 1.0, topics: Optional[Sequence[str]] = None,
 def _wait_for_subscribers(context: Context, seconds: float, publishers: dict,
                           subscribed: bool) -> list:
     """Wait `seconds`, or until each publisher has a matched subscriber: those without."""
-    def unmatched():
+    def unmatched() -> List[str]:
+        """Return the topics whose publisher has no matched subscriber yet."""
         return [t for t, p in publishers.items() if not p.get_subscription_count()]
     if not subscribed:
         _sleep(context, seconds)

@@ -52,6 +52,7 @@ from crawler_ros.bag.errors import BagError
 from crawler_ros.bag.metadata import JOURNAL, JOURNAL_FORMAT, OPEN_DIR
 from rosbags.interfaces import Qos
 from rosbags.typesys import get_types_from_msg, get_typestore, Stores, TypesysError
+from rosbags.typesys.store import Typestore
 
 # [s] between two MCAP flushes at least: a recorder more than flush_seconds behind would
 # otherwise end a chunk per message. A sqlite3 flush closes a file: flush_seconds apart
@@ -372,7 +373,7 @@ class BagWriter:
         return self._definitions[msgtype]
 
 
-def load_definition(typestore, msgtype: str, _depth: int = 0) -> None:
+def load_definition(typestore: Typestore, msgtype: str, _depth: int = 0) -> None:
     """
     Register a type missing from `typestore` from its .msg file under AMENT_PREFIX_PATH.
 

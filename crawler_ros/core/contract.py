@@ -39,7 +39,7 @@ record and the field. Only the standard library is imported: every part may use 
 from dataclasses import dataclass, field
 import json
 import math
-from typing import Any, ClassVar, Iterable, Mapping, Optional, Union
+from typing import Any, ClassVar, Iterable, Mapping, Optional, Self, Union
 
 NS = 1_000_000_000
 # The wire's value of an unknown uncertainty (docs/interfaces.md, /crawler/progress).
@@ -152,7 +152,7 @@ class _Record:
         raise NotImplementedError
 
     @classmethod
-    def from_dict(cls, document: Any):
+    def from_dict(cls, document: Any) -> Self:
         """Read the dict of `to_dict` (every record has its own)."""
         raise NotImplementedError
 
@@ -162,7 +162,7 @@ class _Record:
                           allow_nan=False)
 
     @classmethod
-    def from_json(cls, text: Union[str, bytes]):
+    def from_json(cls, text: Union[str, bytes]) -> Self:
         """Read the JSON text of `to_json` (ContractError if malformed)."""
         return cls.from_dict(_document(text, cls.RECORD))
 
@@ -899,7 +899,8 @@ class NextExperiment:
         record, key = IdentifiedLaw.RECORD, 'next_experiment'
         document = _mapping(document, key, record)
 
-        def number(name):
+        def number(name: str) -> float:
+            """Read the finite number at `name` of the next experiment's document."""
             return _number(_get(document, name, record), f'{key}.{name}', record)
         limits = _mapping(document.get('limits', {}), f'{key}.limits', record)
         return cls(_text(_get(document, 'coefficient', record), f'{key}.coefficient', record),
@@ -992,7 +993,8 @@ class ModelTest:
         document = _mapping(document, key, record)
         dof = _list(_get(document, 'dof', record), f'{key}.dof', record)
 
-        def text(name):
+        def text(name: str) -> str:
+            """Read the text at `name` of the test's document."""
             return _text(_get(document, name, record), f'{key}.{name}', record)
         return cls(text('model'), text('against'), text('statistic'),
                    _number(_get(document, 'value', record), f'{key}.value', record,

@@ -23,12 +23,16 @@ the odometry can judge (min_period).
 """
 
 import math
+from typing import Optional, Sequence, Tuple
 
 import numpy as np
+import numpy.typing as npt
 
 from . import params as schema
+from .friction import Friction
 from .metrics import evaluate, peak_force
 from .schedule import NS, Schedule
+from .strokes import Stroke
 
 # checked on every stroke's setpoints (check_limits), and what crawler identify keeps to
 LIMITS = ('commands.min_length', 'commands.max_length', 'commands.max_rate')
@@ -49,7 +53,7 @@ def limits_of(params: dict) -> dict:
     return {k: float(params.get(k, schema.DEFAULTS[k])) for k in LIMITS}
 
 
-def check_limits(schedule, params: dict, what: str = 'the stroke'):
+def check_limits(schedule: Schedule, params: dict, what: str = 'the stroke') -> None:
     """Raise ParamError naming the first limit the stroke's setpoints would exceed."""
     stamps = [schedule.stamp_ns(j) for j in range(schedule.samples + 1)]
     # the setpoints move linearly between their stamps, the last to the next cycle's first
@@ -57,7 +61,8 @@ def check_limits(schedule, params: dict, what: str = 'the stroke'):
                schedule.rates)
 
 
-def check_path(stamps_ns, lengths, params: dict, what: str = 'the stroke', rates=None):
+def check_path(stamps_ns: Sequence[int], lengths: npt.ArrayLike, params: dict,
+               what: str = 'the stroke', rates: Optional[npt.ArrayLike] = None) -> None:
     """
     Raise ParamError naming the first limit a sequence of setpoints would exceed.
 
@@ -82,7 +87,8 @@ def check_path(stamps_ns, lengths, params: dict, what: str = 'the stroke', rates
                                 f'commands.max_rate = {params["commands.max_rate"]!r} m/s')
 
 
-def check_force(stroke, friction, params: dict, rate: float, what: str = 'the stroke'):
+def check_force(stroke: Stroke, friction: Friction, params: dict, rate: float,
+                what: str = 'the stroke') -> None:
     """
     Raise ParamError if the stroke's peak internal force passes commands.max_force.
 
@@ -97,7 +103,8 @@ def check_force(stroke, friction, params: dict, rate: float, what: str = 'the st
                   what)
 
 
-def check_path_force(lengths, rates, friction, params: dict, what: str = 'the transition'):
+def check_path_force(lengths: npt.ArrayLike, rates: npt.ArrayLike, friction: Friction,
+                     params: dict, what: str = 'the transition') -> None:
     """
     Raise ParamError if a path's internal force passes commands.max_force (if set).
 
@@ -123,7 +130,7 @@ def _refuse_force(peak: float, friction, limit: float, what: str):
                                 f'{limit!r} N')
 
 
-def check_stroke(params: dict):
+def check_stroke(params: dict) -> Tuple[Stroke, Schedule]:
     """
     Build the stroke of `params` and check it as the gait generator sends it.
 
@@ -144,14 +151,15 @@ def check_stroke(params: dict):
     return stroke, schedule
 
 
-def peak_rate(schedule) -> float:
+def peak_rate(schedule: Schedule) -> float:
     """Return the fastest segment length rate [m/s] of a schedule: its rates and secants."""
     stamps = [schedule.stamp_ns(j) for j in range(schedule.samples + 1)]
     return path_rate(stamps, np.vstack([schedule.lengths, schedule.lengths[:1]]),
                      schedule.rates)
 
 
-def path_rate(stamps_ns, lengths, rates=None) -> float:
+def path_rate(stamps_ns: Sequence[int], lengths: npt.ArrayLike,
+              rates: Optional[npt.ArrayLike] = None) -> float:
     """Return the fastest rate [m/s] of setpoints moving linearly between their stamps."""
     lengths = np.asarray(lengths, dtype=float)
     # the setpoints move linearly between their stamps: the secant rates are commanded

@@ -22,6 +22,7 @@ point) plus the cross-field rules of the paper (delta < L, epsilon > -1, h > 1, 
 
 from dataclasses import dataclass
 import math
+from typing import Any, Tuple
 
 import numpy as np
 import yaml
@@ -171,7 +172,7 @@ _OPEN_HIGH = {'gait.segment_fraction'}
 _FRAMES = {'frames.odom_frame_id', 'frames.base_frame_id', 'frames.tf_frame_prefix'}
 
 
-def check_value(name: str, value):
+def check_value(name: str, value: Any) -> Any:
     """Check one value against its spec; returns it or raises ParamError."""
     spec = SPECS.get(name)
     if spec is None:
@@ -219,7 +220,7 @@ def _flatten(tree: dict, prefix: str = '') -> dict:
     return flat
 
 
-def read_yaml(path: str, what: str):
+def read_yaml(path: str, what: str) -> Tuple[Any, str]:
     """
     Return (document, text) of a YAML file; ParamError says why it cannot be read.
 
@@ -266,7 +267,7 @@ def load_file(path: str) -> dict:
     return flat
 
 
-def parse_assignment(text: str):
+def parse_assignment(text: str) -> Tuple[str, Any]:
     """`name=value` from the command line; YAML scalar syntax, ints accepted for doubles."""
     name, sep, raw = text.partition('=')
     name = name.strip()
@@ -331,6 +332,7 @@ def resolve(overrides: dict) -> dict:
 
 
 def build_friction(params: dict) -> Friction:
+    """Build the friction law of friction.* (tau_minus, tau_plus, mu_minus, mu_plus)."""
     try:
         return Friction(params['friction.tau_minus'], params['friction.tau_plus'],
                         params['friction.mu_minus'], params['friction.mu_plus'])
@@ -344,7 +346,7 @@ def _need_segments(params, count, kind):
                          f'got {params["body.segments"]}')
 
 
-def build_stroke(params: dict):
+def build_stroke(params: dict) -> strokes.Stroke:
     """Build the stroke the parameters describe; ParamError names what is inconsistent."""
     return _finite(_construct(params))
 

@@ -24,16 +24,21 @@ identify --json` (its intervals feed a robust design). The params file written i
 import json
 import os
 import sys
+from typing import Optional, Sequence, Tuple, TYPE_CHECKING
 
 from crawler_ros.core import params as schema
 from crawler_ros.core.hardware import NO_LIMIT
+
+if TYPE_CHECKING:  # the designer (numpy, pycma) loads only when run
+    from crawler_ros.design import Body, Design, LawSet, Limits
 
 # An unset limit (its default) takes the designer's: L/N times these, and (L/N) per second.
 DEFAULT_STRAIN = (0.5, 1.5)
 
 
-def run(params_file, assignments, law_file, objective, family, robust, out, figure,
-        max_period, seed, as_json) -> int:
+def run(params_file: Optional[str], assignments: Sequence[str], law_file: Optional[str],
+        objective: str, family: Optional[str], robust: bool, out: Optional[str],
+        figure: Optional[str], max_period: float, seed: int, as_json: bool) -> int:
     """
     Design, write the params file and the figure, print the design; 0, or ParamError.
 
@@ -80,7 +85,7 @@ def resolve(flat: dict) -> dict:
     return schema.resolve(keep)
 
 
-def problem(params: dict, max_period: float = 60.0):
+def problem(params: dict, max_period: float = 60.0) -> Tuple['Body', 'Limits']:
     """Return the Body and the Limits of the parameters (unset limits take the defaults)."""
     from crawler_ros.design import Body, Limits
     n, length = params['body.segments'], params['body.length']
@@ -103,7 +108,7 @@ def problem(params: dict, max_period: float = 60.0):
                    max_period))
 
 
-def read_law(path, params: dict):
+def read_law(path: Optional[str], params: dict) -> 'LawSet':
     """Return the LawSet: the params file's friction, or the identified law of `path`."""
     from crawler_ros.core.contract import ContractError, IdentifiedLaw
     from crawler_ros.design import LawSet
@@ -126,7 +131,7 @@ def _writable(path) -> None:
         raise schema.ParamError(f'{path}: its directory does not exist')
 
 
-def write_params(path: str, flat: dict, law, gait: dict) -> None:
+def write_params(path: str, flat: dict, law: 'LawSet', gait: dict) -> None:
     """Write the design as a ROS 2 params file: the input's parameters, the law, the gait."""
     import yaml
     values = {k: v for k, v in flat.items() if not k.startswith('gait.') or k == 'gait.rate'}
@@ -146,7 +151,7 @@ def write_params(path: str, flat: dict, law, gait: dict) -> None:
                        default_flow_style=None, width=99)
 
 
-def to_json(result, law, limits, params: dict) -> dict:
+def to_json(result: 'Design', law: 'LawSet', limits: 'Limits', params: dict) -> dict:
     """Return the document of docs/interfaces.md ("crawler design --json")."""
     law_part = dict(law.nominal.as_dict(), source=law.source)
     if law.intervals:
@@ -173,6 +178,7 @@ def to_json(result, law, limits, params: dict) -> dict:
 
 
 def format_design(document: dict) -> str:
+    """Return the design's text: objective, stroke, speed [m/s], margins, evaluations."""
     p = document['predicted']
     lines = [f"{document['objective']}: {document['value']:.6g} with a "
              f"{document['stroke']['family']} stroke",

@@ -25,7 +25,7 @@ that `crawler simulate` integrates. docs/design.md gives the objectives and the 
 from dataclasses import dataclass, field, replace
 import math
 import time
-from typing import Callable, Optional
+from typing import Callable, Optional, Sequence
 
 from crawler_ros.core import hardware
 from crawler_ros.core import strokes as st
@@ -79,7 +79,7 @@ class LawSet:
         return np.array(laws)
 
 
-def resists_both(law) -> bool:
+def resists_both(law: Sequence[float]) -> bool:
     """Tell whether the law (2.1) resists motion both ways (else nothing crawls)."""
     tm, tp, mm, mp = law
     return (tm > 0.0 or mm > 0.0) and (tp > 0.0 or mp > 0.0)
@@ -174,7 +174,8 @@ def _warm_start(name, found, body, limits):
     return fam.REGISTRY['loop'].cube(best['stroke'], body, limits, shape)
 
 
-def check_inputs(body, law, limits, objective, family, robust) -> None:
+def check_inputs(body: fam.Body, law: LawSet, limits: fam.Limits, objective: str,
+                 family: Optional[str], robust: bool) -> None:
     """Raise ParamError naming what makes the problem meaningless."""
     if objective not in OBJECTIVES:
         raise ParamError(f'--objective must be one of {", ".join(OBJECTIVES)}, got '
@@ -207,10 +208,12 @@ def _search_family(family, body, law, laws, limits, objective, seed, progress,
     if why:
         return {'skipped': why}
 
-    def score(points):
+    def score(points: np.ndarray) -> np.ndarray:
+        """Return the objective (P,) of a population of the family's cube (-inf: none)."""
         return _score(family, np.asarray(points), body, limits, laws, objective)
 
-    def report(restart, value, count):
+    def report(restart: int, value: float, count: int) -> None:
+        """Say the best objective value and the evaluations after a CMA-ES restart."""
         if progress is not None:
             progress(f'{family.name}: restart {restart + 1}/{restarts}, best {value:.6g} '
                      f'({count} evaluations)')
@@ -329,7 +332,7 @@ def _within(stroke, body, limits):
                      f'commands.max_rate = {limits.max_rate!r} m/s')
 
 
-def slower(stroke, factor: float, body):
+def slower(stroke: st.Stroke, factor: float, body: fam.Body) -> st.Stroke:
     """Return the stroke run `factor` (> 1) times slower."""
     if isinstance(stroke, st.Loop):
         return st.Loop(stroke.vertices, fam.aligned(np.array(stroke.durations) * factor,
@@ -378,7 +381,7 @@ def _final(stroke, family, body, law, laws, limits, objective) -> dict:
     return out
 
 
-def slack(schedule, params: dict) -> dict:
+def slack(schedule: Schedule, params: dict) -> dict:
     """Return how far inside each limit the setpoints stay (< 0: past it), in its unit."""
     lengths = np.asarray(schedule.lengths, dtype=float)
     return {'commands.min_length': float(lengths.min()) - params['commands.min_length'],

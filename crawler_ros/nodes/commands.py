@@ -26,7 +26,7 @@ is sent, with one line naming the limit; nothing is clipped.
 from builtin_interfaces.msg import Duration
 from crawler_ros.core import hardware
 from crawler_ros.core import params as schema
-from crawler_ros.core.schedule import NS
+from crawler_ros.core.schedule import NS, Schedule
 from rclpy.time import Time
 from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
@@ -45,7 +45,7 @@ def joint_names(params: dict) -> list:
     return names
 
 
-def check_limits(schedule, params: dict):
+def check_limits(schedule: Schedule, params: dict) -> None:
     """Raise ParamError naming the joints or the first limit the stroke would exceed."""
     joint_names(params)
     hardware.check_limits(schedule, params)
@@ -67,11 +67,12 @@ class CommandOutputs:
         return any(p is not None and p.get_subscription_count() > 0
                    for p in (self.forward, self.trajectory))
 
-    def configure(self, params: dict):
+    def configure(self, params: dict) -> None:
+        """Take the joint names and commands.zero_offset [m] of `params`."""
         self.names = joint_names(params)
         self.offset = params['commands.zero_offset']
 
-    def send(self, schedule, index: int, start_ns: int):
+    def send(self, schedule: Schedule, index: int, start_ns: int) -> None:
         """Send setpoint `index`: a forward command; a trajectory at each cycle's start."""
         lengths, _ = schedule.sample(index)
         if self.forward is not None:

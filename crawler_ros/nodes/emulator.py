@@ -24,6 +24,7 @@ offset, best-effort QoS (sensor data). Remap `odom` onto the robot's topic.
 
 from dataclasses import dataclass
 import time
+from typing import List, Optional
 
 from crawler_ros.core import params as schema
 from crawler_ros.core.contract import ContractError, GaitDescription, stamp_ns
@@ -151,10 +152,12 @@ class Emulator(ParameterMixin, GracefulNode, Node):
         body.command(NS // 100, lengths * 1.01)
         body.at(NS // 200)
 
-    def check_params(self, params: dict):
+    def check_params(self, params: dict) -> None:
+        """Check that `params` build the emulator's settings (law, sensor model)."""
         EmulatorSettings.of(params)
 
-    def on_parameters_applied(self, params: dict):
+    def on_parameters_applied(self, params: dict) -> None:
+        """Take the new sensor model and friction law (tau, mu) at once."""
         self.sensor = self.settings.sensor
         self.body.friction = self.settings.law
 
@@ -258,7 +261,8 @@ class Emulator(ParameterMixin, GracefulNode, Node):
         self.health.publish(OK, 'emulating', dict(self.counts, law=repr(self.body.friction)))
 
 
-def main(args=None):
+def main(args: Optional[List[str]] = None) -> int:
+    """Run the emulator node; return the exit code."""
     return spin_node(Emulator, args=args)
 
 

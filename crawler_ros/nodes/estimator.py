@@ -29,6 +29,7 @@ import dataclasses
 from dataclasses import dataclass
 import math
 import time
+from typing import Iterable, List, Optional, Tuple
 
 from crawler_ros.core import identify
 from crawler_ros.core import params as schema
@@ -141,10 +142,12 @@ class Estimator(ParameterMixin, GracefulNode, Node):
         self.last_odom_at = self.last_stamp_ns = None
         self.first_odom_at = self.last_closed_at = None
 
-    def check_params(self, params: dict):
+    def check_params(self, params: dict) -> None:
+        """Check that friction.* build a law (2.1) for the twin."""
         schema.build_friction(params)
 
-    def on_parameters_applied(self, params: dict):
+    def on_parameters_applied(self, params: dict) -> None:
+        """Take the new friction.* for the twin unless the simulator's config gave one."""
         if self.friction_source == 'estimator parameters':
             self.friction = self.settings.friction
 
@@ -318,7 +321,8 @@ class Estimator(ParameterMixin, GracefulNode, Node):
         self.health.publish(level, message, values)
 
 
-def twin_deviation(measured, twin, start_ns: int, end_ns: int):
+def twin_deviation(measured: Iterable[Tuple[int, float]], twin: Iterable[Tuple[int, float]],
+                   start_ns: int, end_ns: int) -> Optional[Tuple[float, int]]:
     """
     RMS of measured x minus the twin's over [start_ns, end_ns], their origins aligned.
 
@@ -343,7 +347,8 @@ def twin_deviation(measured, twin, start_ns: int, end_ns: int):
     return float(np.sqrt(np.mean(difference ** 2))), len(t)
 
 
-def main(args=None):
+def main(args: Optional[List[str]] = None) -> int:
+    """Run the estimator node; return the exit code."""
     return spin_node(Estimator, args=args)
 
 

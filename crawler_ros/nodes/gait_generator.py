@@ -36,11 +36,13 @@ from collections import deque
 from dataclasses import dataclass
 import os
 import time
+from typing import List, Optional
 
 from crawler_ros.core import hardware
 from crawler_ros.core import params as schema
 from crawler_ros.core import transition as path
 from crawler_ros.core.contract import GaitDescription, GaitSchedule, GaitTransition, stamp_ns
+from crawler_ros.core.schedule import Schedule
 from crawler_ros.nodes import cdr
 from crawler_ros.nodes.collector import CollectorPauses
 from crawler_ros.nodes.commands import CommandOutputs, joint_names
@@ -150,7 +152,8 @@ class GaitGenerator(ParameterMixin, GracefulNode, Node):
             self.timer = self.create_timer(1.0 / max(self.params['gait.rate'], 1.0),
                                            self._pump)
 
-    def check_params(self, params: dict):
+    def check_params(self, params: dict) -> None:
+        """Check the stroke, its joints and limits as it would be sent (nothing clipped)."""
         super().check_params(params)
         joint_names(params)
         _, schedule = hardware.check_stroke(params)
@@ -185,7 +188,7 @@ class GaitGenerator(ParameterMixin, GracefulNode, Node):
                                f'{found.period_ns / 1e9!r} s to the new stroke')
 
     @property
-    def after_schedule(self):
+    def after_schedule(self) -> Schedule:
         """Return the schedule of the epoch a running transition leads to."""
         return hardware.check_stroke(self.after[0])[1]
 
@@ -209,7 +212,7 @@ class GaitGenerator(ParameterMixin, GracefulNode, Node):
             held_ns=held_ns)
         self.gait_pub.publish(String(data=description.to_json()))
 
-    def on_parameters_applied(self, params: dict):
+    def on_parameters_applied(self, params: dict) -> None:
         """Announce the new gait now, for the next cycle boundary, and switch there."""
         self.params['gait.cycles'] = params['gait.cycles']
         if self.finished:
@@ -477,7 +480,8 @@ class GaitGenerator(ParameterMixin, GracefulNode, Node):
         self.health.publish(level, message, values)
 
 
-def main(args=None):
+def main(args: Optional[List[str]] = None) -> int:
+    """Run the gait generator node; return the exit code."""
     return spin_node(GaitGenerator, args=args)
 
 

@@ -46,6 +46,7 @@ import functools
 from pathlib import Path
 import sys
 import time
+from typing import Iterable, List, Optional
 
 from crawler_ros.bag import BagError, BagWriter
 from crawler_ros.bag import completeness
@@ -61,8 +62,10 @@ from crawler_ros.nodes.qos import (CLOCK_QOS, LATCHED_QOS, PROGRESS_QOS, SETPOIN
 from crawler_ros.nodes.spin import GracefulNode, spin_node, SpinSettings
 from crawler_ros.nodes.timers import steady_timer
 from rclpy.event_handler import SubscriptionEventCallbacks
+from rclpy.executors import Executor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.topic_endpoint_info import TopicEndpointInfo
 from std_msgs.msg import Header
 
 DISCOVERY_PERIOD = 0.5
@@ -450,7 +453,7 @@ class Recorder(ParameterMixin, GracefulNode, Node):
         }
         self.health.publish(level, message, values, hardware_id=str(self.bag))
 
-    def wind_down(self, executor) -> None:
+    def wind_down(self, executor: Executor) -> None:
         """
         Take what the readers still hold, until they stay empty for QUIET seconds.
 
@@ -521,7 +524,7 @@ class Recorder(ParameterMixin, GracefulNode, Node):
                   flush=True)
 
 
-def choose_qos(publishers) -> QoSProfile:
+def choose_qos(publishers: Iterable[TopicEndpointInfo]) -> QoSProfile:
     """
     Choose the QoS to subscribe with from what the publishers offer (ros2cli's choose_qos).
 
@@ -537,7 +540,7 @@ def choose_qos(publishers) -> QoSProfile:
         durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
 
 
-def main(args=None) -> int:
+def main(args: Optional[List[str]] = None) -> int:
     """Run the recorder until SIGINT or SIGTERM, then drain its readers and close the bag."""
     return spin_node(Recorder, args=args)
 
