@@ -31,11 +31,9 @@ PACKAGE = Path(__file__).resolve().parent.parent / 'crawler_ros'
 # Files not done yet (their owners were editing them): empty this set as they are.
 NOT_YET = frozenset({
     'bag/completeness.py', 'bag/info.py', 'bag/playback.py', 'bag/writer.py', 'cli.py',
-    'core/contract.py', 'core/hardware.py', 'core/params.py', 'core/schedule.py',
-    'design/command.py', 'design/designer.py', 'nodes/commands.py', 'nodes/emulator.py',
-    'nodes/estimator.py', 'nodes/gait_generator.py', 'nodes/recorder.py', 'paper/section4.py',
-    'paper/sim.py', 'sweep/cluster.py', 'sweep/engine.py', 'sweep/evaluate.py',
-    'sweep/outputs.py', 'sweep/plot.py', 'sweep/run.py', 'sweep/spec.py', 'system.py',
+    'core/contract.py', 'core/hardware.py', 'core/params.py', 'design/command.py',
+    'design/designer.py', 'nodes/commands.py', 'nodes/emulator.py', 'nodes/estimator.py',
+    'nodes/gait_generator.py', 'nodes/recorder.py', 'system.py',
 })
 
 

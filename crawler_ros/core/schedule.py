@@ -25,12 +25,15 @@ numbers and agree to the last bit (docs/interfaces.md, "Time and exactness").
 import bisect
 from dataclasses import dataclass
 from functools import cached_property
+from typing import Iterable, Optional, Tuple
 
 import numpy as np
 
 from . import kernel
-from .batch import law_array, step
+from .arrays import FloatArray, StampArray
+from .batch import law_array, Laws, step
 from .friction import Friction
+from .strokes import Stroke
 
 NS = 1_000_000_000
 
@@ -40,12 +43,13 @@ class Schedule:
     """One cycle of samples: offsets [ns] from the cycle start, lengths (n, N), rates."""
 
     period_ns: int
-    offsets_ns: tuple
-    lengths: np.ndarray
-    rates: np.ndarray
+    offsets_ns: Tuple[int, ...]
+    lengths: FloatArray
+    rates: FloatArray
 
     @classmethod
-    def of(cls, stroke, rate: float) -> 'Schedule':
+    def of(cls, stroke: Stroke, rate: float) -> 'Schedule':
+        """Return the schedule of `stroke` at `rate` setpoints per second, its kinks added."""
         times = stroke.sample_times(rate, 1)[:-1]
         # a kink a rounding error away from a grid point is the same setpoint
         offsets, first = np.unique(np.round(times * NS).astype(np.int64), return_index=True)
@@ -59,17 +63,19 @@ class Schedule:
 
     @property
     def samples(self) -> int:
+        """Return n, the setpoints of one cycle."""
         return len(self.offsets_ns)
 
     def stamp_ns(self, index: int, start_ns: int = 0) -> int:
+        """Return the stamp [ns] of setpoint `index`: start + c period + offset_j."""
         cycle, sample = divmod(index, self.samples)
         return start_ns + cycle * self.period_ns + self.offsets_ns[sample]
 
-    def sample(self, index: int):
-        """Lengths and rates of setpoint `index`."""
+    def sample(self, index: int) -> Tuple[FloatArray, FloatArray]:
+        """Return the lengths (N,) [m] and rates (N,) [m/s] of setpoint `index`."""
         return self.lengths[index % self.samples], self.rates[index % self.samples]
 
-    def index_of(self, stamp_ns: int, start_ns: int = 0):
+    def index_of(self, stamp_ns: int, start_ns: int = 0) -> Optional[int]:
         """Return the index whose stamp is exactly stamp_ns, or None."""
         cycle, rest = divmod(stamp_ns - start_ns, self.period_ns)
         if cycle < 0:
@@ -80,28 +86,29 @@ class Schedule:
         return None
 
     @cached_property
-    def interval_stamps_ns(self) -> np.ndarray:
+    def interval_stamps_ns(self) -> StampArray:
         """Return stamp_ns(j) for j = 0 .. n: the ends of a cycle's n intervals [ns]."""
         return np.array(self.offsets_ns + (self.period_ns + self.offsets_ns[0],),
                         dtype=np.int64)
 
     @cached_property
-    def intervals(self):
+    def intervals(self) -> Tuple[FloatArray, FloatArray, FloatArray]:
         """Return a cycle's n intervals: start and end lengths (n, N) [m], durations (n,) [s]."""
         following = np.roll(self.lengths, -1, axis=0)
         return (kernel.array(self.lengths), kernel.array(following),
                 np.diff(self.interval_stamps_ns) / NS)
 
     def describe(self) -> dict:
+        """Return the schedule as a JSON object: period_ns and offsets_ns [ns]."""
         return {'period_ns': self.period_ns, 'offsets_ns': list(self.offsets_ns)}
 
 
-def intervals(schedule: Schedule):
+def intervals(schedule: Schedule) -> Tuple[FloatArray, FloatArray, FloatArray]:
     """Return a cycle's n intervals: start and end lengths (n, N) [m], durations (n,) [s]."""
     return schedule.intervals
 
 
-def interval_displacements(schedule: Schedule, friction: Friction) -> np.ndarray:
+def interval_displacements(schedule: Schedule, friction: Friction) -> FloatArray:
     """Displacement [m] over each of the n setpoint intervals of a cycle (the same every cycle)."""
     start, end, durations = schedule.intervals
     out = np.empty(len(durations))
@@ -110,7 +117,7 @@ def interval_displacements(schedule: Schedule, friction: Friction) -> np.ndarray
     return out
 
 
-def run_cycles(schedule: Schedule, friction: Friction, cycles: int) -> np.ndarray:
+def run_cycles(schedule: Schedule, friction: Friction, cycles: int) -> FloatArray:
     """x1 [m] after every setpoint over `cycles` cycles, accumulated as the simulator does."""
     steps = interval_displacements(schedule, friction)
     x = np.empty(cycles * schedule.samples + 1)
@@ -121,13 +128,14 @@ def run_cycles(schedule: Schedule, friction: Friction, cycles: int) -> np.ndarra
     return x
 
 
-def cycle_displacements(schedule: Schedule, friction: Friction, cycles: int) -> np.ndarray:
+def cycle_displacements(schedule: Schedule, friction: Friction, cycles: int) -> FloatArray:
     """Per-cycle displacement [m] of x1: differences of x1 at the cycle boundaries."""
     x = run_cycles(schedule, friction, cycles)
     return np.diff(x[::schedule.samples])
 
 
-def batch_cycle_displacements(strokes, frictions, rate: float) -> np.ndarray:
+def batch_cycle_displacements(strokes: Iterable[Stroke], frictions: Laws,
+                              rate: float) -> FloatArray:
     """
     Return the displacement [m] over one cycle of each stroke, as `crawler simulate` gives it.
 
@@ -179,7 +187,8 @@ def _block_cycles(pending, laws, out) -> None:
 _BLOCK = 1 << 20    # lengths (8 MB) per batch call, at least one stroke
 
 
-def sampled_run(stroke, friction: Friction, rate: float, cycles: int = 1):
+def sampled_run(stroke: Stroke, friction: Friction, rate: float,
+                cycles: int = 1) -> Tuple[FloatArray, FloatArray, FloatArray]:
     """
     Stamps [s] (K,), lengths (K, N) [m] and x1 [m] (K,) at every setpoint of `cycles` cycles.
 

@@ -29,6 +29,7 @@ from crawler_ros.core.friction import Friction
 from crawler_ros.core.strokes import Breathing, SquareWave
 from crawler_ros.core.wave_regime import REGIMES as WAVE_REGIMES, REST, SHARE
 from crawler_ros.paper import sim
+from crawler_ros.paper.grids import Grids
 from crawler_ros.paper.output import (diff, law_list, law_text, log_floor, number, pyplot,
                                       richardson, Section)
 import numpy as np
@@ -64,7 +65,7 @@ FIG6_ALPHAS = (0.25, 0.5, 0.75)
 FIRST_MARGIN = 6.0      # segments below delta_max; doubled until the N-segment body sticks
 
 
-def fig6(grids, out: str, progress) -> Section:
+def fig6(grids: Grids, out: str, progress: sim.Progress) -> Section:
     """Fig. 6: largest stick-slip displacement against epsilon, dry friction."""
     section = Section('fig6', 'Fig. 6 and (4.11): stick-slip crawling, dry friction', out,
                       'Fig. 6')
@@ -189,7 +190,7 @@ def _fig7_special(beta2: float):
     return out
 
 
-def fig7(grids, out: str, progress) -> Section:
+def fig7(grids: Grids, out: str, progress: sim.Progress) -> Section:
     """Fig. 7: Newtonian sliding displacement against epsilon, delta/L = 0.25."""
     n = grids.fig7_segments
     section = Section('fig7', 'Fig. 7 and (4.24): sliding crawling, Newtonian friction', out,
@@ -311,14 +312,15 @@ SIMULATED = ('displacement', 'simulated_regime', 'rest_undeformed', 'rest_deform
 
 def _boundaries(friction: Friction, eps):
     """Return the admissibility boundaries of Table 2 that exist at each eps (nan if not)."""
-    def yields(e) -> bool:
+    def yields(e: float) -> bool:
+        """Return whether the law yields at strain e: tau_plus > 0 if e > 0, else tau_minus > 0."""
         return (friction.tau_plus if e > 0 else friction.tau_minus) > 0.0
     stick = np.array([delta_max(friction, e) if yields(e) else np.nan for e in eps])
     slide = np.array([sliding_bound(friction, e) or np.nan for e in eps])
     return stick, slide
 
 
-def table2(grids, out: str, progress) -> Section:
+def table2(grids: Grids, out: str, progress: sim.Progress) -> Section:
     """Table 2: regime map over epsilon, delta and the law, from simulation."""
     n = grids.regime_segments
     section = Section('table2', 'Table 2: stick-slip, sliding or neither', out, 'Table 2')
@@ -459,7 +461,7 @@ CONVERGENCE_CASES = [(Friction(0.0, 0.0, 4.0, 1.0), 0.5), (Friction(0.0, 0.0, 0.
 CONVERGENCE_DELTA = 0.25
 
 
-def convergence(grids, out: str, progress) -> Section:
+def convergence(grids: Grids, out: str, progress: sim.Progress) -> Section:
     """Convergence: the N-segment square wave's error against N, with the fitted order."""
     section = Section('convergence', 'Convergence of N segments to the continuum', out,
                       'Convergence')

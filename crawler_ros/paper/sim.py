@@ -25,15 +25,18 @@ Square waves and polygons are piecewise linear, so their simulated cycles are ex
 any sampling rate; breathers are sampled at `rate` setpoints per second plus their kinks.
 """
 
-from typing import NamedTuple, Optional
+from typing import Dict, Iterable, List, NamedTuple, Optional, Sequence, Tuple
 
+from crawler_ros.core.arrays import FloatArray
 from crawler_ros.core.balance import solve_velocity
 from crawler_ros.core.friction import Friction
 from crawler_ros.core.schedule import sampled_run
+from crawler_ros.core.strokes import Stroke
 from crawler_ros.sweep.engine import InProcess
 from crawler_ros.sweep.evaluate import job_outputs
 from crawler_ros.sweep.outputs import OUTPUTS
 import numpy as np
+import numpy.typing as npt
 
 RATE = 10.0     # setpoints per second besides the kinks, as in test/test_theory.py
 CHUNK = 64      # strokes per task (progress is reported between tasks)
@@ -42,7 +45,7 @@ CHUNK = 64      # strokes per task (progress is reported between tasks)
 class Job(NamedTuple):
     """One cycle of `stroke` on `friction`, sampled at `rate` setpoints per second."""
 
-    stroke: object
+    stroke: Stroke
     friction: Friction
     rate: float = RATE
 
@@ -57,12 +60,13 @@ class Progress:
 _QUIET = Progress()
 
 
-def displacements(jobs, progress: Optional[Progress] = None) -> np.ndarray:
-    """Return the displacement of x1 over the first cycle of every job."""
+def displacements(jobs: Sequence[Job], progress: Optional[Progress] = None) -> FloatArray:
+    """Return the displacement [m] of x1 over the first cycle of every job."""
     return outputs(jobs, ('displacement',), progress)['displacement']
 
 
-def outputs(jobs, names, progress: Optional[Progress] = None) -> dict:
+def outputs(jobs: Sequence[Job], names: Iterable[str],
+            progress: Optional[Progress] = None) -> Dict[str, np.ndarray]:
     """
     Return the sweep's outputs of the first cycle of every job.
 
@@ -93,8 +97,9 @@ def _task(shared, region: slice):
     return region, job_outputs(jobs[region], names)
 
 
-def runs(jobs, progress: Optional[Progress] = None) -> list:
-    """Return (sample times, x1 at every sample) over the first cycle of every job."""
+def runs(jobs: Sequence[Job],
+         progress: Optional[Progress] = None) -> List[Tuple[FloatArray, FloatArray]]:
+    """Return (sample times [s], x1 [m] at every sample) over the first cycle of every job."""
     progress = progress or _QUIET
     out = []
     for k, job in enumerate(jobs):
@@ -104,7 +109,12 @@ def runs(jobs, progress: Optional[Progress] = None) -> list:
     return out
 
 
-def velocities(cases) -> np.ndarray:
-    """Return the left-end velocity of the exact force balance for (lengths, rates, law)."""
+def velocities(cases: Iterable[Tuple[npt.ArrayLike, npt.ArrayLike, Friction]]) -> FloatArray:
+    """
+    Return the left-end velocity u [m/s] of the exact force balance (2.6) of each case.
+
+    Args:
+        cases: (lengths [m], rates [m/s], law) of each body.
+    """
     return np.array([solve_velocity(lengths, rates, friction)
                      for lengths, rates, friction in cases])

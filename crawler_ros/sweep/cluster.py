@@ -28,10 +28,11 @@ import importlib.util
 import logging
 import os
 import tempfile
+from typing import Any, Callable, Iterable, Iterator, Optional
 
 from crawler_ros.core import params as schema
 import dask
-from distributed import as_completed, Client, LocalCluster
+from distributed import as_completed, Client, LocalCluster, Worker
 from distributed.diagnostics.plugin import WorkerPlugin
 
 CONNECT_TIMEOUT_S = 4.0
@@ -47,7 +48,7 @@ class WarmKernel(WorkerPlugin):
 
     name = 'crawler-warm-kernel'
 
-    def setup(self, worker) -> None:
+    def setup(self, worker: Worker) -> None:
         """Make the numba cache writable, one kernel thread per task, and compile or load."""
         os.environ['CRAWLER_THREADS'] = '1'     # Dask runs one task per thread already
         from crawler_ros.core import jit
@@ -61,7 +62,7 @@ class WarmKernel(WorkerPlugin):
 class Cluster:
     """A dask.distributed client: its own LocalCluster, or connected to `scheduler`."""
 
-    def __init__(self, scheduler: str = None, workers: int = None):
+    def __init__(self, scheduler: Optional[str] = None, workers: Optional[int] = None):
         self.cluster = None
         if scheduler:
             self.client = _connect(scheduler)
@@ -88,7 +89,8 @@ class Cluster:
             return ''
         return self.client.dashboard_link or ''
 
-    def results(self, function, shared, tasks):
+    def results(self, function: Callable[[Any, Any], Any], shared: Any,
+                tasks: Iterable[Any]) -> Iterator[Any]:
         """Yield function(shared, task) for every task, in the order they finish."""
         tasks = list(tasks)
         if not tasks:

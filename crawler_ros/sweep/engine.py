@@ -22,10 +22,17 @@ sweep's missing chunks on an engine into its store, with a progress bar.
 """
 
 import sys
+import threading
 import time
+from typing import Any, Callable, Iterable, Iterator, Optional, TextIO, TYPE_CHECKING, Union
 
 from crawler_ros.sweep import grid
 from crawler_ros.sweep.evaluate import block_of, evaluate_chunk
+from crawler_ros.sweep.spec import Spec
+from crawler_ros.sweep.store import Store
+
+if TYPE_CHECKING:    # dask loads when a sweep runs on a cluster, not for InProcess
+    from crawler_ros.sweep.cluster import Cluster
 
 
 class InProcess:
@@ -39,7 +46,8 @@ class InProcess:
         """Return '' (no dashboard)."""
         return ''
 
-    def results(self, function, shared, tasks):
+    def results(self, function: Callable[[Any, Any], Any], shared: Any,
+                tasks: Iterable[Any]) -> Iterator[Any]:
         """Yield function(shared, task) for every task, in order."""
         for task in tasks:
             yield function(shared, task)
@@ -54,7 +62,8 @@ class InProcess:
         self.close()
 
 
-def sweep(spec, store, engine, stream=None, stop=None) -> dict:
+def sweep(spec: Spec, store: Store, engine: Union[InProcess, 'Cluster'],
+          stream: Optional[TextIO] = None, stop: Optional[threading.Event] = None) -> dict:
     """
     Compute and store every chunk of `spec` that `store` is missing, on `engine`.
 

@@ -28,15 +28,23 @@ from functools import cached_property
 import os
 import socket
 import time
+from typing import Dict, Iterable, Optional, Sequence, Tuple
 
 from crawler_ros.core import params as schema
+from crawler_ros.core.arrays import FloatArray, IndexArray
 from crawler_ros.core.batch import step
+from crawler_ros.core.friction import Friction
 from crawler_ros.core.schedule import Schedule
+from crawler_ros.core.strokes import Stroke
 from crawler_ros.core.theory import predict
 from crawler_ros.core.wave_regime import classify, WaveRegimes
 from crawler_ros.sweep import grid
 from crawler_ros.sweep import outputs as registry
+from crawler_ros.sweep.spec import Spec
 import numpy as np
+
+# a cycle's n setpoint intervals: start and end lengths (n, N) [m], durations (n,) [s]
+Intervals = Tuple[FloatArray, FloatArray, FloatArray]
 
 BLOCK = 1 << 20     # lengths (8 MB) per batch.step call
 FRICTION = ('friction.tau_minus', 'friction.tau_plus', 'friction.mu_minus', 'friction.mu_plus')
@@ -114,12 +122,12 @@ class Points:
     @cached_property
     def predictions(self) -> list:
         """Return theory.predict of every point (the paper's closed form and regime)."""
-        from crawler_ros.core.friction import Friction
         return [predict(self.strokes[k], Friction(*law))
                 for k, law in zip(self.owner.tolist(), self.laws.tolist())]
 
 
-def cycle_displacements(schedules, owner, laws, observer=None) -> np.ndarray:
+def cycle_displacements(schedules: Sequence[Schedule], owner: IndexArray, laws: FloatArray,
+                        observer: Optional['_Regimes'] = None) -> FloatArray:
     """
     Return the displacement [m] over one cycle of each point on its stroke and law.
 
@@ -191,7 +199,8 @@ class _Buffers:
         self.durations = np.empty(rows)
         self.laws = np.empty((rows, 4))
 
-    def fill(self, parts, laws, n: int):
+    def fill(self, parts: Sequence[Intervals], laws: FloatArray,
+             n: int) -> Tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
         """Return (start, end, durations, laws) of the points' intervals, each law n times."""
         rows = len(parts) * n
         self.laws[:rows].reshape(len(parts), n, 4)[:] = laws[:, None, :]
@@ -202,7 +211,7 @@ class _Buffers:
         return self.start[:rows], self.end[:rows], self.durations[:rows], self.laws[:rows]
 
 
-def chunk_points(spec, index: int):
+def chunk_points(spec: Spec, index: int) -> Tuple[Points, Tuple[slice, ...]]:
     """Return (Points, region) of chunk `index` of a checked sweep spec."""
     region = grid.slices(spec.shape, block_of(spec), index)
     at = dict(zip(spec.dims, grid.indices(region)))
@@ -229,12 +238,12 @@ def chunk_points(spec, index: int):
     return Points(strokes, owner.ravel(), laws, rates), region
 
 
-def block_of(spec) -> tuple:
+def block_of(spec: Spec) -> Tuple[int, ...]:
     """Return the chunk (block) shape of a spec."""
     return grid.chunk_shape(spec.shape, spec.chunk)
 
 
-def evaluate_chunk(spec, index: int) -> dict:
+def evaluate_chunk(spec: Spec, index: int) -> dict:
     """
     Evaluate chunk `index` of a checked spec: every stored output over the chunk's block.
 
@@ -251,14 +260,15 @@ def evaluate_chunk(spec, index: int) -> dict:
             'worker': f'{socket.gethostname()}:{os.getpid()}'}
 
 
-def job_outputs(jobs, names) -> dict:
+def job_outputs(jobs: Sequence[Tuple[Stroke, Friction, float]],
+                names: Iterable[str]) -> Dict[str, np.ndarray]:
     """Return {name: (len(jobs),) array} of the named outputs of each (stroke, Friction, rate)."""
     points = Points([j[0] for j in jobs], np.arange(len(jobs)), [j[1].law for j in jobs],
                     [j[2] for j in jobs])
     return compute(points, names)
 
 
-def compute(points: Points, names) -> dict:
+def compute(points: Points, names: Iterable[str]) -> Dict[str, np.ndarray]:
     """
     Return {name: (P,) array} of the named outputs of the points (registry.OUTPUTS).
 

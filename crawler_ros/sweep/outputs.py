@@ -26,7 +26,7 @@ the `fill` of the integers); the store's chunk record says which chunks are done
 """
 
 from dataclasses import dataclass
-from typing import Callable
+from typing import Callable, Iterable, Tuple
 
 from crawler_ros.core import wave_regime
 import numpy as np
@@ -113,7 +113,7 @@ MASKS = {'predicted': 'admissible', 'difference': 'admissible',
 WAVE_REGIME = ('simulated_regime', 'rest_undeformed', 'rest_deformed')
 
 
-def stored(names) -> tuple:
+def stored(names: Iterable[str]) -> Tuple[str, ...]:
     """Return the outputs stored for the names a spec asks for (their masks added)."""
     names = list(names)
     for name in list(names):
@@ -122,6 +122,6 @@ def stored(names) -> tuple:
     return tuple(names)
 
 
-def classifies(names) -> bool:
+def classifies(names: Iterable[str]) -> bool:
     """Return whether any of the outputs named needs the square waves' simulated regime."""
     return any(name in WAVE_REGIME for name in names)

@@ -27,6 +27,7 @@ not stored yet are left blank.
 """
 
 import os
+from typing import Iterable, Optional
 
 from crawler_ros.core import params as schema
 from crawler_ros.sweep import outputs as registry
@@ -46,7 +47,8 @@ CATEGORIES = {
 }
 
 
-def draw(path: str, x: str, y: str, z: str, out: str = None, at=()) -> str:
+def draw(path: str, x: str, y: str, z: str, out: Optional[str] = None,
+         at: Iterable[str] = ()) -> str:
     """Draw output z of the store at `path` over axes x and y into a PNG; return its path."""
     dataset = _open(path)
     for flag, name in (('--x', x), ('--y', y)):

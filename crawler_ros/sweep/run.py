@@ -25,12 +25,14 @@ import signal
 import sys
 import threading
 import time
+from types import FrameType
+from typing import NoReturn, Optional, TextIO
 
 from crawler_ros.core import params as schema
 
 
-def run_sweep(spec_path: str, out: str, scheduler: str = None, workers: int = None,
-              stream=None) -> int:
+def run_sweep(spec_path: str, out: str, scheduler: Optional[str] = None,
+              workers: Optional[int] = None, stream: Optional[TextIO] = None) -> int:
     """
     Check everything, start or reach the engine, then compute what `out` is missing.
 
@@ -93,7 +95,8 @@ def _stop_on_signals() -> threading.Event:
     """
     stop = threading.Event()
 
-    def interrupt(signum, frame):
+    def interrupt(signum: int, frame: Optional[FrameType]) -> NoReturn:
+        """Set the Event, then stop the sweep where it is (KeyboardInterrupt)."""
         stop.set()
         raise KeyboardInterrupt
     signal.signal(signal.SIGINT, interrupt)

@@ -42,6 +42,7 @@ import itertools
 import json
 import math
 import os
+from typing import Any
 
 from crawler_ros.core import params as schema
 from crawler_ros.sweep import outputs as registry
@@ -152,7 +153,7 @@ def load(path: str) -> Spec:
     return parse(document, os.path.dirname(os.path.abspath(path)), text)
 
 
-def parse(document, base: str = '.', text: str = '') -> Spec:
+def parse(document: Any, base: str = '.', text: str = '') -> Spec:
     """Check a spec's parsed YAML; relative `params` paths are relative to `base`."""
     if not isinstance(document, dict):
         raise SpecError('spec: expected a mapping with axes and outputs')
