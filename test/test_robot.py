@@ -289,20 +289,7 @@ def test_the_emulator_moves_on_forward_commands_and_refuses_bad_ones(ros):
     assert all(np.isfinite(m.pose.pose.position.x) for m in odom)
 
 
-def _stop(process, timeout=10.0):
-    """SIGINT, then SIGKILL after `timeout`: nothing outlives the test."""
-    import signal
-    import subprocess
-    if process.poll() is None:
-        process.send_signal(signal.SIGINT)
-    try:
-        return process.communicate(timeout=timeout)
-    except subprocess.TimeoutExpired:
-        process.kill()
-        return process.communicate()
-
-
-def test_crawler_run_with_the_emulated_robot_and_its_twin(tmp_path):
+def test_crawler_run_with_the_emulated_robot_and_its_twin(tmp_path, stop):
     """`crawler run --robot-odom` against the emulator process; then `crawler identify`."""
     import subprocess
     from ament_index_python.packages import get_package_prefix
@@ -322,9 +309,9 @@ def test_crawler_run_with_the_emulated_robot_and_its_twin(tmp_path):
         try:
             out, err = run.communicate(timeout=75)
         except subprocess.TimeoutExpired:
-            out, err = _stop(run, 30.0)
+            out, err = stop(run, 30.0)
     finally:
-        _stop(emulator)
+        stop(emulator)
     assert run.returncode == 0, out + err
     document = json.loads(out)
     assert [c['cycle'] for c in document['cycles']] == [1, 2, 3], err
