@@ -128,8 +128,8 @@ def bag_stamps(recorder, topic: str) -> list:
     """Return a list that fills with the header stamps of `topic` as the recorder writes it."""
     stamps, write = [], recorder.writer.write
 
-    def writing(name, timestamp_ns, data):
-        write(name, timestamp_ns, data)
+    def writing(name, timestamp_ns, data, received=None):
+        write(name, timestamp_ns, data, received)
         if name == topic:
             stamps.append(cdr.odometry_stamp_x(data)[0])
     recorder.writer.write = writing

@@ -95,7 +95,10 @@ class Cluster:
         tasks = list(tasks)
         if not tasks:
             return
-        [shared_future] = self.client.scatter([shared], broadcast=True)
+        # a task's result, not scattered data: a scattered value whose holders all die is
+        # lost for good ("lose scattered data, which can't be recovered"), a result is
+        # computed again from its task
+        shared_future = self.client.submit(_identity, shared, pure=False)
         threads = sum(self.client.nthreads().values()) or 1
         window = max(4, IN_FLIGHT_PER_THREAD * threads)
         pending = iter(tasks)
@@ -173,3 +176,7 @@ def _connect(address: str) -> Client:
         reason = str(error).splitlines()[0] if str(error) else type(error).__name__
         raise ClusterError(f'--scheduler {address}: cannot reach the scheduler within '
                            f'{CONNECT_TIMEOUT_S:g} s ({reason})') from None
+
+
+def _identity(value: Any) -> Any:
+    return value
