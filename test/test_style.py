@@ -29,11 +29,7 @@ import pytest
 
 PACKAGE = Path(__file__).resolve().parent.parent / 'crawler_ros'
 # Files not done yet (their owners were editing them): empty this set as they are.
-NOT_YET = frozenset({
-    'core/schedule.py', 'paper/section4.py', 'paper/sim.py', 'sweep/cluster.py',
-    'sweep/engine.py', 'sweep/evaluate.py', 'sweep/outputs.py', 'sweep/plot.py', 'sweep/run.py',
-    'sweep/spec.py',
-})
+NOT_YET = frozenset()
 
 
 def problems(source: str, name: str = '<source>') -> List[str]:

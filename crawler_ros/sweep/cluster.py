@@ -28,10 +28,11 @@ import importlib.util
 import logging
 import os
 import tempfile
+from typing import Any, Callable, Iterable, Iterator, Optional
 
 from crawler_ros.core import params as schema
 import dask
-from distributed import as_completed, Client, LocalCluster
+from distributed import as_completed, Client, LocalCluster, Worker
 from distributed.diagnostics.plugin import WorkerPlugin
 
 CONNECT_TIMEOUT_S = 4.0
@@ -47,7 +48,7 @@ class WarmKernel(WorkerPlugin):
 
     name = 'crawler-warm-kernel'
 
-    def setup(self, worker) -> None:
+    def setup(self, worker: Worker) -> None:
         """Make the numba cache writable, one kernel thread per task, and compile or load."""
         os.environ['CRAWLER_THREADS'] = '1'     # Dask runs one task per thread already
         from crawler_ros.core import jit
@@ -61,7 +62,7 @@ class WarmKernel(WorkerPlugin):
 class Cluster:
     """A dask.distributed client: its own LocalCluster, or connected to `scheduler`."""
 
-    def __init__(self, scheduler: str = None, workers: int = None):
+    def __init__(self, scheduler: Optional[str] = None, workers: Optional[int] = None):
         self.cluster = None
         if scheduler:
             self.client = _connect(scheduler)
@@ -88,12 +89,16 @@ class Cluster:
             return ''
         return self.client.dashboard_link or ''
 
-    def results(self, function, shared, tasks):
+    def results(self, function: Callable[[Any, Any], Any], shared: Any,
+                tasks: Iterable[Any]) -> Iterator[Any]:
         """Yield function(shared, task) for every task, in the order they finish."""
         tasks = list(tasks)
         if not tasks:
             return
-        [shared_future] = self.client.scatter([shared], broadcast=True)
+        # a task's result, not scattered data: a scattered value whose holders all die is
+        # lost for good ("lose scattered data, which can't be recovered"), a result is
+        # computed again from its task
+        shared_future = self.client.submit(_identity, shared, pure=False)
         threads = sum(self.client.nthreads().values()) or 1
         window = max(4, IN_FLIGHT_PER_THREAD * threads)
         pending = iter(tasks)
@@ -171,3 +176,7 @@ def _connect(address: str) -> Client:
         reason = str(error).splitlines()[0] if str(error) else type(error).__name__
         raise ClusterError(f'--scheduler {address}: cannot reach the scheduler within '
                            f'{CONNECT_TIMEOUT_S:g} s ({reason})') from None
+
+
+def _identity(value: Any) -> Any:
+    return value
