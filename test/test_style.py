@@ -25,11 +25,8 @@ from pathlib import Path
 import textwrap
 from typing import List
 
-import pytest
 
 PACKAGE = Path(__file__).resolve().parent.parent / 'crawler_ros'
-# Files not done yet (their owners were editing them): empty this set as they are.
-NOT_YET = frozenset()
 
 
 def problems(source: str, name: str = '<source>') -> List[str]:
@@ -93,15 +90,7 @@ def test_the_check_sees_what_is_missing():
 
 
 def test_every_public_function_is_typed_and_documented():
-    found = [line for path in _files() if _relative(path) not in NOT_YET
+    found = [line for path in _files()
              for line in problems(path.read_text(encoding='utf-8'), _relative(path))]
     assert not found, ('public functions without type hints or a docstring (Google style, '
                        "units in the paper's terms):\n" + '\n'.join(found))
-
-
-@pytest.mark.parametrize('name', sorted(NOT_YET))
-def test_not_yet_lists_only_files_still_to_do(name):
-    path = PACKAGE / name
-    assert path.is_file(), f'{name} is in NOT_YET but no longer exists: remove it'
-    assert problems(path.read_text(encoding='utf-8'), name), (
-        f'{name} is done: remove it from NOT_YET')
