@@ -24,7 +24,7 @@ import pytest
 # package would shadow the colcon install that the tests are meant to exercise.
 _SOURCE_ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path[:] = [p for p in sys.path if os.path.abspath(p or os.curdir) != _SOURCE_ROOT]
-# the tests' shared oracles (test/oracles.py), importable as `oracles`
+# the tests' shared helpers (test/oracles.py, test/processes.py), importable by name
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
 # One DDS domain per test run, kept on loopback, so parallel runs never cross-talk. Shells
@@ -211,20 +211,8 @@ def foxglove_read():
     return read_as_foxglove
 
 
-def stop_process(process, timeout: float = 10.0):
-    """SIGINT, then SIGKILL after `timeout`: nothing outlives the test; its (out, err)."""
-    import signal
-    import subprocess
-    if process.poll() is None:
-        process.send_signal(signal.SIGINT)
-    try:
-        return process.communicate(timeout=timeout)
-    except subprocess.TimeoutExpired:
-        process.kill()
-        return process.communicate()
-
-
 @pytest.fixture
 def stop():
-    """Stop a process as `stop_process` does: SIGINT, then SIGKILL; what it wrote."""
+    """Stop a process as `processes.stop_process` does: SIGINT, then SIGKILL; what it wrote."""
+    from processes import stop_process
     return stop_process

@@ -289,29 +289,18 @@ def test_the_emulator_moves_on_forward_commands_and_refuses_bad_ones(ros):
     assert all(np.isfinite(m.pose.pose.position.x) for m in odom)
 
 
-def test_crawler_run_with_the_emulated_robot_and_its_twin(tmp_path, stop):
+def test_crawler_run_with_the_emulated_robot_and_its_twin(tmp_path):
     """`crawler run --robot-odom` against the emulator process; then `crawler identify`."""
     import subprocess
     from ament_index_python.packages import get_package_prefix
+    from processes import run_against_emulator
     lib = os.path.join(get_package_prefix('crawler_ros'), 'lib', 'crawler_ros')
     noise, rate, period = 1e-4, 87.0, 0.5
-    emulator = subprocess.Popen(
-        [os.path.join(lib, 'emulator'), '--ros-args', '-r', 'odom:=/robot/odom',
-         '-p', f'emulator.noise:={noise}', '-p', 'emulator.seed:=3'],
-        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
-    try:
-        # crawler run stops its own nodes on SIGINT; its --timeout bounds the cycles' wait
-        run = subprocess.Popen(
-            [os.path.join(lib, 'crawler'), 'run', '--robot-odom', '/robot/odom', '--json',
-             '--cycles', '3', '--set', f'gait.period={period}', '--timeout', '40',
-             '--bag', str(tmp_path / 'bag')],
-            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        try:
-            out, err = run.communicate(timeout=75)
-        except subprocess.TimeoutExpired:
-            out, err = stop(run, 30.0)
-    finally:
-        stop(emulator)
+    run = run_against_emulator(
+        {'noise': noise, 'seed': 3},
+        ['--cycles', '3', '--set', f'gait.period={period}', '--timeout', '40',
+         '--bag', str(tmp_path / 'bag')])
+    out, err = run.stdout, run.stderr
     assert run.returncode == 0, out + err
     document = json.loads(out)
     assert [c['cycle'] for c in document['cycles']] == [1, 2, 3], err

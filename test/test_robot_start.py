@@ -23,29 +23,20 @@ from ament_index_python.packages import get_package_prefix
 from crawler_ros.bag import read_raw
 from crawler_ros.bag.completeness import cdr_string, header_stamp_ns
 from crawler_ros.robot import UNJUDGED_FIRST
+from processes import run_against_emulator
 
 LIB = os.path.join(get_package_prefix('crawler_ros'), 'lib', 'crawler_ros')
 CRAWLER = os.path.join(LIB, 'crawler')
 CYCLES = 3
 
 
-def test_a_robot_silent_at_rest_is_judged_from_its_first_bracketed_boundary(tmp_path, stop):
+def test_a_robot_silent_at_rest_is_judged_from_its_first_bracketed_boundary(tmp_path):
     # the emulated robot sends no odometry before the first command reaches it
-    emulator = subprocess.Popen(
-        [os.path.join(LIB, 'emulator'), '--ros-args', '-r', 'odom:=/robot/odom',
-         '-p', 'emulator.silent_at_rest:=true', '-p', 'emulator.seed:=4'],
-        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
-    try:
-        run = subprocess.Popen(
-            [CRAWLER, 'run', '--robot-odom', '/robot/odom', '--json', '--cycles', str(CYCLES),
-             '--set', 'gait.period=0.5', '--timeout', '40', '--bag', str(tmp_path / 'bag')],
-            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        try:
-            out, err = run.communicate(timeout=75)
-        except subprocess.TimeoutExpired:
-            out, err = stop(run, 30.0)
-    finally:
-        stop(emulator)
+    run = run_against_emulator(
+        {'silent_at_rest': 'true', 'seed': 4},
+        ['--cycles', str(CYCLES), '--set', 'gait.period=0.5', '--timeout', '40',
+         '--bag', str(tmp_path / 'bag')])
+    out, err = run.stdout, run.stderr
     assert run.returncode == 0, out + err
     document = json.loads(out)
     judged = [c['cycle'] for c in document['cycles']]
