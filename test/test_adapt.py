@@ -23,6 +23,7 @@ from crawler_ros.core.contract import Coefficient, GaitDescription, IdentifiedLa
 from crawler_ros.core.friction import Friction
 from crawler_ros.core.schedule import NS
 from crawler_ros.design import adapt, Body, design, LawSet, Limits
+from messages import setpoint_path
 import numpy as np
 import pytest
 
@@ -178,8 +179,7 @@ def _adapt(context, add, spin_until, listening, recorder, estimator, limits, bag
     # the bag: complete, both epochs and the transition, every setpoint within the limits
     assert bag_info(bag)['complete']
     setpoints = [m for _, _, _, m in read_messages(bag, ['/crawler/setpoints'])]
-    stamps = [m.header.stamp.sec * NS + m.header.stamp.nanosec for m in setpoints]
-    lengths = np.array([list(m.position) for m in setpoints])
+    stamps, lengths = setpoint_path(setpoints)
     assert len(setpoints) == gen.published
     assert lengths.min() >= 0.8 and lengths.max() <= 1.2
     assert hardware.path_rate(stamps, lengths) <= 0.4

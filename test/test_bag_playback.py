@@ -38,16 +38,14 @@ from crawler_ros.core.contract import GaitDescription
 from crawler_ros.core.estimation import CycleTracker
 from crawler_ros.core.schedule import NS, run_cycles, Schedule
 from crawler_ros.core.theory import eq_3_14, predict
+from messages import header, odometry, serialize, T
 import numpy as np
 import pytest
-from rosbags.typesys import get_typestore, Stores
 
 LIB = os.path.join(get_package_prefix('crawler_ros'), 'lib', 'crawler_ros')
 CRAWLER = os.path.join(LIB, 'crawler')
 CYCLES = 3
 PNG_SIGNATURE = b'\x89PNG\r\n\x1a\n'
-STORE = get_typestore(Stores.ROS2_JAZZY)
-T = STORE.types
 INFINITE = {'sec': 9223372036, 'nsec': 854775807}
 
 
@@ -334,30 +332,6 @@ def test_report_writes_pngs_and_a_readme(recorded, tmp_path, capsys):
 
 
 # -- offline: small bags made here --------------------------------------------------------
-
-def serialize(msg) -> bytes:
-    return bytes(STORE.serialize_cdr(msg, msg.__msgtype__))
-
-
-def header(ns: int):
-    return T['std_msgs/msg/Header'](stamp=T['builtin_interfaces/msg/Time'](
-        sec=ns // NS, nanosec=ns % NS), frame_id='odom')
-
-
-def odometry(ns: int, x: float):
-    pose = T['geometry_msgs/msg/PoseWithCovariance'](
-        pose=T['geometry_msgs/msg/Pose'](
-            position=T['geometry_msgs/msg/Point'](x=x, y=0.0, z=0.0),
-            orientation=T['geometry_msgs/msg/Quaternion'](x=0.0, y=0.0, z=0.0, w=1.0)),
-        covariance=np.zeros(36))
-    twist = T['geometry_msgs/msg/TwistWithCovariance'](
-        twist=T['geometry_msgs/msg/Twist'](
-            linear=T['geometry_msgs/msg/Vector3'](x=0.0, y=0.0, z=0.0),
-            angular=T['geometry_msgs/msg/Vector3'](x=0.0, y=0.0, z=0.0)),
-        covariance=np.zeros(36))
-    return T['nav_msgs/msg/Odometry'](header=header(ns), child_frame_id='base_link',
-                                      pose=pose, twist=twist)
-
 
 def diagnostics(ns: int, values: dict):
     status = T['diagnostic_msgs/msg/DiagnosticStatus'](

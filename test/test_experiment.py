@@ -21,8 +21,6 @@ running the suggested stroke through `crawler run --robot-odom`.
 """
 
 import json
-import os
-import subprocess
 
 from crawler_ros import cli
 from crawler_ros.bag import BagWriter
@@ -35,7 +33,8 @@ from crawler_ros.core.hardware import check_limits, min_period
 from crawler_ros.core.identify import normalised
 from crawler_ros.core.schedule import NS, Schedule
 from crawler_ros.core.sensor import measured_run, SensorModel
-import numpy as np
+from messages import odometry, serialize, T
+from processes import run_against_emulator
 
 # the emulated robot's substrate: tau / mu sets a velocity scale of 0.5 m/s, within reach
 LAW = Friction(3.0, 1.0, 6.0, 2.0)
@@ -104,16 +103,9 @@ def test_a_short_stroke_is_what_the_sensor_cannot_measure():
 
 # -- crawler identify on bags ------------------------------------------------------------
 
-def _writer_types():
-    from rosbags.typesys import get_typestore, Stores
-    store = get_typestore(Stores.ROS2_JAZZY)
-    return store, store.types
-
-
 def write_bag(path, stroke: dict, law, cycles: int, seed: int, limits=None,
               sensor=SensorModel()):
     """Write a bag as a robot's run leaves it: /crawler/gait, the odometry of `sensor`."""
-    store, types = _writer_types()
     params = dict(schema.DEFAULTS, **stroke, **(limits or {}))
     schedule = Schedule.of(schema.build_stroke(params), params['gait.rate'])
     start = 10 * NS
@@ -123,36 +115,15 @@ def write_bag(path, stroke: dict, law, cycles: int, seed: int, limits=None,
                    'schedule': schedule.describe()}
     stamps, x = measured_run(schedule, law, cycles, sensor, seed)
 
-    def serialize(msg):
-        return bytes(store.serialize_cdr(msg, msg.__msgtype__))
-    time_type = types['builtin_interfaces/msg/Time']
     with BagWriter(path) as writer:
         writer.add_topic('/crawler/gait', 'std_msgs/msg/String')
         writer.add_topic('/robot/odom', 'nav_msgs/msg/Odometry')
-        writer.write('/crawler/gait', start, serialize(types['std_msgs/msg/String'](
+        writer.write('/crawler/gait', start, serialize(T['std_msgs/msg/String'](
             data=json.dumps(description))))
         for stamp, value in zip(stamps, x):
             stamp = int(stamp) + start
-            writer.write('/robot/odom', stamp, serialize(_odometry(types, time_type, stamp,
-                                                                   float(value))))
+            writer.write('/robot/odom', stamp, serialize(odometry(stamp, float(value))))
     return path
-
-
-def _odometry(types, time_type, stamp: int, x: float):
-    vector = types['geometry_msgs/msg/Vector3']
-    pose = types['geometry_msgs/msg/PoseWithCovariance'](
-        pose=types['geometry_msgs/msg/Pose'](
-            position=types['geometry_msgs/msg/Point'](x=x, y=0.0, z=0.0),
-            orientation=types['geometry_msgs/msg/Quaternion'](x=0.0, y=0.0, z=0.0, w=1.0)),
-        covariance=np.zeros(36))
-    twist = types['geometry_msgs/msg/TwistWithCovariance'](
-        twist=types['geometry_msgs/msg/Twist'](linear=vector(x=0.0, y=0.0, z=0.0),
-                                               angular=vector(x=0.0, y=0.0, z=0.0)),
-        covariance=np.zeros(36))
-    header = types['std_msgs/msg/Header'](stamp=time_type(sec=stamp // NS,
-                                                          nanosec=stamp % NS), frame_id='odom')
-    return types['nav_msgs/msg/Odometry'](header=header, child_frame_id='base_link',
-                                          pose=pose, twist=twist)
 
 
 def identify_json(capsys, *argv) -> IdentifiedLaw:
@@ -188,7 +159,7 @@ def test_crawler_identify_takes_the_limits_from_the_bags_and_the_command_line(tm
 # -- the emulator process ----------------------------------------------------------------
 
 def test_the_suggested_experiment_run_on_the_emulator_shrinks_its_interval(
-        tmp_path, capsys, stop):
+        tmp_path, capsys):
     """
     Three breathers (bags from the emulator's sensor model), then the suggestion run for real.
 
@@ -196,8 +167,6 @@ def test_the_suggested_experiment_run_on_the_emulator_shrinks_its_interval(
     with the suggested stroke and the limits (the gait generator refuses a stroke past
     them), then `crawler identify` on all four bags.
     """
-    from ament_index_python.packages import get_package_prefix
-    lib = os.path.join(get_package_prefix('crawler_ros'), 'lib', 'crawler_ros')
     bags = [str(write_bag(tmp_path / f'b{k}', {'gait.period': p}, LAW, 3, k, LIMITS))
             for k, p in enumerate(PERIODS)]
     before = identify_json(capsys, *bags)
@@ -206,25 +175,13 @@ def test_the_suggested_experiment_run_on_the_emulator_shrinks_its_interval(
     assert following.period >= following.limits['odometry.min_period']
     law = {'tau_minus': LAW.tau_minus, 'tau_plus': LAW.tau_plus, 'mu_minus': LAW.mu_minus,
            'mu_plus': LAW.mu_plus}
-    emulator = subprocess.Popen(
-        [os.path.join(lib, 'emulator'), '--ros-args', '-r', 'odom:=/robot/odom',
-         '-p', 'emulator.seed:=5'] + [a for k, v in law.items()
-                                      for a in ('-p', f'emulator.{k}:={v!r}')],
-        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
     settings = [f'gait.amplitude={following.amplitude!r}',
                 f'gait.period={following.period!r}'] + [f'{k}={v!r}' for k, v in LIMITS.items()]
-    try:
-        run = subprocess.Popen(
-            [os.path.join(lib, 'crawler'), 'run', '--robot-odom', '/robot/odom', '--json',
-             '--cycles', str(following.cycles), '--timeout', '40', '--bag',
-             str(tmp_path / 'next')] + [a for s in settings for a in ('--set', s)],
-            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        try:
-            out, err = run.communicate(timeout=75)
-        except subprocess.TimeoutExpired:
-            out, err = stop(run, 30.0)
-    finally:
-        stop(emulator)
+    run = run_against_emulator(
+        {'seed': 5, **{k: repr(v) for k, v in law.items()}},
+        ['--cycles', str(following.cycles), '--timeout', '40', '--bag',
+         str(tmp_path / 'next')] + [a for s in settings for a in ('--set', s)])
+    out, err = run.stdout, run.stderr
     assert run.returncode == 0, out + err
     judged = [c['cycle'] for c in json.loads(out)['cycles']]
     assert judged == list(range(1, following.cycles + 1)), err

@@ -26,6 +26,7 @@ from crawler_ros.core.schedule import cycle_displacements, NS, Schedule
 from crawler_ros.nodes.estimator import Estimator
 from crawler_ros.nodes.gait_generator import GaitGenerator
 from crawler_ros.nodes.simulator import Simulator
+from messages import setpoint_path
 import numpy as np
 import pytest
 import rclpy
@@ -90,13 +91,6 @@ def test_max_force_is_checked_against_the_configured_law():
                                        'commands.max_force': 1.651}))
 
 
-def _setpoints(inbox):
-    stamps = np.array([m.header.stamp.sec * NS + m.header.stamp.nanosec
-                       for m in inbox['setpoints']])
-    lengths = np.array([list(m.position) for m in inbox['setpoints']])
-    return stamps, lengths
-
-
 def test_switch_runs_a_transition_at_the_boundary_within_the_limits(ros, listening):
     context, add, spin_until = ros
     cycles = 100  # more than the fast-mode window: the change lands mid-run
@@ -142,7 +136,7 @@ def _switch(context, add, spin_until, inbox, fast, cycles: int):
     # limits, the secants too, no jump anywhere
     count = switch * 50 + len(lead.schedule.offsets_ns) + (cycles - switch) * 100 + 1
     assert spin_until(lambda: len(inbox['setpoints']) >= count, timeout=30.0)
-    stamps, lengths = _setpoints(inbox)
+    stamps, lengths = setpoint_path(inbox['setpoints'])
     assert len(stamps) == count == gen.published
     assert np.all(np.diff(stamps) > 0)
     assert lengths.min() >= 0.8 and lengths.max() <= 1.2
@@ -239,7 +233,7 @@ def test_pause_holds_the_shape_at_a_boundary_and_resume_takes_a_change(ros, list
         spin_until(lambda: False, timeout=1.0)
         assert gen.published == sent
         assert spin_until(lambda: len(inbox['setpoints']) == sent)
-        stamps, lengths = _setpoints(inbox)
+        stamps, lengths = setpoint_path(inbox['setpoints'])
         assert stamps[-1] == held and held % NS == 0 and list(lengths[-1]) == [1.0]
         assert spin_until(lambda: sim.stamp_ns == held)
         assert GaitDescription.from_json(inbox['gait'][-1].data).held_ns == held
@@ -263,7 +257,7 @@ def test_pause_holds_the_shape_at_a_boundary_and_resume_takes_a_change(ros, list
     assert [g.epoch for g in announced] == [0, 1, 3]
     lead = announced[-1].transition
     assert lead.start_ns == held + NS // 50 and lead.start == (1.0,) and lead.end == (0.9,)
-    stamps, lengths = _setpoints(inbox)
+    stamps, lengths = setpoint_path(inbox['setpoints'])
     assert lengths.min() >= 0.8 and lengths.max() <= 1.2
     assert hardware.path_rate(stamps, lengths) <= 0.5
 
@@ -305,8 +299,7 @@ def test_a_robot_switching_strokes_is_recorded_and_replays_across_the_transition
     info = bag_info(bag)
     assert info['complete'], info
     setpoints = [m for _, _, _, m in read_messages(bag, ['/crawler/setpoints'])]
-    stamps = [m.header.stamp.sec * NS + m.header.stamp.nanosec for m in setpoints]
-    lengths = np.array([list(m.position) for m in setpoints])
+    stamps, lengths = setpoint_path(setpoints)
     assert len(setpoints) == gen.published
     assert lengths.min() >= 0.8 and lengths.max() <= 1.2
     assert hardware.path_rate(stamps, lengths) <= 0.5
