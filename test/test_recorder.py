@@ -55,6 +55,17 @@ def context(monkeypatch):
     rclpy.try_shutdown(context=ctx)
 
 
+def spun_with_health(context, *nodes):
+    """Return an executor spinning `nodes` and a /diagnostics listener, and what it heard."""
+    health = []
+    listener = rclpy.create_node('listener', context=context)
+    listener.create_subscription(DiagnosticArray, '/diagnostics', health.append, 10)
+    executor = SingleThreadedExecutor(context=context)
+    for node in (*nodes, listener):
+        executor.add_node(node)
+    return executor, health
+
+
 def spin_until(executor, condition, timeout: float) -> bool:
     end = time.monotonic() + timeout
     while time.monotonic() < end:
@@ -76,12 +87,7 @@ def test_records_every_topic_with_its_qos(context, tmp_path, storage):
         Parameter('recorder.output', value=str(bag)),
         Parameter('recorder.storage', value=storage),
         Parameter('recorder.topics', value='/rosout /parameter_events /diagnostics')])
-    health = []
-    listener = rclpy.create_node('listener', context=context)
-    listener.create_subscription(DiagnosticArray, '/diagnostics', health.append, 10)
-    executor = SingleThreadedExecutor(context=context)
-    for node in (talker, recorder, listener):
-        executor.add_node(node)
+    executor, health = spun_with_health(context, talker, recorder)
     try:
         assert spin_until(executor, lambda: '/crawler/setpoints' in recorder.recording, 10.0)
         assert spin_until(executor, lambda: setpoint_pub.get_subscription_count() > 0, 5.0)
@@ -100,10 +106,7 @@ def test_records_every_topic_with_its_qos(context, tmp_path, storage):
         assert spin_until(executor, lambda: any(
             kv.key == 'messages' for a in health for s in a.status for kv in s.values), 5.0)
     finally:
-        executor.shutdown()
-        path = recorder.close()
-        for node in (talker, recorder, listener):
-            node.destroy_node()
+        path = stop(executor, recorder)
     assert path == bag
     assert (bag / 'metadata.yaml').is_file()
     with Reader(bag) as reader:
@@ -232,12 +235,7 @@ def test_missing_samples_are_reported_on_diagnostics_and_at_exit(
     dropped = RecorderFaults(drop='/crawler/setpoints:20:7')
     recorder = Recorder(faults=dropped, context=context, parameter_overrides=[
         Parameter('recorder.output', value=str(bag))])
-    health = []
-    listener = rclpy.create_node('listener', context=context)
-    listener.create_subscription(DiagnosticArray, '/diagnostics', health.append, 10)
-    executor = SingleThreadedExecutor(context=context)
-    for node in (talker, recorder, listener):
-        executor.add_node(node)
+    executor, health = spun_with_health(context, talker, recorder)
 
     def values():
         return {kv.key: kv.value for kv in health[-1].status[0].values} if health else {}
@@ -247,10 +245,7 @@ def test_missing_samples_are_reported_on_diagnostics_and_at_exit(
         publish_setpoints(pub, [k * 10_000_000 for k in range(60)])
         assert spin_until(executor, lambda: values().get('setpoints_recorded') == '53', 15.0)
     finally:
-        executor.shutdown()
-        recorder.close()
-        for node in (talker, recorder, listener):
-            node.destroy_node()
+        stop(executor, recorder)
     status = health[-1].status[0]
     assert status.level == DiagnosticStatus.WARN and '7 scheduled samples missing' in \
         status.message
@@ -331,9 +326,10 @@ def stop(executor, recorder):
     """Close the bag and destroy every node (a writer left alive would feed the next test)."""
     nodes = executor.get_nodes()
     executor.shutdown()
-    recorder.close()
+    path = recorder.close()
     for node in nodes:
         node.destroy_node()
+    return path
 
 
 def states(executor, recorder, until, timeout):
@@ -410,12 +406,7 @@ def test_without_a_schedule_completeness_is_unknown_and_said(context, tmp_path):
     crawler = Crawler(context, gait=False)
     recorder = Recorder(context=context, parameter_overrides=[
         Parameter('recorder.output', value=str(tmp_path / 'bag'))])
-    health = []
-    listener = rclpy.create_node('listener', context=context)
-    listener.create_subscription(DiagnosticArray, '/diagnostics', health.append, 10)
-    executor = SingleThreadedExecutor(context=context)
-    for node in (crawler.node, recorder, listener):
-        executor.add_node(node)
+    executor, health = spun_with_health(context, crawler.node, recorder)
 
     def last():
         return [s for m in health for s in m.status if 'recorder' in s.name][-1:]
