@@ -786,8 +786,20 @@ def simulator():
     rclpy.try_shutdown(context=context)
 
 
-def restart(node):
-    """Reset the body through the reset service's handler; return the counts so far."""
+def use_law(node, friction):
+    """Set the simulator's friction through its parameters, as a user would."""
+    result = node.set_parameters_atomically([
+        Parameter(f'friction.{k}', value=v) for k, v in friction.as_dict().items()])
+    assert result.successful and node.friction == friction, result.reason
+
+
+def restart(node, friction):
+    """
+    Set the law as a user would, then reset the body through the reset service's handler.
+
+    Returns the counts so far.
+    """
+    use_law(node, friction)
     response = node._on_reset(Trigger.Request(), Trigger.Response())
     assert response.success
     return dict(node.counts)
@@ -829,20 +841,12 @@ def setpoint_streams(draw):
     return messages
 
 
-def use_law(node, friction):
-    """Set the simulator's friction through its parameters, as a user would."""
-    result = node.set_parameters_atomically([
-        Parameter(f'friction.{k}', value=v) for k, v in friction.as_dict().items()])
-    assert result.successful and node.friction == friction, result.reason
-
-
 # absurd lengths (5e-324 after 1e100, 1 ns apart) overflow the rates to inf: numpy warns
 @pytest.mark.filterwarnings('ignore::RuntimeWarning')
 @settings(FUZZ, max_examples=50)
 @given(LAWS, setpoint_streams())
 def test_the_simulator_survives_any_setpoint_stream(simulator, friction, messages):
-    use_law(simulator, friction)
-    before = restart(simulator)
+    before = restart(simulator, friction)
     for msg in messages:
         simulator._on_setpoint(msg)
         assert math.isfinite(simulator.x1) and math.isfinite(simulator.velocity)
@@ -855,8 +859,7 @@ def test_the_simulator_survives_any_setpoint_stream(simulator, friction, message
 @settings(FUZZ, max_examples=50)
 @given(LAWS, setpoint_streams())
 def test_the_simulator_integrates_what_a_reference_model_accepts(simulator, friction, messages):
-    use_law(simulator, friction)
-    before = restart(simulator)
+    before = restart(simulator, friction)
     expected = dict.fromkeys(DROPS + ('integrated', 'duplicates'), 0)
     x1, last, last_stamp = 0.0, None, None
     for msg in messages:
@@ -893,8 +896,7 @@ def assert_dropped_as(simulator, before, kind, state):
 
 
 def test_a_setpoint_with_a_negative_stamp_is_dropped(simulator):
-    use_law(simulator, Friction(1.0, 0.5))
-    before = restart(simulator)
+    before = restart(simulator, Friction(1.0, 0.5))
     simulator._on_setpoint(joint_state(NS, [1.0] * SEGMENTS))
     simulator._on_setpoint(joint_state(2 * NS, [1.2] * SEGMENTS))
     state = (simulator.x1, simulator.stamp_ns, simulator.lengths.tolist())
@@ -907,8 +909,7 @@ def test_a_setpoint_with_a_negative_stamp_is_dropped(simulator):
 
 @pytest.mark.filterwarnings('ignore::RuntimeWarning')  # numpy on the absurd inputs
 def test_a_setpoint_of_overflowing_lengths_is_dropped(simulator):
-    use_law(simulator, Friction(1.0, 0.5))
-    before = restart(simulator)
+    before = restart(simulator, Friction(1.0, 0.5))
     simulator._on_setpoint(joint_state(0, [1.0] * SEGMENTS))
     simulator._on_setpoint(joint_state(NS, [1.0, 1.3, 1.0]))
     state = (simulator.x1, simulator.stamp_ns, simulator.lengths.tolist())
