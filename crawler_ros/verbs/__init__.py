@@ -57,12 +57,26 @@ def bag_argument(parser: argparse.ArgumentParser,
         parser.add_argument('--json', action='store_true', help=json_help)
 
 
+def override_arguments(
+        parser: argparse.ArgumentParser,
+        params_help: str = 'ROS 2 params file (default: the embedded config/crawler.yaml)',
+        set_help: str = 'override one parameter, e.g. --set gait.type=square_wave') -> None:
+    """
+    Add the parameters' sources a verb reads: --params FILE, --set NAME=VALUE (repeated).
+
+    Args:
+        parser: the verb's parser.
+        params_help: what the params file gives this verb.
+        set_help: what one override does to this verb, with an example.
+    """
+    parser.add_argument('--params', metavar='FILE', help=params_help)
+    parser.add_argument('--set', metavar='NAME=VALUE', action='append', default=[],
+                        help=set_help)
+
+
 def params_arguments(parser: argparse.ArgumentParser) -> None:
     """Add what a verb that runs a stroke takes: --params, --set, --cycles, --json."""
-    parser.add_argument('--params', metavar='FILE',
-                        help='ROS 2 params file (default: the embedded config/crawler.yaml)')
-    parser.add_argument('--set', metavar='NAME=VALUE', action='append', default=[],
-                        help='override one parameter, e.g. --set gait.type=square_wave')
+    override_arguments(parser)
     parser.add_argument('--cycles', type=int, metavar='N',
                         help='cycles to run (default: gait.cycles, or 3 if it is 0)')
     parser.add_argument('--json', action='store_true', help='print JSON instead of a table')

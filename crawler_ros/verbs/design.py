@@ -16,7 +16,7 @@
 
 import argparse
 
-from crawler_ros.verbs import add_verb, Subparsers
+from crawler_ros.verbs import add_verb, override_arguments, Subparsers
 
 
 def add_parser(verbs: Subparsers) -> None:
@@ -27,10 +27,9 @@ def add_parser(verbs: Subparsers) -> None:
         description='Search the stroke families (docs/design.md) for the stroke that '
         'maximises the objective within commands.min_length, max_length, max_rate and '
         "max_force, on the params file's law or on an identified one (--law).")
-    verb.add_argument('--params', metavar='FILE',
-                      help='ROS 2 params file: body, friction, commands.* limits, gait.rate')
-    verb.add_argument('--set', metavar='NAME=VALUE', action='append', default=[],
-                      help='override one parameter, e.g. --set commands.max_rate=0.5')
+    override_arguments(
+        verb, 'ROS 2 params file: body, friction, commands.* limits, gait.rate',
+        'override one parameter, e.g. --set commands.max_rate=0.5')
     verb.add_argument('--law', metavar='FILE',
                       help='the law: the JSON of `crawler identify --json` (default: the '
                       "params file's friction)")

@@ -26,7 +26,7 @@ import argparse
 import sys
 
 from crawler_ros.core.contract import Comparison, IdentifiedLaw, NextExperiment
-from crawler_ros.verbs import add_verb, Subparsers
+from crawler_ros.verbs import add_verb, override_arguments, Subparsers
 
 
 def add_parser(verbs: Subparsers) -> None:
@@ -47,12 +47,10 @@ def add_parser(verbs: Subparsers) -> None:
                       help='law to report (default: the one the comparison prefers)')
     verb.add_argument('--clock-offset', type=float, default=0.0, metavar='S',
                       help='seconds added to the odometry stamps (estimator.clock_offset)')
-    verb.add_argument('--params', metavar='FILE',
-                      help='ROS 2 params file whose commands.* limits bound the next '
-                      'experiment (over the limits recorded in the bags)')
-    verb.add_argument('--set', metavar='NAME=VALUE', action='append', default=[],
-                      help='one hardware limit, e.g. --set commands.max_rate=0.5 (over '
-                      '--params and the bags)')
+    override_arguments(
+        verb, 'ROS 2 params file whose commands.* limits bound the next experiment (over '
+        'the limits recorded in the bags)',
+        'one hardware limit, e.g. --set commands.max_rate=0.5 (over --params and the bags)')
     verb.add_argument('--json', action='store_true', help='print JSON instead of text')
 
 
