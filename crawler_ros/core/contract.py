@@ -39,7 +39,7 @@ record and the field. Only the standard library is imported: every part may use 
 from dataclasses import dataclass, field
 import json
 import math
-from typing import Any, ClassVar, Iterable, Mapping, Optional, Self, Union
+from typing import Any, Callable, ClassVar, Iterable, Mapping, Optional, Self, Union
 
 NS = 1_000_000_000
 # The wire's value of an unknown uncertainty (docs/interfaces.md, /crawler/progress).
@@ -111,6 +111,20 @@ def _list(value: Any, key: str, record: str) -> list:
     if not isinstance(value, (list, tuple)):
         raise ContractError(f'{record}: {key} must be a list, got {_shown(value)}')
     return list(value)
+
+
+class _Fields:
+    """The fields of one JSON object of a record, each read and checked by its type."""
+
+    def __init__(self, document: Mapping, record: str, prefix: str = '') -> None:
+        self._document, self._record, self._prefix = document, record, prefix
+
+    def __call__(self, check: Callable[..., Any], key: str, default: Any = _MISSING,
+                 **options: Any) -> Any:
+        # `check(value, name, record)` raises ContractError naming prefix + key; a missing
+        # key without a default is an error naming the key
+        return check(_get(self._document, key, self._record, default), self._prefix + key,
+                     self._record, **options)
 
 
 def raw_json(text: Union[str, bytes], record: str) -> Any:
@@ -364,8 +378,8 @@ class GaitTransition:
         """Read `transition` of a gait description (ContractError if malformed)."""
         record = GaitDescription.RECORD
         document = _mapping(document, 'transition', record)
-        return cls(_integer(_get(document, 'epoch', record), 'transition.epoch', record),
-                   _integer(_get(document, 'start_ns', record), 'transition.start_ns', record),
+        read = _Fields(document, record, 'transition.')
+        return cls(read(_integer, 'epoch'), read(_integer, 'start_ns'),
                    GaitSchedule.from_dict(_get(document, 'schedule', record)),
                    _get(document, 'from', record), _get(document, 'to', record))
 
@@ -480,24 +494,21 @@ class GaitDescription(_Record):
         """
         record = cls.RECORD
         document = _mapping(document, 'the document', record)
-        params = _mapping(_get(document, 'params', record, {}), 'params', record)
-        stroke = _mapping(_get(document, 'stroke', record, {}), 'stroke', record)
+        read = _Fields(document, record)
+        params = read(_mapping, 'params', {})
+        stroke = read(_mapping, 'stroke', {})
         kind = _get(document, 'type', record, stroke.get('type', params.get('gait.type', '')))
         rate = _get(document, 'rate', record, params.get('gait.rate', 0.0))
-        first_cycle = _integer(_get(document, 'first_cycle', record, 0), 'first_cycle', record)
-        cycles = _integer(_get(document, 'cycles', record, params.get('gait.cycles', 0)),
-                          'cycles', record)
+        first_cycle = read(_integer, 'first_cycle', 0)
+        cycles = read(_integer, 'cycles', params.get('gait.cycles', 0))
         if first_cycle < 0 or cycles < 0:
             raise ContractError(f'{record}: cycles and first_cycle must be >= 0, got '
                                 f'{cycles} and {first_cycle}')
         return cls(kind=_text(kind, 'type', record), stroke=stroke, params=params,
                    rate=_number(rate, 'rate', record),
-                   fast=_flag(_get(document, 'fast', record, False), 'fast', record),
-                   cycles=cycles,
-                   epoch=_integer(_get(document, 'epoch', record, 0), 'epoch', record),
-                   start_ns=_integer(_get(document, 'start_ns', record), 'start_ns', record),
-                   first_cycle=first_cycle,
-                   run=_text(_get(document, 'run', record, ''), 'run', record),
+                   fast=read(_flag, 'fast', False), cycles=cycles,
+                   epoch=read(_integer, 'epoch', 0), start_ns=read(_integer, 'start_ns'),
+                   first_cycle=first_cycle, run=read(_text, 'run', ''),
                    schedule=GaitSchedule.from_dict(_get(document, 'schedule', record)),
                    transition=(GaitTransition.from_dict(document['transition'])
                                if document.get('transition') is not None else None),
@@ -746,9 +757,9 @@ class RunningSummary(_Record):
         record = cls.RECORD
         document = _mapping(document, 'the document', record)
         reported = document.get('cycle_reported')
-        return cls(_integer(_get(document, 'n', record), 'n', record),
-                   *(_number(_get(document, k, record), k, record) for k in cls._FLOATS),
-                   agrees=_flag(_get(document, 'agrees', record), 'agrees', record),
+        read = _Fields(document, record)
+        return cls(read(_integer, 'n'), *(read(_number, k) for k in cls._FLOATS),
+                   agrees=read(_flag, 'agrees'),
                    cycle_reported=None if reported is None else _integer(
                        reported, 'cycle_reported', record))
 
@@ -802,10 +813,8 @@ class TwinCycle(_Record):
     def from_dict(cls, document: Any) -> 'TwinCycle':
         """Read the dict of `to_dict` (ContractError if malformed)."""
         record = cls.RECORD
-        document = _mapping(document, 'the document', record)
-        return cls(_integer(_get(document, 'cycle', record), 'cycle', record),
-                   _number(_get(document, 'rms', record), 'rms', record),
-                   _integer(_get(document, 'samples', record), 'samples', record))
+        read = _Fields(_mapping(document, 'the document', record), record)
+        return cls(read(_integer, 'cycle'), read(_number, 'rms'), read(_integer, 'samples'))
 
 
 # -- /crawler/identified and `crawler identify --json` --------------------------------------
@@ -840,9 +849,8 @@ class Coefficient:
     def from_dict(cls, document: Any, name: str = 'coefficient') -> 'Coefficient':
         """Read {'value', 'low', 'high'} (ContractError if malformed)."""
         record = IdentifiedLaw.RECORD
-        document = _mapping(document, f'law.{name}', record)
-        return cls(*(_number(_get(document, k, record), f'law.{name}.{k}', record,
-                             infinite=k == 'high') for k in ('value', 'low', 'high')))
+        read = _Fields(_mapping(document, f'law.{name}', record), record, f'law.{name}.')
+        return cls(*(read(_number, k, infinite=k == 'high') for k in ('value', 'low', 'high')))
 
 
 @dataclass(frozen=True)
@@ -897,19 +905,13 @@ class NextExperiment:
     def from_dict(cls, document: Any) -> 'NextExperiment':
         """Read the dict of `to_dict` (ContractError if malformed)."""
         record, key = IdentifiedLaw.RECORD, 'next_experiment'
-        document = _mapping(document, key, record)
-
-        def number(name: str) -> float:
-            """Read the finite number at `name` of the next experiment's document."""
-            return _number(_get(document, name, record), f'{key}.{name}', record)
-        limits = _mapping(document.get('limits', {}), f'{key}.limits', record)
-        return cls(_text(_get(document, 'coefficient', record), f'{key}.coefficient', record),
-                   _integer(_get(document, 'cycles', record), f'{key}.cycles', record),
-                   _text(_get(document, 'gait.type', record), f'{key}.gait.type', record),
-                   number('gait.amplitude'), number('gait.period'), number('sd_now'),
-                   number('sd_after'),
-                   *(_optional_number(document.get(k), f'{key}.{k}', record)
-                     for k in cls._OPTIONAL),
+        read = _Fields(_mapping(document, key, record), record, f'{key}.')
+        limits = read(_mapping, 'limits', {})
+        return cls(read(_text, 'coefficient'), read(_integer, 'cycles'),
+                   read(_text, 'gait.type'),
+                   *(read(_number, k) for k in ('gait.amplitude', 'gait.period', 'sd_now',
+                                                'sd_after')),
+                   *(read(_optional_number, k, None) for k in cls._OPTIONAL),
                    {name: _number(v, f'{key}.limits.{name}', record)
                     for name, v in limits.items()})
 
@@ -947,13 +949,10 @@ class ModelScore:
     def from_dict(cls, document: Any) -> 'ModelScore':
         """Read the dict of `to_dict` (ContractError if malformed)."""
         record, key = IdentifiedLaw.RECORD, 'comparison.models'
-        document = _mapping(document, key, record)
-        return cls(_text(_get(document, 'model', record), f'{key}.model', record),
-                   _flag(_get(document, 'admitted', record), f'{key}.admitted', record),
-                   _integer(document.get('coefficients', 0), f'{key}.coefficients', record),
-                   _optional_number(document.get('chi2'), f'{key}.chi2', record),
-                   _flag(document.get('identified', False), f'{key}.identified', record),
-                   _text(document.get('reason', ''), f'{key}.reason', record))
+        read = _Fields(_mapping(document, key, record), record, f'{key}.')
+        return cls(read(_text, 'model'), read(_flag, 'admitted'),
+                   read(_integer, 'coefficients', 0), read(_optional_number, 'chi2', None),
+                   read(_flag, 'identified', False), read(_text, 'reason', ''))
 
 
 @dataclass(frozen=True)
@@ -990,18 +989,12 @@ class ModelTest:
     def from_dict(cls, document: Any) -> 'ModelTest':
         """Read the dict of `to_dict` (ContractError if malformed)."""
         record, key = IdentifiedLaw.RECORD, 'comparison.tests'
-        document = _mapping(document, key, record)
-        dof = _list(_get(document, 'dof', record), f'{key}.dof', record)
-
-        def text(name: str) -> str:
-            """Read the text at `name` of the test's document."""
-            return _text(_get(document, name, record), f'{key}.{name}', record)
-        return cls(text('model'), text('against'), text('statistic'),
-                   _number(_get(document, 'value', record), f'{key}.value', record,
-                           infinite=True),
-                   _number(_get(document, 'threshold', record), f'{key}.threshold', record),
+        read = _Fields(_mapping(document, key, record), record, f'{key}.')
+        dof = read(_list, 'dof')
+        return cls(read(_text, 'model'), read(_text, 'against'), read(_text, 'statistic'),
+                   read(_number, 'value', infinite=True), read(_number, 'threshold'),
                    tuple(_integer(d, f'{key}.dof', record) for d in dof),
-                   _flag(_get(document, 'significant', record), f'{key}.significant', record))
+                   read(_flag, 'significant'))
 
 
 @dataclass(frozen=True)
@@ -1037,16 +1030,14 @@ class Separation:
     def from_dict(cls, document: Any) -> 'Separation':
         """Read the dict of `to_dict` (ContractError if malformed)."""
         record, key = IdentifiedLaw.RECORD, 'comparison.separation'
-        document = _mapping(document, key, record)
-        models = _list(_get(document, 'models', record), f'{key}.models', record)
-        predicted = _mapping(document.get('predicted', {}), f'{key}.predicted', record)
+        read = _Fields(_mapping(document, key, record), record, f'{key}.')
+        models = read(_list, 'models')
+        predicted = read(_mapping, 'predicted', {})
         return cls(tuple(_text(m, f'{key}.models', record) for m in models),
-                   _flag(_get(document, 'possible', record), f'{key}.possible', record),
-                   _text(_get(document, 'reason', record), f'{key}.reason', record),
-                   _mapping(document.get('params', {}), f'{key}.params', record),
-                   _integer(document.get('cycles', 0), f'{key}.cycles', record),
+                   read(_flag, 'possible'), read(_text, 'reason'), read(_mapping, 'params', {}),
+                   read(_integer, 'cycles', 0),
                    {m: _number(v, f'{key}.predicted.{m}', record) for m, v in predicted.items()},
-                   _optional_number(document.get('uncertainty'), f'{key}.uncertainty', record))
+                   read(_optional_number, 'uncertainty', None))
 
 
 @dataclass(frozen=True)
@@ -1097,16 +1088,15 @@ class Comparison:
         """Read the dict of `to_dict` (ContractError if malformed)."""
         record, key = IdentifiedLaw.RECORD, 'comparison'
         document = _mapping(document, key, record)
-        lists = {name: _list(document.get(name, []), f'{key}.{name}', record)
-                 for name in ('equal', 'models', 'tests')}
+        read = _Fields(document, record, f'{key}.')
+        lists = {name: read(_list, name, []) for name in ('equal', 'models', 'tests')}
         preferred, separation = document.get('preferred'), document.get('separation')
         return cls(
-            _text(_get(document, 'verdict', record), f'{key}.verdict', record),
+            read(_text, 'verdict'),
             None if preferred is None else _text(preferred, f'{key}.preferred', record),
             tuple(_text(m, f'{key}.equal', record) for m in lists['equal']),
-            _text(document.get('noise', 'stated'), f'{key}.noise', record),
-            _optional_number(document.get('noise_scale'), f'{key}.noise_scale', record),
-            _integer(document.get('residual_dof', 0), f'{key}.residual_dof', record),
+            read(_text, 'noise', 'stated'), read(_optional_number, 'noise_scale', None),
+            read(_integer, 'residual_dof', 0),
             tuple(ModelScore.from_dict(m) for m in lists['models']),
             tuple(ModelTest.from_dict(t) for t in lists['tests']),
             None if separation is None else Separation.from_dict(separation))
@@ -1248,21 +1238,20 @@ class IdentifiedLaw(_Record):
         """Read the dict of `to_dict` (ContractError if malformed)."""
         record = cls.RECORD
         document = _mapping(document, 'the document', record)
-        law = {name: Coefficient.from_dict(entry, name) for name, entry in _mapping(
-            _get(document, 'law', record, {}), 'law', record).items()}
-        residuals = _list(_get(document, 'residuals', record, []), 'residuals', record)
+        read = _Fields(document, record)
+        law = {name: Coefficient.from_dict(entry, name)
+               for name, entry in read(_mapping, 'law', {}).items()}
+        residuals = read(_list, 'residuals', [])
         configured = document.get('configured')
         following = document.get('next_experiment') or None
         comparison = document.get('comparison')
         return cls(
-            model=_text(_get(document, 'model', record), 'model', record),
-            cycles=_integer(_get(document, 'cycles', record), 'cycles', record), law=law,
-            residual_rms=_optional_number(document.get('residual_rms'), 'residual_rms',
-                                          record),
+            model=read(_text, 'model'), cycles=read(_integer, 'cycles'), law=law,
+            residual_rms=read(_optional_number, 'residual_rms', None),
             residuals=tuple(_number(r, 'residuals', record) for r in residuals),
             configured=None if configured is None else {
                 name: _number(v, f'configured.{name}', record)
                 for name, v in _mapping(configured, 'configured', record).items()},
             next_experiment=None if following is None else NextExperiment.from_dict(following),
-            reason=_text(document.get('reason', ''), 'reason', record),
+            reason=read(_text, 'reason', ''),
             comparison=None if comparison is None else Comparison.from_dict(comparison))
