@@ -36,6 +36,7 @@ from crawler_ros.core.schedule import Schedule
 from crawler_ros.design import adapt
 from crawler_ros.design.command import problem
 from crawler_ros.nodes.diagnostics import diagnostic_array, Health, OK, status, WARN
+from crawler_ros.nodes.gait_topic import received_gait
 from crawler_ros.nodes.parameters import ParameterMixin
 from crawler_ros.nodes.qos import LATCHED_QOS, PROGRESS_QOS
 from crawler_ros.nodes.spin import GracefulNode, spin_node
@@ -98,10 +99,9 @@ class Designer(ParameterMixin, GracefulNode, Node):
         steady_timer(self, 1.0, self._publish_health)
 
     def _on_gait(self, msg: String):
-        try:
-            self.gait = GaitDescription.from_json(msg.data)
-        except ContractError as error:
-            self.get_logger().warn(f'ignoring malformed /crawler/gait: {error}')
+        gait = received_gait(self, msg)
+        if gait is not None:
+            self.gait = gait
 
     def _on_identified(self, msg: DiagnosticArray):
         for entry in msg.status:

@@ -34,13 +34,13 @@ from typing import Iterable, List, Optional, Tuple
 from crawler_ros.core import identify
 from crawler_ros.core import params as schema
 from crawler_ros.core.comparison import identified_law
-from crawler_ros.core.contract import (ContractError, GaitDescription, IdentifiedLaw,
-                                       SimulatorConfig, TwinCycle)
+from crawler_ros.core.contract import IdentifiedLaw, SimulatorConfig, TwinCycle
 from crawler_ros.core.estimation import CycleTracker, friction_of, within
 from crawler_ros.core.friction import Friction
 from crawler_ros.core.schedule import NS
 from crawler_ros.nodes import cdr
 from crawler_ros.nodes.diagnostics import diagnostic_array, Health, OK, status, WARN
+from crawler_ros.nodes.gait_topic import received_gait
 from crawler_ros.nodes.history import HistoryReader
 from crawler_ros.nodes.liveness import heartbeat, PeerWatch
 from crawler_ros.nodes.parameters import ParameterMixin
@@ -159,10 +159,8 @@ class Estimator(ParameterMixin, GracefulNode, Node):
             self.get_logger().warn(f'ignoring malformed /crawler/config: {error}')
 
     def _on_gait(self, msg: String):
-        try:
-            gait = GaitDescription.from_json(msg.data)
-        except ContractError as error:
-            self.get_logger().warn(f'ignoring malformed /crawler/gait: {error}')
+        gait = received_gait(self, msg)
+        if gait is None:
             return
         self.gait_end_ns = gait.end_ns()
         self._publish(self.tracker.set_gait(gait, self.friction))

@@ -33,14 +33,14 @@ from typing import Any, Dict, List, Optional, Tuple
 from crawler_ros.core import frames, kernel
 from crawler_ros.core import params as schema
 from crawler_ros.core.balance import solve_velocity
-from crawler_ros.core.contract import (ContractError, GaitDescription, SimulatorConfig,
-                                       stamp_ns)
+from crawler_ros.core.contract import SimulatorConfig, stamp_ns
 from crawler_ros.core.friction import Friction
 from crawler_ros.core.integrate import integrate_interval
 from crawler_ros.core.schedule import NS, Schedule
 from crawler_ros.nodes import cdr, odom_tf
 from crawler_ros.nodes.collector import CollectorPauses
 from crawler_ros.nodes.diagnostics import ERROR, Health, OK, WARN
+from crawler_ros.nodes.gait_topic import received_gait
 from crawler_ros.nodes.history import HistoryReader
 from crawler_ros.nodes.liveness import heartbeat, PeerWatch
 from crawler_ros.nodes.parameters import ParameterMixin
@@ -189,10 +189,8 @@ class Simulator(ParameterMixin, GracefulNode, Node):
         self.config_pub.publish(String(data=self.settings.config.to_json()))
 
     def _on_gait(self, msg: String):
-        try:
-            gait = GaitDescription.from_json(msg.data)
-        except ContractError as error:
-            self.get_logger().warn(f'ignoring malformed /crawler/gait: {error}')
+        gait = received_gait(self, msg)
+        if gait is None:
             return
         timing = gait.schedule
         self.schedule = (Schedule(timing.period_ns, timing.offsets_ns, None, None),
