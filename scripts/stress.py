@@ -161,6 +161,13 @@ def one_run(k: int, condition: str, fast: bool, args, domains, work: str) -> dic
     return row
 
 
+def tally(name: str, bags: list) -> str:
+    """Return the summary line of a group of runs: runs, setpoints, lost, failed."""
+    return (f"{name}: {len(bags)} runs, {sum(b['setpoints'] for b in bags)} setpoints, "
+            f"{sum(b['lost'] or 0 for b in bags)} lost, "
+            f"{sum(b['exit'] != 0 for b in bags)} failed")
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--fast-runs', type=int, default=30)
@@ -197,15 +204,11 @@ def main(argv=None) -> int:
                 print(f'  {line}', flush=True)
     bags = [b for r in rows for b in r['bags']]
     for mode in ('fast', 'real time'):
-        mine = [b for r in rows if r['mode'] == mode for b in r['bags'][:1]]
-        print(f"{mode}: {len(mine)} runs, {sum(b['setpoints'] for b in mine)} setpoints, "
-              f"{sum(b['lost'] or 0 for b in mine)} lost, "
-              f"{sum(b['exit'] != 0 for b in mine)} failed", flush=True)
+        print(tally(mode, [b for r in rows if r['mode'] == mode for b in r['bags'][:1]]),
+              flush=True)
     twins = [b for r in rows for b in r['bags'][1:]]
     if twins:
-        print(f"twins: {len(twins)} runs, {sum(b['setpoints'] for b in twins)} setpoints, "
-              f"{sum(b['lost'] or 0 for b in twins)} lost, "
-              f"{sum(b['exit'] != 0 for b in twins)} failed", flush=True)
+        print(tally('twins', twins), flush=True)
     if args.json:
         with open(args.json, 'w') as stream:
             json.dump(rows, stream, indent=1)
