@@ -49,6 +49,14 @@ def errata(grids: Grids, out: str, progress: sim.Progress) -> Section:
     return section
 
 
+def _summarise(section: Section, key: str, points: list, what: str, equation: str,
+               verdict: str) -> None:
+    """Keep an erratum's points and its worst |diff| (the simulation's); add its summary row."""
+    worst = max(abs(p['diff']) for p in points)
+    section.data[key] = {'points': points, 'worst': worst}
+    section.add_summary(what, equation, len(points), worst, verdict)
+
+
 # ----------------------------------------------------------------------------------------
 
 
@@ -151,10 +159,8 @@ def _limit_3_17(section, grids, progress, plt):
     section.figure(fig, 'errata_3_17.png', "After (3.17): the Newtonian breather's "
                    'displacement per |delta| tends to 1 as mu_-/mu_+ -> infinity; simulated '
                    '(circles) on (3.17) (line).')
-    worst = max(abs(p['diff']) for p in points)
-    section.data['limit_3_17'] = {'points': points, 'worst': worst}
-    section.add_summary('Newtonian breather as mu_-/mu_+ -> inf', '(3.17), text',
-                        len(points), worst, 'text names tau_-/tau_+, must be mu_-/mu_+')
+    _summarise(section, 'limit_3_17', points, 'Newtonian breather as mu_-/mu_+ -> inf',
+               '(3.17), text', 'text names tau_-/tau_+, must be mu_-/mu_+')
 
 
 def _swap(section, grids, progress, plt):
@@ -383,11 +389,8 @@ def _orientation(section, grids, progress, plt):
     section.figure(fig, 'errata_orientation.png', 'Section 3.3: a Bingham breather oriented by '
                    '(3.13) moves backwards when slow; simulated (circles) on Table 1 '
                    'integrated (line).')
-    worst = max(abs(p['diff']) for p in points)
-    section.data['orientation'] = {'points': points, 'worst': worst}
-    section.add_summary('Bingham breather vs period: sign changes', 'Table 1, sec. 3.3',
-                        len(points), worst,
-                        'claim fails for Bingham laws (negative when slow)')
+    _summarise(section, 'orientation', points, 'Bingham breather vs period: sign changes',
+               'Table 1, sec. 3.3', 'claim fails for Bingham laws (negative when slow)')
 
 
 def _fig7_maximum(section, grids, progress, plt):
@@ -424,10 +427,8 @@ def _fig7_maximum(section, grids, progress, plt):
         f'{number(points[-1]["simulated"], 5)} at delta = {number(points[-1]["delta"])}.')
     section.figure(fig, 'errata_fig7.png', 'Fig. 7 caption: the Newtonian sliding displacement '
                    'keeps growing with the wave width; simulated (circles) on (4.24) (line).')
-    worst = max(abs(p['diff']) for p in points)
-    section.data['fig7_maximum'] = {'points': points, 'worst': worst}
-    section.add_summary('Newtonian sliding vs width', 'Fig. 7 caption', len(points), worst,
-                        'wording: not a maximum')
+    _summarise(section, 'fig7_maximum', points, 'Newtonian sliding vs width', 'Fig. 7 caption',
+               'wording: not a maximum')
 
 
 def _outside_table2(section, grids, progress, plt):

@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 import math
 import os
 from types import ModuleType
-from typing import Any, Dict, List, Optional, Sequence, TYPE_CHECKING, Union
+from typing import Any, Dict, List, Optional, Sequence, Tuple, TYPE_CHECKING, Union
 
 from crawler_ros.core.arrays import FloatArray
 from crawler_ros.core.friction import Friction
@@ -48,6 +48,22 @@ def pyplot() -> ModuleType:
         'lines.linewidth': 1.4, 'lines.markersize': 4.5, 'figure.dpi': DPI,
         'savefig.dpi': DPI, 'legend.framealpha': 0.85})
     return plt
+
+
+def comparison_figure(columns: int, size: Sequence[float]) -> Tuple['Figure', Any]:
+    """
+    Make the figure of closed forms against simulations: a row above, their differences below.
+
+    Args:
+        columns: the panels side by side.
+        size: the figure's (width, height) [in].
+
+    Returns:
+        The figure and its 2 x `columns` axes (one column: the two axes), the x axis shared
+        and the difference row a third of the height.
+    """
+    return pyplot().subplots(2, columns, figsize=size, sharex=True,
+                             gridspec_kw={'height_ratios': [2.2, 1]}, constrained_layout=True)
 
 
 def number(value: Optional[Union[float, int, bool]], digits: int = 6) -> str:

@@ -25,8 +25,8 @@ from crawler_ros.core.friction import Friction
 from crawler_ros.core.strokes import Breathing, composite_stride
 from crawler_ros.paper import sim
 from crawler_ros.paper.grids import Grids
-from crawler_ros.paper.output import (diff, law_list, law_text, log_floor, number, pyplot,
-                                      Section)
+from crawler_ros.paper.output import (comparison_figure, diff, law_list, law_text, log_floor,
+                                      number, pyplot, Section)
 import numpy as np
 
 L = 1.0
@@ -90,9 +90,7 @@ def table1(grids: Grids, out: str, progress: sim.Progress) -> Section:
                      printed=float(printed), diff=float(value - closed))
     section.data['points'] = points
 
-    plt = pyplot()
-    fig, axes = plt.subplots(2, 3, figsize=(11.5, 6.2), sharex=True,
-                             gridspec_kw={'height_ratios': [2.2, 1]}, constrained_layout=True)
+    fig, axes = comparison_figure(3, (11.5, 6.2))
     dense = np.linspace(-3.0, 3.0, 601)
     k = 0
     for col, (title, laws) in enumerate(TABLE1_PANELS):
@@ -187,9 +185,7 @@ def breathing(grids: Grids, out: str, progress: sim.Progress) -> Section:
         point.update(simulated=float(value), diff=float(value - point['closed_form']))
     section.data['points'] = points
 
-    plt = pyplot()
-    fig, axes = plt.subplots(2, 2, figsize=(10.5, 6.2), sharex=True,
-                             gridspec_kw={'height_ratios': [2.2, 1]}, constrained_layout=True)
+    fig, axes = comparison_figure(2, (10.5, 6.2))
     dense = np.linspace(-0.9, 2.0, 300)
     kinds = (('dry', ALPHAS, 'alpha', '(3.15)'), ('newtonian', BETAS, 'beta', '(3.17)'))
     for col, (kind, values, key, eq) in enumerate(kinds):

@@ -30,8 +30,8 @@ from crawler_ros.core.strokes import Breathing, SquareWave
 from crawler_ros.core.wave_regime import REGIMES as WAVE_REGIMES, REST, SHARE
 from crawler_ros.paper import sim
 from crawler_ros.paper.grids import Grids
-from crawler_ros.paper.output import (diff, law_list, law_text, log_floor, number, pyplot,
-                                      richardson, Section)
+from crawler_ros.paper.output import (comparison_figure, diff, law_list, law_text, log_floor,
+                                      number, pyplot, richardson, Section)
 import numpy as np
 
 L, C = 1.0, 1.0
@@ -110,9 +110,7 @@ def fig6(grids: Grids, out: str, progress: sim.Progress) -> Section:
     points.sort(key=lambda p: (p['alpha'], p['epsilon']))
     section.data['points'] = points
 
-    plt = pyplot()
-    fig, axes = plt.subplots(2, 1, figsize=(7.5, 6.4), sharex=True,
-                             gridspec_kw={'height_ratios': [2.2, 1]}, constrained_layout=True)
+    fig, axes = comparison_figure(1, (7.5, 6.4))
     top, bottom = axes
     for k, alpha in enumerate(FIG6_ALPHAS):
         color = COLORS[k]
@@ -223,9 +221,7 @@ def fig7(grids: Grids, out: str, progress: sim.Progress) -> Section:
                  p['closed_form'])
     section.data['points'] = points
 
-    plt = pyplot()
-    fig, axes = plt.subplots(2, 1, figsize=(7.5, 6.6), sharex=True,
-                             gridspec_kw={'height_ratios': [2.2, 1]}, constrained_layout=True)
+    fig, axes = comparison_figure(1, (7.5, 6.6))
     top, bottom = axes
     for k, beta2 in enumerate(FIG7_BETA2):
         color = COLORS[k]
