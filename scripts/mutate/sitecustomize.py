@@ -26,8 +26,8 @@ returns by (1 + SCALE), once each module is imported:
   simulator, `crawler simulate`, the batch, run_cycles, integrate_interval);
 - velocity: kernel.solve, kernel.solve_rows and balance.single_velocity (the balance
   solve: solve_velocity, batch.velocities, the simulator's odometry velocity);
-- identified: identify.fit's coefficients and their intervals (`crawler identify`,
-  the estimator's /crawler/identified);
+- identified: identify.fit_of's coefficients and their intervals (identify.fit and
+  comparison.identified_law: `crawler identify`, the estimator's /crawler/identified);
 - cycle_identified: estimation.breather_ratios' alpha and beta of one cycle ((3.15), (3.17)
   inverted; the estimator's progress rows).
 
@@ -95,17 +95,19 @@ def _balance(balance) -> None:
 
 
 def _identify(identify) -> None:
+    # fit_of, not fit: comparison.identified_law (`crawler identify`, the estimator) takes
+    # fit_of by name and never calls fit
     if KIND != 'identified':
         return
-    fit = identify.fit
+    fit_of = identify.fit_of
 
     def mutated(*args, **kwargs):
-        result = fit(*args, **kwargs)
+        result = fit_of(*args, **kwargs)
         for entry in result.law.values():
             for key in ('value', 'low', 'high'):
                 entry[key] *= FACTOR
         return result
-    identify.fit = mutated
+    identify.fit_of = mutated
     _log('identify')
 
 
