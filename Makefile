@@ -6,7 +6,7 @@ VENV := .venv
 # Keyed on requirements.txt: the venv is (re)installed only when the pins change.
 STAMP := $(VENV)/.requirements.stamp
 
-.PHONY: setup test demo soak stress paper mutate sweep-bench table2 design-check clean
+.PHONY: setup test system demo soak stress paper mutate sweep-bench table2 design-check clean
 
 setup: $(STAMP)
 	$(VENV)/bin/colcon --log-base log build --paths . --build-base build --install-base install
@@ -20,7 +20,9 @@ setup: $(STAMP)
 
 $(STAMP): requirements.txt
 	test -x $(VENV)/bin/python || $(PYTHON) -m venv $(VENV)
-	$(VENV)/bin/pip install --disable-pip-version-check -q -r requirements.txt
+	@# --no-compile: byte-compiling every installed module costs ~40 s of a fresh set-up; the
+	@# modules that run are compiled on first import instead.
+	$(VENV)/bin/pip install --disable-pip-version-check -q --no-compile -r requirements.txt
 	@# The wheels install package.xml files under .venv/share: keep colcon from crawling them.
 	touch $(VENV)/COLCON_IGNORE
 	touch $@
@@ -28,8 +30,15 @@ $(STAMP): requirements.txt
 # The tests import crawler_ros from install/ (PYTHONPATH from env.sh), never from the source
 # tree: test/conftest.py drops the repo root (which `python -m` puts first on sys.path) and
 # pytest.ini's --import-mode=importlib keeps pytest from adding any directory of its own.
+# Two workers (pytest-xdist), a file each at a time (--dist loadfile: a module's fixtures are
+# made once); each worker claims a ROS domain of its own (test/conftest.py).
 test: setup
-	. ./env.sh && python -m pytest test -q
+	. ./env.sh && python -m pytest test -q -n 2 --dist loadfile
+
+# Not part of `make test` (which runs three of them in real time): test_system with every
+# stroke family through `crawler run` in real time as well as in fast mode.
+system: setup
+	. ./env.sh && CRAWLER_SYSTEM=full python -m pytest test/test_system.py -q
 
 # The main job: the four nodes as processes on the default config, five cycles in real time,
 # the per-cycle table against the paper, and the bag they leave under bags/.
@@ -37,7 +46,7 @@ demo: setup
 	. ./env.sh && crawler run --params config/crawler.yaml --cycles 5
 
 # Not part of `make test`: the designer against the paper's families on all 20 seeded problems
-# (make test runs the first 4), and the table of docs/design.md.
+# (make test runs the first 2), and the table of docs/design.md.
 design-check: setup
 	. ./env.sh && CRAWLER_DESIGN_CASES=20 python -m pytest test/test_design.py -q -k never_worse
 	. ./env.sh && python scripts/design_table.py

@@ -42,6 +42,19 @@ def _use_profile():
 _use_profile()
 
 
+# The longest files first (`pytest --durations=0`, summed by file), so that make test's two
+# workers (pytest -n 2 --dist loadfile) start on them and end together.
+LONGEST_FIRST = ('test_system.py', 'test_sweep_cluster.py', 'test_design.py', 'test_faults.py',
+                 'test_adapt.py', 'test_cli.py', 'test_bad_input.py', 'test_bag_playback.py',
+                 'test_run_bag_check.py', 'test_fuzz.py', 'test_robot.py')
+
+
+def pytest_collection_modifyitems(items):
+    """Put the items of LONGEST_FIRST's files first, in its order (stable: a file keeps its)."""
+    rank = {name: place for place, name in enumerate(LONGEST_FIRST)}
+    items.sort(key=lambda item: rank.get(item.path.name, len(rank)))
+
+
 def _claim_domain():
     from crawler_ros.harness import claim_domain
     claimed = claim_domain(os.getpid())

@@ -57,6 +57,7 @@ PYTHON_KEYS = {
 PYPI = {'python3-numpy': 'numpy', 'python3-yaml': 'PyYAML', 'python3-matplotlib': 'matplotlib',
         'python3-rosbags-pip': 'rosbags', 'python3-pytest': 'pytest',
         'python3-hypothesis': 'hypothesis', 'python3-numba': 'numba',
+        'python3-pytest-xdist': 'pytest-xdist',
         'python3-distributed-pip': 'distributed', 'python3-xarray-pip': 'xarray',
         'python3-zarr-pip': 'zarr', 'python3-scipy': 'scipy', 'python3-tqdm': 'tqdm',
         'mcap-ros2-support': 'mcap-ros2-support', 'python3-cma-pip': 'cma'}
@@ -67,6 +68,7 @@ UNRELEASED = {'python3-cma-pip', 'python3-distributed-pip', 'python3-xarray-pip'
 NOT_IMPORTED = {
     'rviz2': 'the launch file starts it (rviz:=true) with share/crawler_ros/rviz/crawler.rviz',
     'builtin_interfaces': 'the stamps of every message (the tests import it)',
+    'python3-pytest-xdist': 'make test runs the suite on two workers (pytest -n 2)',
 }
 RUNTIME = sorted((ROOT / OWN).rglob('*.py')) + sorted((ROOT / 'launch').glob('*.py'))
 TESTS = sorted((ROOT / 'test').glob('*.py')) + sorted((ROOT / 'scripts').glob('*.py'))
@@ -132,7 +134,8 @@ def test_every_declared_key_is_used():
     declared = depends()
     runtime, tests = imports_of(RUNTIME), imports_of(TESTS)
     unused_run = declared['exec_depend'] - set(runtime) - set(NOT_IMPORTED)
-    unused_test = declared['test_depend'] - set(tests) - {'ament_copyright'} - set(runtime)
+    unused_test = (declared['test_depend'] - set(tests) - {'ament_copyright'} - set(runtime)
+                   - set(NOT_IMPORTED))
     assert not unused_run and not unused_test, (unused_run, unused_test)
 
 

@@ -448,7 +448,7 @@ def grid_of_paper_families(body, law, limits, points=5):
 
 
 # make test takes the first CASES; `make design-check` all 20 (docs/design.md has their table)
-CASES = int(os.environ.get('CRAWLER_DESIGN_CASES', '4'))
+CASES = int(os.environ.get('CRAWLER_DESIGN_CASES', '2'))
 
 
 @pytest.mark.parametrize('seed', range(CASES))

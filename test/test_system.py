@@ -57,6 +57,12 @@ FAMILIES = {
 
 # docs/interfaces.md: a cycle is exact to 1e-12 relative
 EXACT = 1e-12
+# In real time as well: the three whose timing differs most (a rate-dependent law, legs of
+# their own, N segments); every family runs real time with CRAWLER_SYSTEM=full
+# (`make system`). Real time and fast mode integrate the same setpoints: only the clock
+# that paces them differs.
+REAL_TIME = (sorted(FAMILIES) if os.environ.get('CRAWLER_SYSTEM') == 'full' else
+             ['breathing_bingham', 'composite_stride', 'peristaltic_wave'])
 
 
 def exact_cycle(family: str, params: dict):
@@ -119,7 +125,7 @@ def test_fast_mode_matches_simulate(family, simulated, tmp_path):
     assert_exact(family, simulated[family]['params'], run['cycles'])
 
 
-@pytest.mark.parametrize('family', sorted(FAMILIES))
+@pytest.mark.parametrize('family', REAL_TIME)
 def test_real_time_matches_simulate(family, simulated, tmp_path):
     run = crawler('run', '--cycles', '2', '--json', '--bag', str(tmp_path / 'bag'),
                   *sets(family))
