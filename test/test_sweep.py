@@ -281,3 +281,33 @@ def test_a_set_stop_ends_the_sweep_after_the_chunk_being_stored(tmp_path):
         with pytest.raises(KeyboardInterrupt):
             run_chunks(spec, store, engine, quiet, stop)
     assert (store.chunks, len(store.missing())) == (3, 2)
+
+
+def test_a_cluster_that_gives_up_is_one_line_and_keeps_what_is_stored(tmp_path, capsys,
+                                                                      monkeypatch):
+    # distributed raises KilledWorker for a chunk that killed allowed-failures workers
+    from types import SimpleNamespace
+    from distributed import KilledWorker
+    from crawler_ros.sweep import run
+    from crawler_ros.sweep.engine import InProcess
+
+    class GivesUp(InProcess):
+
+        def results(self, function, shared, tasks):
+            tasks = iter(tasks)
+            yield function(shared, next(tasks))
+            raise KilledWorker('evaluate_chunk-1', SimpleNamespace(address='tcp://127.0.0.1:1'), 3)
+
+    monkeypatch.setattr(run, '_engine', lambda scheduler, workers: GivesUp())
+    spec = write(tmp_path, {'axes': {'friction.tau_minus': {'linspace': [1.0, 2.0, 6]}},
+                            'chunk': 2})
+    out = str(tmp_path / 'out.zarr')
+    code, err = sweep([spec, '--out', out], capsys)
+    failed = [line for line in err.splitlines() if 'the cluster failed' in line]
+    assert code == 1 and 'Traceback' not in err, err
+    assert len(failed) == 1 and 'KilledWorker' in failed[0], err
+    assert '1 of 3 chunks stored' in failed[0], err
+    # the rerun computes the two chunks left, not the stored one
+    monkeypatch.undo()
+    code, err = sweep([spec, '--out', out, '--workers', '0'], capsys)
+    assert code == 0 and '1 of 3 chunks stored already (resumed); computing 2' in err, err

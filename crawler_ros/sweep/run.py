@@ -76,11 +76,27 @@ def run_sweep(spec_path: str, out: str, scheduler: Optional[str] = None,
             _say(stream, f'interrupted: {store.chunks - left} of {store.chunks} chunks '
                  f'stored in {out}; run the same command again to compute the {left} left')
             return 130
+        except _engine_failures() as error:
+            # the cluster gave up (a chunk killed its workers allowed-failures times, or the
+            # scheduler went away): what is stored stays, and a rerun resumes from it
+            left = len(store.missing())
+            detail = (str(error).split('. ')[0].splitlines() or ['no detail'])[0]
+            _say(stream, f'the cluster failed ({type(error).__name__}: {detail}); '
+                 f'{store.chunks - left} of {store.chunks} chunks stored in {out}; run the '
+                 f'same command again to compute the {left} left')
+            return 1
     rate = done['points'] / done['seconds'] if done['seconds'] > 0 else 0.0
     _say(stream, f'{done["computed"]} chunks ({done["points"]} points) computed in '
          f'{done["seconds"]:.1f} s ({rate:.0f} points/s); {out} holds all {store.chunks} '
          f'({time.monotonic() - began:.1f} s in all, the start of the engine included)')
     return 0
+
+
+def _engine_failures() -> tuple:
+    """Return the exceptions by which a Dask cluster says it cannot finish the sweep."""
+    from distributed import KilledWorker
+    from distributed.comm.core import CommClosedError
+    return (KilledWorker, CommClosedError, TimeoutError)
 
 
 def _stop_on_signals() -> threading.Event:
