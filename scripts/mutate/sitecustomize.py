@@ -94,36 +94,40 @@ def _balance(balance) -> None:
         _log('balance')
 
 
+def _scaled_in_place(function, scale):
+    """Wrap a function whose result `scale` multiplies by FACTOR where it stands."""
+    def mutated(*args, **kwargs):
+        result = function(*args, **kwargs)
+        scale(result)
+        return result
+    return mutated
+
+
+def _scale_law(fit) -> None:
+    for entry in fit.law.values():
+        for key in ('value', 'low', 'high'):
+            entry[key] *= FACTOR
+
+
+def _scale_ratios(row: dict) -> None:
+    for key in ('identified_alpha', 'identified_beta'):
+        if key in row:
+            row[key] *= FACTOR
+
+
 def _identify(identify) -> None:
     # fit_of, not fit: comparison.identified_law (`crawler identify`, the estimator) takes
     # fit_of by name and never calls fit
-    if KIND != 'identified':
-        return
-    fit_of = identify.fit_of
-
-    def mutated(*args, **kwargs):
-        result = fit_of(*args, **kwargs)
-        for entry in result.law.values():
-            for key in ('value', 'low', 'high'):
-                entry[key] *= FACTOR
-        return result
-    identify.fit_of = mutated
-    _log('identify')
+    if KIND == 'identified':
+        identify.fit_of = _scaled_in_place(identify.fit_of, _scale_law)
+        _log('identify')
 
 
 def _estimation(estimation) -> None:
-    if KIND != 'cycle_identified':
-        return
-    ratios = estimation.breather_ratios
-
-    def mutated(*args, **kwargs):
-        result = ratios(*args, **kwargs)
-        for key in ('identified_alpha', 'identified_beta'):
-            if key in result:
-                result[key] *= FACTOR
-        return result
-    estimation.breather_ratios = mutated
-    _log('estimation')
+    if KIND == 'cycle_identified':
+        estimation.breather_ratios = _scaled_in_place(estimation.breather_ratios,
+                                                      _scale_ratios)
+        _log('estimation')
 
 
 PATCHES = {'crawler_ros.core.kernel': _kernel, 'crawler_ros.core.balance': _balance,
