@@ -22,6 +22,7 @@ import types
 from crawler_ros.nodes.faults import recorder_faults, RecorderFaults
 from crawler_ros.nodes.recorder import Recorder, RecorderError
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from participants import own_participant, SpunInTurn
 import pytest
 import rclpy
 from rclpy.context import Context
@@ -454,23 +455,27 @@ def test_a_stopping_node_withdraws_its_heartbeat(context):
     # its peers see it gone at once, not live and silent through its wind-down, and a
     # wind-down that spins does not publish on the destroyed writer
     from crawler_ros.nodes import hearing
-    from crawler_ros.nodes.liveness import heartbeat, withdraw_heartbeat
-    peer = rclpy.create_node('simulator', namespace='crawler', context=context)
-    node = rclpy.create_node('recorder', namespace='crawler', context=context)
-    heartbeat(peer)
-    ear = hearing.Hearing(node, lambda: None)
-    ear.discover(['/crawler/simulator/_alive'])
+    from crawler_ros.nodes.liveness import LEASE, heartbeat, withdraw_heartbeat
     executor = SingleThreadedExecutor(context=context)
-    for each in (peer, node):
-        executor.add_node(each)
-    try:
-        assert spin_until(executor, lambda: ear.live() == 1, 10.0)
-        withdraw_heartbeat(peer)
-        assert spin_until(executor, lambda: ear.live() == 0, 5.0)
-        end = time.monotonic() + 1.5  # three heartbeat periods: the timer is gone too
-        while time.monotonic() < end:
-            executor.spin_once(timeout_sec=0.05)
-    finally:
-        executor.shutdown()
-        for each in (peer, node):
-            each.destroy_node()
+    # the peer's lease would outlive its beats, as in a process of its own
+    with own_participant(domain_id(1)) as (peer_context, peer_executor):
+        peer = rclpy.create_node('simulator', namespace='crawler', context=peer_context)
+        node = rclpy.create_node('recorder', namespace='crawler', context=context)
+        heartbeat(peer)
+        ear = hearing.Hearing(node, lambda: None)
+        ear.discover(['/crawler/simulator/_alive'])
+        peer_executor.add_node(peer)
+        executor.add_node(node)
+        both = SpunInTurn(peer_executor, executor)
+        try:
+            assert spin_until(both, lambda: ear.live() == 1, 10.0)
+            withdraw_heartbeat(peer)
+            # well inside a lease: the writer is unmatched, not left to lapse
+            assert spin_until(both, lambda: ear.live() == 0, 0.5 * LEASE)
+            end = time.monotonic() + 1.5  # three heartbeat periods: the timer is gone too
+            while time.monotonic() < end:
+                both.spin_once(timeout_sec=0.05)
+        finally:
+            executor.shutdown()
+            for each in (peer, node):
+                each.destroy_node()

@@ -233,16 +233,9 @@ def test_the_bag_tools_take_the_namespace_from_the_bag():
 @pytest.fixture
 def ros():
     """Yield a private rclpy context and an executor on it; shut both down after the test."""
-    import rclpy
-    from rclpy.executors import SingleThreadedExecutor
-    context = rclpy.context.Context()
-    rclpy.init(context=context)
-    executor = SingleThreadedExecutor(context=context)
-    try:
+    from participants import own_participant
+    with own_participant() as (context, executor):
         yield context, executor
-    finally:
-        executor.shutdown()
-        rclpy.try_shutdown(context=context)
 
 
 def spin_until(executor, condition, seconds):
@@ -280,28 +273,35 @@ def test_a_peer_that_matched_and_never_asserted_liveliness_is_gone_after_a_lease
 
 
 def test_a_stuck_peer_misses_its_deadline_and_a_gone_one_its_lease(ros):
-    """Peers by QoS events: no heartbeat but alive is silent, destroyed is gone."""
+    """Peers by QoS events: no heartbeat but alive is silent while it lives, then gone."""
     import time
     import rclpy
     from crawler_ros.nodes import liveness
+    from participants import own_participant, SpunInTurn
     context, executor = ros
-    peer = rclpy.create_node('simulator', namespace='/t1', context=context)
-    watcher = rclpy.create_node('estimator', namespace='/t1', context=context)
-    beat = liveness.heartbeat(peer)
-    watch = liveness.PeerWatch(watcher, ('simulator',))
-    executor.add_node(peer)
-    executor.add_node(watcher)
-    assert spin_until(executor, lambda: watch.alive['simulator'], 10.0)
-    spin_until(executor, lambda: False, 1.0)
-    assert watch.silent() == [] and watch.gone() == []
-    peer.destroy_timer(beat)   # the process lives (its lease holds), the beat stops
-    began = time.monotonic()
-    assert spin_until(executor, lambda: watch.silent() == ['/t1/simulator'], 3 * liveness.LEASE)
-    assert time.monotonic() - began >= 0.5 * liveness.LEASE and watch.gone() == []
-    executor.remove_node(peer)
-    peer.destroy_node()
-    assert spin_until(executor, lambda: watch.gone() == ['/t1/simulator'], 3 * liveness.LEASE)
-    assert watch.silent() == []
+    # the peer in a participant of its own, as a node in its own process (test/participants.py)
+    with own_participant() as (peer_context, peer_executor):
+        peer = rclpy.create_node('simulator', namespace='/t1', context=peer_context)
+        watcher = rclpy.create_node('estimator', namespace='/t1', context=context)
+        beat = liveness.heartbeat(peer)
+        watch = liveness.PeerWatch(watcher, ('simulator',))
+        peer_executor.add_node(peer)
+        executor.add_node(watcher)
+        both = SpunInTurn(peer_executor, executor)
+        assert spin_until(both, lambda: watch.alive['simulator'], 10.0)
+        spin_until(both, lambda: False, 1.0)
+        assert watch.silent() == [] and watch.gone() == []
+        peer.destroy_timer(beat)   # its executor stuck from now: its participant lives on
+        began = time.monotonic()
+        silent = ['/t1/simulator']
+        assert spin_until(executor, lambda: watch.silent() == silent, 3 * liveness.LEASE)
+        assert time.monotonic() - began >= 0.5 * liveness.LEASE and watch.gone() == []
+        spin_until(executor, lambda: False, 2 * liveness.LEASE)   # longer than a lease
+        assert watch.silent() == silent and watch.gone() == []
+        peer_executor.remove_node(peer)
+        peer.destroy_node()
+        assert spin_until(executor, lambda: watch.gone() == ['/t1/simulator'], 3 * liveness.LEASE)
+        assert watch.silent() == []
 
 
 def test_a_spinning_node_freezes_what_it_made_at_start_up_out_of_the_collector(ros):

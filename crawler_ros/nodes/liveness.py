@@ -92,7 +92,9 @@ class PeerWatch:
     soon after we started (its first assertion can come a second or more after the match,
     more after a restart) was never alive to us, and would otherwise never be reported.
     It is silent while its heartbeat misses the deadline (alive, but its executor stuck);
-    a restarted peer is alive again at its first liveliness assertion.
+    a restarted peer is alive again at its first liveliness assertion. Silent needs a peer
+    in another participant (process): within one, Fast DDS asserts no automatic liveliness
+    to local readers, so a local writer that stops writing is gone at its deadline.
     """
 
     def __init__(self, node: Node, peers: Iterable[str]):
