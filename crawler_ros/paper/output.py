@@ -60,7 +60,7 @@ def comparison_figure(columns: int, size: Sequence[float]) -> Tuple['Figure', An
 
     Returns:
         The figure and its 2 x `columns` axes (one column: the two axes), the x axis shared
-        and the difference row a third of the height.
+        and the difference row 1/3.2 of the height (ratios 2.2 : 1).
     """
     return pyplot().subplots(2, columns, figsize=size, sharex=True,
                              gridspec_kw={'height_ratios': [2.2, 1]}, constrained_layout=True)
