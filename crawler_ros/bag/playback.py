@@ -31,6 +31,10 @@ from rosgraph_msgs.msg import Clock
 CLOCK_STEP_NS = 10_000_000
 # Sleep in slices this long, so that a shutdown is noticed.
 SLICE = 0.05
+# A publisher counts a subscriber once it has discovered the reader; the reader matches the
+# writer only when it discovers the writer in turn, which can come tens of ms later under load,
+# and a volatile reader drops what came before. No rclpy call sees that side, so wait this long.
+MATCH_SETTLE = 0.5
 
 
 def play(path: Union[str, Path], *, rate: float = 1.0, topics: Optional[Sequence[str]] = None,
@@ -47,7 +51,8 @@ def play(path: Union[str, Path], *, rate: float = 1.0, topics: Optional[Sequence
         topics: only these (default all).
         loop: again and again, until a shutdown.
         wait: seconds before the first message; with `subscribed`, at most.
-        subscribed: start once every played topic has a matched subscriber.
+        subscribed: start once every played topic has a matched subscriber (and MATCH_SETTLE
+            s more, for the subscriber's side of the match).
         log: where the lines go.
 
     Returns:
@@ -117,7 +122,10 @@ def _wait_for_subscribers(context: Context, seconds: float, publishers: dict,
     end = time.monotonic() + seconds
     while context.ok() and unmatched() and time.monotonic() < end:
         time.sleep(SLICE)
-    return unmatched()
+    missing = unmatched()
+    if not missing:
+        _sleep(context, MATCH_SETTLE)
+    return missing
 
 
 def _sleep(context: Context, seconds: float) -> None:
