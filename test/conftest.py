@@ -66,6 +66,44 @@ def _claim_domain():
 _DOMAIN, _DOMAIN_LOCK = _claim_domain()
 os.environ['ROS_DOMAIN_ID'] = str(_DOMAIN)
 
+# Every rclpy node made by the current file's tests, held until the file ends so that the
+# check below does not hang on when the garbage collector runs. A node never destroyed keeps
+# its participant, its latched messages and its heartbeat on the run's domain, where the next
+# file's nodes would hear it as a live peer.
+_NODES = []
+
+
+def _track_nodes():
+    from rclpy.node import Node
+    made = Node.__init__
+
+    def tracked(self, *args, **kwargs):
+        made(self, *args, **kwargs)
+        _NODES.append(self)
+    Node.__init__ = tracked
+
+
+_track_nodes()
+
+
+def _name(node) -> str:
+    try:
+        return node.get_fully_qualified_name()
+    except Exception:  # its handle is gone with its context: the class is all we know
+        return type(node).__name__
+
+
+@pytest.fixture(autouse=True, scope='module')
+def _no_node_outlives_its_file():
+    """Fail the file whose tests left a node undestroyed (destroy_node empties _publishers)."""
+    yield
+    left = [node for node in _NODES if node._publishers]
+    names = sorted(_name(node) for node in left)
+    for node in left:
+        node.destroy_node()
+    _NODES.clear()
+    assert not left, f'nodes this file made and never destroyed: {names}'
+
 
 @pytest.fixture
 def another_domain():

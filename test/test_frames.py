@@ -227,11 +227,13 @@ def test_simulator_uses_the_frame_parameters():
     context = rclpy.context.Context()
     rclpy.init(context=context)
     executor = SingleThreadedExecutor(context=context)
+    nodes = []
     try:
         sim = Simulator(context=context, parameter_overrides=[
             Parameter('frames.tf_frame_prefix', value='r1'),
             Parameter('frames.base_frame_id', value='tail')])
         probe = rclpy.create_node('frames_probe', context=context)
+        nodes += [sim, probe]
         inbox = {'odom': [], 'markers': []}
         reliable = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
         probe.create_subscription(Odometry, '/crawler/odom', inbox['odom'].append, reliable)
@@ -255,4 +257,6 @@ def test_simulator_uses_the_frame_parameters():
         assert sim.tf is not None and (sim.tf.publisher is not None) == TF2_MSGS
     finally:
         executor.shutdown()
+        for node in nodes:
+            node.destroy_node()
         rclpy.try_shutdown(context=context)

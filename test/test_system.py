@@ -265,11 +265,15 @@ def test_a_peer_that_matched_and_never_asserted_liveliness_is_gone_after_a_lease
     peer.create_publisher(Empty, liveness.ALIVE_TOPIC, silent_qos)
     watch = liveness.PeerWatch(watcher, ('simulator',))
     executor.add_node(watcher)
-    assert spin_until(executor, lambda: 'simulator' in watch.matched_at, 10.0)
-    matched = watch.matched_at['simulator']
-    assert watch.gone() == [] and not watch.alive['simulator']
-    spin_until(executor, lambda: time.monotonic() > matched + liveness.LEASE + 0.5, 10.0)
-    assert watch.gone() == ['/t2/simulator'] and 'simulator' not in watch.seen
+    try:
+        assert spin_until(executor, lambda: 'simulator' in watch.matched_at, 10.0)
+        matched = watch.matched_at['simulator']
+        assert watch.gone() == [] and not watch.alive['simulator']
+        spin_until(executor, lambda: time.monotonic() > matched + liveness.LEASE + 0.5, 10.0)
+        assert watch.gone() == ['/t2/simulator'] and 'simulator' not in watch.seen
+    finally:
+        for node in (peer, watcher):
+            node.destroy_node()
 
 
 def test_a_stuck_peer_misses_its_deadline_and_a_gone_one_its_lease(ros):
@@ -302,6 +306,7 @@ def test_a_stuck_peer_misses_its_deadline_and_a_gone_one_its_lease(ros):
         peer.destroy_node()
         assert spin_until(executor, lambda: watch.gone() == ['/t1/simulator'], 3 * liveness.LEASE)
         assert watch.silent() == []
+        watcher.destroy_node()
 
 
 def test_a_spinning_node_freezes_what_it_made_at_start_up_out_of_the_collector(ros):

@@ -73,8 +73,9 @@ class ParameterMixin:
 
     `Settings` (a class with `of(params) -> settings`, or None) is made into
     `self.settings` at start and after each accepted change, before
-    `on_parameters_applied`. A node that cannot start raises `start_error` (SystemExit
-    by default: one line, exit 2) naming the parameter.
+    `on_parameters_applied`. A node that cannot start raises `cannot_start(...)`:
+    `start_error` (SystemExit by default: one line, exit 2) naming the parameter, once the
+    half-made node is destroyed.
     """
 
     Settings: ClassVar[Optional[type]] = None
@@ -98,16 +99,26 @@ class ParameterMixin:
             try:
                 self.declare_parameter(name, spec.default, descriptor(spec, frozen))
             except (InvalidParameterTypeException, InvalidParameterValueException) as error:
-                raise self.start_error(f'{self.get_name()}: invalid parameter {name}: '
-                                       f'{self._refusal(name, error)}') from None
+                raise self.cannot_start(f'{self.get_name()}: invalid parameter {name}: '
+                                        f'{self._refusal(name, error)}') from None
         current = self.crawler_params()
         try:
             self.check_params(current)
         except schema.ParamError as error:
-            raise self.start_error(f'{self.get_name()}: invalid parameters: {error}') from None
+            raise self.cannot_start(f'{self.get_name()}: invalid parameters: {error}') from None
         self.settings = self.Settings.of(current) if self.Settings else None
         self.add_on_set_parameters_callback(self._validate)
         self.add_post_set_parameters_callback(self._applied)
+
+    def cannot_start(self, message: str) -> SystemExit:
+        """
+        Destroy this node and return the start_error to raise.
+
+        In a process that goes on (composed, or a test), a half-made node would keep its
+        writers on the graph.
+        """
+        self.destroy_node()
+        return self.start_error(message)
 
     def _refusal(self, name: str, error: Exception) -> str:
         """Say why rclpy refused a start value: the schema's words if it names them."""

@@ -167,6 +167,15 @@ class Recorder(ParameterMixin, GracefulNode, Node):
         self.declare_crawler_parameters(('recorder',), read_only=True)
         settings = self.settings
         self.extra = list(settings.topics)
+        # the faults' spec before the bag, so that a bad one writes nothing
+        self.faults = faults
+        if faults is None:
+            try:
+                self.faults, warning = recorder_faults()
+            except ValueError as error:
+                raise self.cannot_start(f'{self.get_name()}: {error}') from None
+            if warning:
+                self.get_logger().warning(warning)
         path = Path(settings.output) if settings.output else default_output()
         try:
             self.writer = BagWriter(path, settings.storage,
@@ -174,7 +183,7 @@ class Recorder(ParameterMixin, GracefulNode, Node):
                                     max_bag_duration=settings.max_bag_duration,
                                     flush_seconds=FLUSH_SECONDS[settings.storage]).open()
         except BagError as error:
-            raise RecorderError(f'{self.get_name()}: {error}') from None
+            raise self.cannot_start(f'{self.get_name()}: {error}') from None
         self.bag = path.resolve()
         self.started_at = time.monotonic()
         self.recording = {}
@@ -184,14 +193,6 @@ class Recorder(ParameterMixin, GracefulNode, Node):
         self.lost = 0
         self.lost_by_topic = {}
         self.write_errors = 0
-        self.faults = faults
-        if faults is None:
-            try:
-                self.faults, warning = recorder_faults()
-            except ValueError as error:
-                raise RecorderError(f'{self.get_name()}: {error}') from None
-            if warning:
-                self.get_logger().warning(warning)
         self.health = Health(self, 'bag')
         self.hearing = hearing.Hearing(self, self._heal, muted=self.faults.deaf,
                                        changed=self.publish_health)
