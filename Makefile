@@ -15,8 +15,11 @@ setup: $(STAMP)
 	mkdir -p install/crawler_ros/bin
 	ln -sfn ../lib/crawler_ros/crawler install/crawler_ros/bin/crawler
 	@# Compile the kernel into the installed package's numba cache now, so that no node
-	@# compiles it at start-up (from install/: `-m` would put the source tree first).
-	. ./env.sh && cd install && python -m crawler_ros.core.kernel
+	@# compiles it at start-up (from install/: `-m` would put the source tree first). numba
+	@# compiles in one thread: its two parts in two processes at once, then all from the cache.
+	. ./env.sh && cd install && { python -m crawler_ros.core.kernel single & single=$$!; \
+	  python -m crawler_ros.core.kernel rows; rows=$$?; wait $$single && test $$rows = 0; } \
+	  && python -m crawler_ros.core.kernel
 
 $(STAMP): requirements.txt
 	test -x $(VENV)/bin/python || $(PYTHON) -m venv $(VENV)

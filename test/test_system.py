@@ -24,6 +24,8 @@ The sliding square wave on 8 segments and the peristaltic wave have none (their 
 the continuum limit and the mirror, are in test_theory.py).
 """
 
+import contextlib
+import io
 import json
 import os
 import subprocess
@@ -107,8 +109,15 @@ def sets(family):
 
 @pytest.fixture(scope='module')
 def simulated():
-    return {family: crawler('simulate', '--cycles', '2', '--json', *sets(family))
-            for family in FAMILIES}
+    """`crawler simulate` of each family, in this process (test_cli runs it as a process)."""
+    from crawler_ros import cli
+    results = {}
+    for family in FAMILIES:
+        out = io.StringIO()
+        with contextlib.redirect_stdout(out):
+            assert cli.main(['simulate', '--cycles', '2', '--json', *sets(family)]) == 0
+        results[family] = json.loads(out.getvalue())
+    return results
 
 
 @pytest.mark.parametrize('family', sorted(FAMILIES))

@@ -59,7 +59,8 @@ integrated by Gauss-Legendre, 4 nodes against 2, then 8 against 4 and, if that m
 """
 
 import math
-from typing import Tuple
+import sys
+from typing import Sequence, Tuple
 
 import numpy as np
 import numpy.typing as npt
@@ -921,19 +922,35 @@ def array(values: npt.ArrayLike) -> FloatArray:
     return out if out.flags.writeable else out.copy()
 
 
-def warm() -> None:
-    """Compile (or load from the cache) every entry on the types the wrappers pass."""
+# warm()'s parts, compiled apart: the one-body entries (solve, split) and the row-wise ones
+# (solve_rows, integrate_rows)
+WARM_PARTS = ('single', 'rows')
+
+
+def warm(parts: Sequence[str] = WARM_PARTS) -> None:
+    """
+    Compile (or load from the cache) the entries of `parts` on the types the wrappers pass.
+
+    numba compiles in one thread, so `make setup` compiles the two parts in two processes
+    at once, then warms all of them in one (from the cache; it fills any entry a race left
+    out of an index).
+    """
     law = np.array([1.0, 0.5, 2.0, 0.7])
     lengths = np.array([0.5, 0.3, 0.2])
-    solve(lengths, np.array([0.1, 0.0, -0.2]), 1.0, 0.5, 2.0, 0.7, np.empty((9, 3)),
-          np.empty((2, 3), dtype=np.intp))
-    out = np.empty(2)
-    split(lengths, np.array([0.1, 0.0, -0.2]), 0.01, law)
-    solve_rows(np.array([lengths]), np.array([[0.1, 0.0, -0.2]]), np.array([law]), np.empty(1))
-    integrate_rows(np.array([[0.5, 0.3, 0.2], [0.5, 0.3, 0.2]]),
-                   np.array([[0.6, 0.3, 0.1], [0.5, 0.4, 0.2]]), np.array([0.01, 0.02]),
-                   np.array([law, law]), out)
+    if 'single' in parts:
+        solve(lengths, np.array([0.1, 0.0, -0.2]), 1.0, 0.5, 2.0, 0.7, np.empty((9, 3)),
+              np.empty((2, 3), dtype=np.intp))
+        split(lengths, np.array([0.1, 0.0, -0.2]), 0.01, law)
+    if 'rows' in parts:
+        solve_rows(np.array([lengths]), np.array([[0.1, 0.0, -0.2]]), np.array([law]),
+                   np.empty(1))
+        integrate_rows(np.array([[0.5, 0.3, 0.2], [0.5, 0.3, 0.2]]),
+                       np.array([[0.6, 0.3, 0.1], [0.5, 0.4, 0.2]]), np.array([0.01, 0.02]),
+                       np.array([law, law]), np.empty(2))
 
 
 if __name__ == '__main__':
-    warm()
+    unknown = set(sys.argv[1:]) - set(WARM_PARTS)
+    if unknown:
+        raise SystemExit(f'kernel: unknown part(s) {sorted(unknown)}; the parts: {WARM_PARTS}')
+    warm(sys.argv[1:] or WARM_PARTS)
