@@ -86,19 +86,12 @@ def _track_nodes():
 _track_nodes()
 
 
-def _name(node) -> str:
-    try:
-        return node.get_fully_qualified_name()
-    except Exception:  # its handle is gone with its context: the class is all we know
-        return type(node).__name__
-
-
 @pytest.fixture(autouse=True, scope='module')
 def _no_node_outlives_its_file():
     """Fail the file whose tests left a node undestroyed (destroy_node empties _publishers)."""
     yield
     left = [node for node in _NODES if node._publishers]
-    names = sorted(_name(node) for node in left)
+    names = sorted(node.get_fully_qualified_name() for node in left)
     for node in left:
         node.destroy_node()
     _NODES.clear()

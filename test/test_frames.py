@@ -24,7 +24,6 @@ node's publisher on /tf a recorder. Where tf2_msgs is importable the real one is
 import importlib.util
 import math
 import sys
-import time
 import types
 
 from builtin_interfaces.msg import Time
@@ -37,7 +36,6 @@ from crawler_ros.nodes.simulator import Simulator
 from nav_msgs.msg import Odometry
 import pytest
 import rclpy
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
@@ -223,40 +221,25 @@ def test_the_simulator_puts_x1_on_tf(tf2_msgs, monkeypatch):
         rclpy.try_shutdown(context=context)
 
 
-def test_simulator_uses_the_frame_parameters():
-    context = rclpy.context.Context()
-    rclpy.init(context=context)
-    executor = SingleThreadedExecutor(context=context)
-    nodes = []
-    try:
-        sim = Simulator(context=context, parameter_overrides=[
-            Parameter('frames.tf_frame_prefix', value='r1'),
-            Parameter('frames.base_frame_id', value='tail')])
-        probe = rclpy.create_node('frames_probe', context=context)
-        nodes += [sim, probe]
-        inbox = {'odom': [], 'markers': []}
-        reliable = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
-        probe.create_subscription(Odometry, '/crawler/odom', inbox['odom'].append, reliable)
-        probe.create_subscription(MarkerArray, '/crawler/markers', inbox['markers'].append, 10)
-        pub = probe.create_publisher(JointState, '/crawler/setpoints', reliable)
-        for node in (sim, probe):
-            executor.add_node(node)
-        deadline = time.monotonic() + 10.0
-        while pub.get_subscription_count() < 1 and time.monotonic() < deadline:
-            executor.spin_once(timeout_sec=0.02)
-        for k, length in enumerate((1.0, 1.05, 1.1)):
-            pub.publish(JointState(position=[length], header=Header(
-                stamp=Time(sec=0, nanosec=k * 100_000_000))))
-        while (len(inbox['odom']) < 3 or not inbox['markers']) and time.monotonic() < deadline:
-            executor.spin_once(timeout_sec=0.02)
-        assert len(inbox['odom']) == 3 and inbox['markers']
-        assert {(m.header.frame_id, m.child_frame_id) for m in inbox['odom']} == {
-            ('r1/odom', 'r1/tail')}
-        assert inbox['markers'][0].markers[0].header.frame_id == 'r1/odom'
-        # without tf2_msgs (and no stand-in) the simulator goes on without /tf
-        assert sim.tf is not None and (sim.tf.publisher is not None) == TF2_MSGS
-    finally:
-        executor.shutdown()
-        for node in nodes:
-            node.destroy_node()
-        rclpy.try_shutdown(context=context)
+def test_simulator_uses_the_frame_parameters(ros):
+    context, add, spin_until = ros
+    sim = add(Simulator(context=context, parameter_overrides=[
+        Parameter('frames.tf_frame_prefix', value='r1'),
+        Parameter('frames.base_frame_id', value='tail')]))
+    probe = add(rclpy.create_node('frames_probe', context=context))
+    inbox = {'odom': [], 'markers': []}
+    reliable = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+    probe.create_subscription(Odometry, '/crawler/odom', inbox['odom'].append, reliable)
+    probe.create_subscription(MarkerArray, '/crawler/markers', inbox['markers'].append, 10)
+    pub = probe.create_publisher(JointState, '/crawler/setpoints', reliable)
+    spin_until(lambda: pub.get_subscription_count() >= 1, 10.0)
+    for k, length in enumerate((1.0, 1.05, 1.1)):
+        pub.publish(JointState(position=[length], header=Header(
+            stamp=Time(sec=0, nanosec=k * 100_000_000))))
+    spin_until(lambda: len(inbox['odom']) >= 3 and inbox['markers'], 10.0)
+    assert len(inbox['odom']) == 3 and inbox['markers']
+    assert {(m.header.frame_id, m.child_frame_id) for m in inbox['odom']} == {
+        ('r1/odom', 'r1/tail')}
+    assert inbox['markers'][0].markers[0].header.frame_id == 'r1/odom'
+    # without tf2_msgs (and no stand-in) the simulator goes on without /tf
+    assert sim.tf is not None and (sim.tf.publisher is not None) == TF2_MSGS
